@@ -1,0 +1,8 @@
+//! One module per subcommand; each owns its clap `Args` and a `run` function.
+
+pub mod bench;
+pub mod modes;
+pub mod optimize;
+pub mod plot;
+pub mod simulate;
+pub mod sweep;

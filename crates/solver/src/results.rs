@@ -1,0 +1,186 @@
+//! What a design and a run produce (MODEL.md §2 statics, §6 responses).
+
+use crate::model::SupportKind;
+use serde::{Deserialize, Serialize};
+
+/// Outcome status of a design or run (MODEL.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Integrated to the end time.
+    Ok,
+    /// A support is statically unstable (P'(z_s) ≤ 0); not integrated.
+    Unstable,
+    /// A support has no static equilibrium inside its geometric range; not integrated.
+    NoEquilibrium,
+    /// A support reached its stroke limit during the run; the run stopped there.
+    StrokeExceeded,
+    /// The integration produced a non-finite or runaway state.
+    Diverged,
+}
+
+impl Status {
+    /// Every status, in the order used for counts.
+    pub const ALL: [Status; 5] = [
+        Status::Ok,
+        Status::Unstable,
+        Status::NoEquilibrium,
+        Status::StrokeExceeded,
+        Status::Diverged,
+    ];
+
+    /// The status's name in outputs (`ok`, `unstable`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Unstable => "unstable",
+            Status::NoEquilibrium => "no_equilibrium",
+            Status::StrokeExceeded => "stroke_exceeded",
+            Status::Diverged => "diverged",
+        }
+    }
+
+    /// Parses a status name.
+    pub fn from_name(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|st| st.name() == s)
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Static results of one end support (MODEL.md §2 "Static equilibrium and stability").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SupportStatics {
+    /// Support kind.
+    pub kind: SupportKind,
+    /// Resolved vertical spring stiffness k_v, N/m (0 for rigid).
+    pub k_v_n_per_m: f64,
+    /// Resolved horizontal spring stiffness k_h, N/m (NaN unless QZS).
+    pub k_h_n_per_m: f64,
+    /// Stability parameter β_s = k_h / k_h,QZSS (NaN unless QZS).
+    pub beta_s: f64,
+    /// Static load S on the support, N.
+    pub static_load_n: f64,
+    /// Static travel z_s from the unloaded position, m (NaN without equilibrium; 0 for rigid).
+    pub z_s_m: f64,
+    /// A root of P(z) = S exists inside the geometric range.
+    pub equilibrium_found: bool,
+    /// P'(z_s) > 0 (rigid: always).
+    pub stable: bool,
+    /// Linearized stiffness at equilibrium P'(z_s), N/m (infinite for rigid).
+    pub k_lin_n_per_m: f64,
+    /// P' < 0 somewhere within the usable stroke (snap-through risk).
+    pub negative_stiffness_in_stroke: bool,
+    /// β_s inside the design window (true for non-QZS supports).
+    pub admissible: bool,
+    /// Allowed travel below equilibrium (u > 0), m (infinite unless QZS or a limit is set).
+    pub stroke_down_m: f64,
+    /// Allowed travel above equilibrium (u < 0), m.
+    pub stroke_up_m: f64,
+}
+
+/// Static results of a design: both supports and the natural frequencies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Statics {
+    /// Support at x = 0.
+    pub left: SupportStatics,
+    /// Support at x = L.
+    pub right: SupportStatics,
+    /// Natural frequencies f_1..f_N on the linearized supports, Hz (empty unless the design is integrable).
+    pub frequencies_hz: Vec<f64>,
+    /// `Ok`, `Unstable` or `NoEquilibrium`.
+    pub status: Status,
+}
+
+/// Responses of one simulation (MODEL.md §6). NaN where not computed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Responses {
+    /// max over t of |w(L/2, t)|, m.
+    pub max_defl_m: f64,
+    /// Time of `max_defl_m`, s.
+    pub t_at_max_s: f64,
+    /// max |w(L/2) − (w(0) + w(L))/2| (bending only), m.
+    pub max_flex_m: f64,
+    /// max |w_tt(L/2, t)|, m/s².
+    pub max_acc_m_s2: f64,
+    /// RMS of w(L/2, t) over the crossing 0 ≤ t ≤ L/v, m.
+    pub rms_defl_m: f64,
+    /// RMS of w_tt(L/2, t) over the crossing, m/s².
+    pub rms_acc_m_s2: f64,
+    /// max |u| at x = 0, m.
+    pub max_stroke_left_m: f64,
+    /// max |u| at x = L, m.
+    pub max_stroke_right_m: f64,
+    /// max |f(u) + λ·u̇| at x = 0, N.
+    pub max_support_force_left_n: f64,
+    /// max |f(u) + λ·u̇| at x = L, N.
+    pub max_support_force_right_n: f64,
+}
+
+impl Responses {
+    /// All responses NaN (a run that was not integrated).
+    pub const NAN: Responses = Responses {
+        max_defl_m: f64::NAN,
+        t_at_max_s: f64::NAN,
+        max_flex_m: f64::NAN,
+        max_acc_m_s2: f64::NAN,
+        rms_defl_m: f64::NAN,
+        rms_acc_m_s2: f64::NAN,
+        max_stroke_left_m: f64::NAN,
+        max_stroke_right_m: f64::NAN,
+        max_support_force_left_n: f64::NAN,
+        max_support_force_right_n: f64::NAN,
+    };
+
+    /// (name, value) of every response, in the documented order.
+    pub fn named(&self) -> [(&'static str, f64); 10] {
+        [
+            ("max_defl_m", self.max_defl_m),
+            ("t_at_max_s", self.t_at_max_s),
+            ("max_flex_m", self.max_flex_m),
+            ("max_acc_m_s2", self.max_acc_m_s2),
+            ("rms_defl_m", self.rms_defl_m),
+            ("rms_acc_m_s2", self.rms_acc_m_s2),
+            ("max_stroke_left_m", self.max_stroke_left_m),
+            ("max_stroke_right_m", self.max_stroke_right_m),
+            ("max_support_force_left_n", self.max_support_force_left_n),
+            ("max_support_force_right_n", self.max_support_force_right_n),
+        ]
+    }
+}
+
+/// The result of one run (a design at one pacing frequency).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Outcome.
+    pub status: Status,
+    /// Walking speed v, m/s.
+    pub speed_m_per_s: f64,
+    /// Responses (NaN when not integrated; up to the stop for `StrokeExceeded`/`Diverged`).
+    pub responses: Responses,
+    /// Explanation when `status` is not `Ok`.
+    pub error: Option<String>,
+}
+
+/// A sampled time history of one run (for `simulate --out`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct History {
+    /// Time, s.
+    pub t_s: Vec<f64>,
+    /// Mid-span deflection w(L/2), m, positive down.
+    pub w_mid_m: Vec<f64>,
+    /// Mid-span acceleration w_tt(L/2), m/s².
+    pub acc_mid_m_s2: Vec<f64>,
+    /// Left support travel u_0, m.
+    pub u_left_m: Vec<f64>,
+    /// Right support travel u_L, m.
+    pub u_right_m: Vec<f64>,
+    /// Pedestrian position x_p, m (clamped to [0, L]; L after leaving).
+    pub x_p_m: Vec<f64>,
+    /// Pedestrian vertical force G(t) (ramped), N; 0 after leaving.
+    pub load_n: Vec<f64>,
+}
