@@ -11,6 +11,7 @@ pub mod error;
 pub mod modal;
 pub mod model;
 pub mod results;
+pub mod support;
 
 pub use design::{validate, Design};
 pub use error::SolverError;
