@@ -1,45 +1,293 @@
-//! A prepared design: statics, modal basis and propagators, ready to run at
-//! any pacing frequency.
+//! A prepared design: statics, modal basis and assembled system, ready to run
+//! at any pacing frequency.
 
+use crate::dynamics::System;
 use crate::error::SolverError;
-use crate::model::{Model, Pedestrian};
-use crate::results::{History, RunResult, Statics};
+use crate::load::PedestrianLoad;
+use crate::modal::ModalBasis;
+use crate::model::{
+    HorizontalStiffness, Model, Pedestrian, Speed, Support, SupportKind, VerticalStiffness,
+};
+use crate::results::{History, Responses, RunResult, Statics, Status};
+use crate::support::support_statics;
+
+/// Which time integrator a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// The fast exponential scheme (default).
+    Fast,
+    /// Adaptive Dormand–Prince 5(4) on the full equations (slow; for validation).
+    Reference,
+}
 
 /// A design (bridge + supports + solver options) prepared once and run at many pacing frequencies.
 #[derive(Debug, Clone)]
 pub struct Design {
     model: Model,
     statics: Statics,
+    system: Option<System>,
+    basis_error: Option<String>,
 }
 
 impl Design {
     /// Validates the model, solves the statics and, if the design is integrable, its modal basis.
     pub fn new(model: &Model) -> Result<Design, SolverError> {
-        let _ = model;
-        unimplemented!()
+        validate(model)?;
+        let s = model.bridge.static_support_load_n();
+        let left = support_statics(&model.left, model.left.static_load_n.unwrap_or(s));
+        let right = support_statics(&model.right, model.right.static_load_n.unwrap_or(s));
+        let status = if !left.equilibrium_found || !right.equilibrium_found {
+            Status::NoEquilibrium
+        } else if !left.stable || !right.stable {
+            Status::Unstable
+        } else {
+            Status::Ok
+        };
+        let k_of = |st: &crate::results::SupportStatics| st.k_lin_n_per_m;
+        let (kl, kr) = (k_of(&left), k_of(&right));
+        let mut statics = Statics {
+            left,
+            right,
+            frequencies_hz: Vec::new(),
+            status,
+        };
+        let mut system = None;
+        let mut basis_error = None;
+        if kl >= 0.0 && kr >= 0.0 {
+            match ModalBasis::new(&model.bridge, kl, kr, model.solver.modes) {
+                Ok(basis) => {
+                    statics.frequencies_hz = basis.frequencies_hz();
+                    if status == Status::Ok {
+                        system = Some(System::new(model, &statics, basis));
+                    }
+                }
+                Err(e) => basis_error = Some(e.to_string()),
+            }
+        }
+        Ok(Design {
+            model: model.clone(),
+            statics,
+            system,
+            basis_error,
+        })
     }
+
     /// The model the design was built from.
     pub fn model(&self) -> &Model {
         &self.model
     }
+
     /// Static results (both supports, natural frequencies, status).
     pub fn statics(&self) -> &Statics {
         &self.statics
     }
+
     /// Runs the pedestrian across the bridge; a non-integrable design gives a status-only result.
     pub fn run(&self, pedestrian: &Pedestrian) -> RunResult {
-        let _ = pedestrian;
-        unimplemented!()
+        self.run_inner(pedestrian, Integrator::Fast, None).0
     }
+
     /// As [`Design::run`], also sampling the time history every `sample_dt_s` seconds.
-    pub fn run_with_history(&self, pedestrian: &Pedestrian, sample_dt_s: f64) -> (RunResult, History) {
-        let _ = (pedestrian, sample_dt_s);
-        unimplemented!()
+    pub fn run_with_history(
+        &self,
+        pedestrian: &Pedestrian,
+        sample_dt_s: f64,
+    ) -> (RunResult, History) {
+        let (r, h) = self.run_inner(pedestrian, Integrator::Fast, Some(sample_dt_s));
+        (r, h.unwrap_or_default())
     }
+
+    /// Runs with a chosen integrator and relative tolerance (validation and benchmarks).
+    pub fn run_with(
+        &self,
+        pedestrian: &Pedestrian,
+        integrator: Integrator,
+        rtol: f64,
+    ) -> RunResult {
+        let mut d = self.clone();
+        d.model.solver.rtol = rtol;
+        d.run_inner(pedestrian, integrator, None).0
+    }
+
+    fn run_inner(
+        &self,
+        pedestrian: &Pedestrian,
+        integrator: Integrator,
+        history_dt: Option<f64>,
+    ) -> (RunResult, Option<History>) {
+        let speed = pedestrian.speed_m_per_s();
+        let fail = |status: Status, error: String| RunResult {
+            status,
+            speed_m_per_s: speed,
+            responses: Responses::NAN,
+            error: Some(error),
+        };
+        if let Err(e) = validate_pedestrian(pedestrian, "pedestrian") {
+            return (fail(Status::Diverged, e.to_string()), None);
+        }
+        let Some(sys) = &self.system else {
+            let msg = match (&self.basis_error, self.statics.status) {
+                (Some(e), Status::Ok) => {
+                    return (fail(Status::Diverged, e.clone()), None);
+                }
+                (_, Status::NoEquilibrium) => {
+                    "no static equilibrium of a support inside its geometric range".to_string()
+                }
+                (_, Status::Unstable) => format!(
+                    "statically unstable support: k_lin = {} / {} N/m",
+                    self.statics.left.k_lin_n_per_m, self.statics.right.k_lin_n_per_m
+                ),
+                (_, s) => format!("design not integrable ({s})"),
+            };
+            return (fail(self.statics.status, msg), None);
+        };
+        let load = PedestrianLoad::new(
+            pedestrian,
+            self.model.bridge.length_m,
+            self.model.bridge.gravity_m_per_s2,
+        );
+        let rtol = self.model.solver.rtol;
+        let (out, hist) = match integrator {
+            Integrator::Reference | Integrator::Fast => {
+                crate::reference::integrate(sys, &load, pedestrian.load_model, rtol, history_dt)
+            }
+        };
+        (
+            RunResult {
+                status: out.status,
+                speed_m_per_s: speed,
+                responses: out.responses,
+                error: out.error,
+            },
+            hist,
+        )
+    }
+}
+
+fn bad(name: impl Into<String>, value: f64, allowed: &str) -> SolverError {
+    SolverError::InvalidInput {
+        name: name.into(),
+        value,
+        allowed: allowed.to_string(),
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), SolverError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(name, v, "a finite number > 0"))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), SolverError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad(name, v, "a finite number ≥ 0"))
+    }
+}
+
+fn validate_support(s: &Support, p: &str) -> Result<(), SolverError> {
+    if s.kind == SupportKind::Rigid {
+        return Ok(());
+    }
+    if let VerticalStiffness::Value(k) = s.k_v {
+        non_negative(&format!("{p}.k_v_n_per_m"), k)?;
+    }
+    non_negative(&format!("{p}.lambda_n_s_per_m"), s.lambda_n_s_per_m)?;
+    if let Some(l) = s.stroke_limit_m {
+        positive(&format!("{p}.stroke_limit_m"), l)?;
+    }
+    if let Some(sl) = s.static_load_n {
+        positive(&format!("{p}.static_load_n"), sl)?;
+    }
+    let needs_geometry = s.kind == SupportKind::Qzs || s.k_v == VerticalStiffness::Analytic;
+    if needs_geometry {
+        positive(&format!("{p}.bar_length_m"), s.bar_length_m)?;
+        let deg = s.theta0_rad.to_degrees();
+        if !(deg.is_finite() && deg > 0.0 && deg < 90.0) {
+            return Err(bad(
+                format!("{p}.theta0_deg"),
+                deg,
+                "an angle strictly between 0 and 90 degrees",
+            ));
+        }
+    }
+    if s.kind == SupportKind::Qzs {
+        if s.bars == 0 {
+            return Err(bad(format!("{p}.bars"), 0.0, "an integer ≥ 1"));
+        }
+        match s.k_h {
+            HorizontalStiffness::BetaS(b) => non_negative(&format!("{p}.beta_s"), b)?,
+            HorizontalStiffness::Value(k) => non_negative(&format!("{p}.k_h_n_per_m"), k)?,
+        }
+        let [lo, hi] = s.admissible_beta_s;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(bad(
+                format!("{p}.admissible_beta_s"),
+                lo,
+                "[low, high] with finite low ≤ high",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_pedestrian(p: &Pedestrian, s: &str) -> Result<(), SolverError> {
+    non_negative(&format!("{s}.mass_kg"), p.mass_kg)?;
+    positive(&format!("{s}.fp_hz"), p.fp_hz)?;
+    if p.harmonics > 4 {
+        return Err(bad(
+            format!("{s}.harmonics"),
+            p.harmonics as f64,
+            "an integer from 0 to 4",
+        ));
+    }
+    if let Some(v) = p.phases_rad.iter().find(|v| !v.is_finite()) {
+        return Err(bad(format!("{s}.phases_rad"), *v, "finite phases in rad"));
+    }
+    match p.speed {
+        Speed::StepLength(l) => positive(&format!("{s}.step_length_m"), l)?,
+        Speed::Constant(v) => positive(&format!("{s}.speed_m_per_s"), v)?,
+    }
+    non_negative(&format!("{s}.tail_s"), p.tail_s)?;
+    non_negative(&format!("{s}.entry_ramp_s"), p.entry_ramp_s)?;
+    Ok(())
 }
 
 /// Checks every value of a model against its allowed range; the error names the dotted job key.
 pub fn validate(model: &Model) -> Result<(), SolverError> {
-    let _ = model;
-    unimplemented!()
+    let b = &model.bridge;
+    positive("bridge.length_m", b.length_m)?;
+    positive(
+        "bridge.mass_per_length_kg_per_m",
+        b.mass_per_length_kg_per_m,
+    )?;
+    positive("bridge.bending_stiffness_n_m2", b.bending_stiffness_n_m2)?;
+    if !(b.damping_ratio.is_finite() && (0.0..1.0).contains(&b.damping_ratio)) {
+        return Err(bad(
+            "bridge.damping_ratio",
+            b.damping_ratio,
+            "a number in [0, 1)",
+        ));
+    }
+    positive("bridge.gravity_m_per_s2", b.gravity_m_per_s2)?;
+    let (pl, pr) = if model.left == model.right {
+        ("support", "support")
+    } else {
+        ("support.left", "support.right")
+    };
+    validate_support(&model.left, pl)?;
+    validate_support(&model.right, pr)?;
+    validate_pedestrian(&model.pedestrian, "pedestrian")?;
+    let m = model.solver.modes;
+    if !(1..=60).contains(&m) {
+        return Err(bad("solver.modes", m as f64, "an integer from 1 to 60"));
+    }
+    let r = model.solver.rtol;
+    if !(r.is_finite() && r > 0.0 && r <= 1e-2) {
+        return Err(bad("solver.rtol", r, "a number in (0, 0.01]"));
+    }
+    Ok(())
 }

@@ -4,16 +4,29 @@
 //! quasi-zero-stiffness (or linear, or rigid) end supports under one walking
 //! pedestrian, as specified in `MODEL.md`. No I/O, no threads: values in,
 //! values out.
+//!
+//! ```no_run
+//! use qzs_solver::{Design, Model};
+//! let model = Model::default(); // the study's footbridge on ideal QZS supports
+//! let design = Design::new(&model).unwrap();
+//! let run = design.run(&model.pedestrian);
+//! println!("max mid-span deflection {:.3} mm", run.responses.max_defl_m * 1e3);
+//! ```
 #![deny(missing_docs)]
 
 pub mod design;
+mod dynamics;
 pub mod error;
+pub mod load;
 pub mod modal;
 pub mod model;
+mod reference;
 pub mod results;
+mod run;
 pub mod support;
+mod track;
 
-pub use design::{validate, Design};
+pub use design::{validate, Design, Integrator};
 pub use error::SolverError;
 pub use modal::ModalBasis;
 pub use model::*;

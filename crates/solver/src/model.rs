@@ -213,7 +213,10 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { modes: 4, rtol: 1e-7 }
+        SolverOptions {
+            modes: 4,
+            rtol: 1e-7,
+        }
     }
 }
 

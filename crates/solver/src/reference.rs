@@ -1,0 +1,199 @@
+//! Reference integrator: adaptive Dormand–Prince 5(4) on the full equations of
+//! motion, with a norm-wise relative error control. Slow (thousands of steps per
+//! run) but simple and independent of the fast scheme, which it validates.
+//!
+//! ## References
+//! - J. R. Dormand, P. J. Prince, "A family of embedded Runge–Kutta formulae",
+//!   J. Comput. Appl. Math. 6 (1980) 19–26.
+//! - E. Hairer, S. P. Nørsett, G. Wanner, "Solving Ordinary Differential
+//!   Equations I", 2nd ed., Springer 1993, §II.4 (step size control).
+
+use crate::dynamics::{Rhs, System};
+use crate::load::PedestrianLoad;
+use crate::model::LoadModel;
+use crate::results::{History, Status};
+use crate::run::{Outcome, Recorder, StepPoint};
+
+const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+
+fn deriv(rhs: &mut Rhs, t: f64, y: &[f64], out: &mut [f64]) -> f64 {
+    let n = y.len() / 2;
+    let (q, dq) = y.split_at(n);
+    out[..n].copy_from_slice(dq);
+    let (_, acc) = out.split_at_mut(n);
+    rhs.eval(t, q, dq, acc).load_n
+}
+
+/// Integrates one run with relative tolerance `rtol`, feeding every accepted step to the recorder.
+pub(crate) fn integrate(
+    sys: &System,
+    load: &PedestrianLoad,
+    load_model: LoadModel,
+    rtol: f64,
+    history_dt: Option<f64>,
+) -> (Outcome, Option<History>) {
+    let n = sys.n;
+    let m = 2 * n;
+    let mut rhs = Rhs::new(sys, load, load_model);
+    let mut rec = Recorder::new(sys, load, history_dt);
+    let mut y = vec![0.0; m];
+    let mut k: Vec<Vec<f64>> = vec![vec![0.0; m]; 7];
+    let mut ytmp = vec![0.0; m];
+    let mut ynew = vec![0.0; m];
+    let mut t = 0.0;
+    let t_end = load.t_end_s;
+    let mut g = deriv(&mut rhs, t, &y, &mut k[0]);
+    rec.push(&StepPoint {
+        t,
+        q: &y[..n],
+        dq: &y[n..],
+        acc: &k[0][n..],
+        load_n: g,
+    });
+    // Breakpoints where the forcing is not smooth.
+    let mut breaks = vec![load.t_cross_s, t_end];
+    if load.entry_ramp_s > 0.0 && load.entry_ramp_s < load.t_cross_s {
+        breaks.insert(0, load.entry_ramp_s);
+    }
+    let mut next_break = 0;
+    let w_max = sys
+        .omega
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max)
+        .max(2.0 * std::f64::consts::PI * 4.0 * load.fp_hz);
+    let mut h = (0.1 / w_max).min(1e-3);
+    let mut steps = 0usize;
+    let mut scale = [0.0f64; 2];
+    let status = loop {
+        if t >= t_end * (1.0 - 1e-15) {
+            break Status::Ok;
+        }
+        steps += 1;
+        if steps > 50_000_000 {
+            break Status::Diverged;
+        }
+        let bp = breaks[next_break];
+        let mut hit = false;
+        if t + h >= bp * (1.0 - 1e-14) {
+            h = bp - t;
+            hit = true;
+        }
+        for s in 1..7 {
+            for i in 0..m {
+                let mut acc = y[i];
+                for j in 0..s {
+                    acc += h * A[s][j] * k[j][i];
+                }
+                ytmp[i] = acc;
+            }
+            let (before, after) = k.split_at_mut(s);
+            let _ = before;
+            g = deriv(&mut rhs, t + C[s] * h, &ytmp, &mut after[0]);
+            if s == 6 {
+                ynew.copy_from_slice(&ytmp);
+            }
+        }
+        // Norm-wise relative error per block (displacements, velocities).
+        for b in 0..2 {
+            let blk = &y[b * n..(b + 1) * n];
+            let nb = &ynew[b * n..(b + 1) * n];
+            let cur = blk.iter().chain(nb).fold(0.0f64, |a, v| a.max(v.abs()));
+            scale[b] = scale[b].max(cur);
+        }
+        let mut err = 0.0f64;
+        for i in 0..m {
+            let mut e = 0.0;
+            for s in 0..7 {
+                e += E[s] * k[s][i];
+            }
+            e *= h;
+            let sc = rtol * scale[i / n].max(1e-300);
+            err = err.max((e / sc).abs());
+        }
+        if !err.is_finite() || ynew.iter().any(|v| !v.is_finite()) {
+            if h < 1e-12 {
+                break Status::Diverged;
+            }
+            h *= 0.25;
+            continue;
+        }
+        if err <= 1.0 {
+            t += h;
+            std::mem::swap(&mut y, &mut ynew);
+            // FSAL: k[6] is f(t+h, y_new); after a breakpoint the forcing changes, so re-evaluate.
+            if hit {
+                next_break = (next_break + 1).min(breaks.len() - 1);
+                let kk = k[6].clone();
+                rec.push(&StepPoint {
+                    t,
+                    q: &y[..n],
+                    dq: &y[n..],
+                    acc: &kk[n..],
+                    load_n: g,
+                });
+                g = deriv(&mut rhs, t * (1.0 + 1e-15) + 1e-300, &y, &mut k[0]);
+            } else {
+                k.swap(0, 6);
+                rec.push(&StepPoint {
+                    t,
+                    q: &y[..n],
+                    dq: &y[n..],
+                    acc: &k[0][n..],
+                    load_n: g,
+                });
+            }
+            if let Some(st) = rec.stop() {
+                break st;
+            }
+            let fac = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
+            h *= fac;
+        } else {
+            h *= (0.9 * err.powf(-0.2)).clamp(0.1, 1.0);
+        }
+    };
+    rec.finish(status)
+}
