@@ -2,12 +2,35 @@
 //! version 1"), `--set` overrides, validation with clear errors, the sweep
 //! grid, the optimizer section and the canonical hash.
 //!
-//! INTERFACE STUB (owned by the job helper): signatures are the contract the
-//! other crates code against; bodies to be implemented.
+//! A job is resolved in layers: the defaults (MODEL.md), the file, then the
+//! `--set dotted.key=value` overrides in the order given, and, per design,
+//! the grid values. Alternatives (`pedestrian.step_length_m` /
+//! `pedestrian.speed_m_per_s`, `support.beta_s` / `support.k_h_n_per_m`)
+//! replace each other across layers; both in one layer is an error.
+//!
+//! ```
+//! use qzs_job::Job;
+//! let sets = vec!["support.k_h_n_per_m=4e5".to_string()];
+//! let job = Job::parse("[support]\ntheta0_deg = 30.0\nbeta_s = 0.9\n", &sets)?;
+//! assert_eq!(job.model.left.theta0_rad, 30f64.to_radians());
+//! assert_eq!(job.model.left.k_h, qzs_solver::HorizontalStiffness::Value(4e5));
+//! assert_eq!(job.grid.design_count(), 23 * 31 * 26); // the study's grid
+//! assert_eq!(job.hash().len(), 64);
+//! # Ok::<(), qzs_job::JobError>(())
+//! ```
 #![deny(missing_docs)]
 
-use qzs_solver::Model;
+mod grid;
+mod keys;
+
+pub use grid::{Axis, AxisValue, Grid};
+
+use keys::{set_field, unknown, End, Field, Settings, SupportSettings};
+use qzs_solver::{HorizontalStiffness, Model, SolverError, Speed, VerticalStiffness};
+use sha2::{Digest, Sha256};
+use std::path::Path;
 use thiserror::Error;
+use toml::{Table, Value};
 
 /// The dotted key of the pacing-frequency axis.
 pub const FP_KEY: &str = "pedestrian.fp_hz";
@@ -15,41 +38,114 @@ pub const FP_KEY: &str = "pedestrian.fp_hz";
 /// Errors in a job: every variant is "bad input" (exit code 2).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum JobError {
-    /// Any invalid job content; `key` is the dotted key, `value` the offending text, `allowed` what is allowed.
+    /// Any other invalid job content; `key` is the dotted key, `value` the offending text, `allowed` what is allowed.
     #[error("{key} = {value}: {allowed}")]
     Invalid {
         /// Dotted key (e.g. `support.theta0_deg`).
         key: String,
         /// The offending value as written.
         value: String,
-        /// What is allowed (and a suggestion, if any).
+        /// What is allowed.
         allowed: String,
+    },
+    /// A key or section the job format does not have.
+    #[error("unknown key {key}{}", match suggestion {
+        Some(s) => format!("; did you mean {s}?"),
+        None => "; the sections are [bridge], [pedestrian], [support] ([support.left], [support.right]), [solver], [grid], [optimize]".to_string(),
+    })]
+    UnknownKey {
+        /// The dotted key as written.
+        key: String,
+        /// The nearest known key, if one is near.
+        suggestion: Option<String>,
+    },
+    /// A value of the wrong type.
+    #[error("{key} = {found}: expected {expected}")]
+    WrongType {
+        /// Dotted key.
+        key: String,
+        /// What the key takes.
+        expected: String,
+        /// The value as written.
+        found: String,
+    },
+    /// A value outside its allowed range.
+    #[error("{key} = {value}: allowed {allowed}")]
+    OutOfRange {
+        /// Dotted key.
+        key: String,
+        /// The value.
+        value: String,
+        /// What is allowed (with the unit).
+        allowed: String,
+    },
+    /// Two alternative keys given together.
+    #[error("{a} and {b} are alternatives: give one of the two, not both")]
+    Conflict {
+        /// The key given first.
+        a: String,
+        /// The key given second.
+        b: String,
+    },
+    /// A grid axis without values.
+    #[error("grid axis \"{key}\" has no values")]
+    EmptyAxis {
+        /// The axis key.
+        key: String,
+    },
+    /// A malformed grid axis.
+    #[error("grid axis \"{key}\": {message}")]
+    BadAxis {
+        /// The axis key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A malformed `--set` argument.
+    #[error("--set {arg}: {message}")]
+    BadSet {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The job text is not valid TOML.
+    #[error("{origin} is not valid TOML: {message}")]
+    Syntax {
+        /// Where the text came from (a path, or "job text").
+        origin: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// The job file could not be read.
+    #[error("cannot read job file {path}: {message}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The system's message.
+        message: String,
     },
 }
 
-/// One value of a grid axis.
-#[derive(Debug, Clone, PartialEq)]
-pub enum AxisValue {
-    /// A number (in the unit of the key).
-    Number(f64),
-    /// A string (e.g. a support kind or load model).
-    Text(String),
-}
-
-/// One axis of the grid: a dotted job key and its values in order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Axis {
-    /// Dotted job key, e.g. `support.theta0_deg`.
-    pub key: String,
-    /// Values, in the declared order.
-    pub values: Vec<AxisValue>,
-}
-
-/// The grid of a sweep: axes in declared order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Grid {
-    /// All axes in declared order (the f_p axis included, if declared).
-    pub axes: Vec<Axis>,
+impl From<SolverError> for JobError {
+    fn from(e: SolverError) -> JobError {
+        match e {
+            SolverError::InvalidInput {
+                name,
+                value,
+                allowed,
+            } => JobError::OutOfRange {
+                key: name,
+                value: keys::fmt_num(value),
+                allowed,
+            },
+            other => JobError::Invalid {
+                key: "model".to_string(),
+                value: String::new(),
+                allowed: other.to_string(),
+            },
+        }
+    }
 }
 
 /// A parsed, validated job.
@@ -59,40 +155,403 @@ pub struct Job {
     pub model: Model,
     /// The grid (`[grid]`, or the study's default grid when the job has none).
     pub grid: Grid,
+    settings: Settings,
+    optimize: Option<Table>,
+    source: String,
+}
+
+impl PartialEq for Job {
+    /// Jobs are equal when they resolve to the same settings, grid and `[optimize]` (the source text aside).
+    fn eq(&self, other: &Job) -> bool {
+        self.settings == other.settings
+            && self.grid == other.grid
+            && self.optimize == other.optimize
+    }
+}
+
+/// Alternatives given in one layer: both keys of a pair in the same layer is an error.
+#[derive(Default)]
+struct Layer {
+    given: Vec<(Field, String)>,
+}
+
+impl Layer {
+    fn apply(
+        &mut self,
+        s: &mut Settings,
+        field: Field,
+        key: &str,
+        v: &Value,
+    ) -> Result<(), JobError> {
+        set_field(s, field, key, v)?;
+        if let Some(alt) = field.alternative() {
+            if let Some((_, a)) = self.given.iter().find(|(f, _)| *f == alt) {
+                return Err(JobError::Conflict {
+                    a: a.clone(),
+                    b: key.to_string(),
+                });
+            }
+            self.given.push((field, key.to_string()));
+        }
+        Ok(())
+    }
+}
+
+fn expect_table<'a>(key: &str, v: &'a Value) -> Result<&'a Table, JobError> {
+    v.as_table().ok_or_else(|| JobError::WrongType {
+        key: key.to_string(),
+        expected: format!("a table [{key}]"),
+        found: v.to_string(),
+    })
+}
+
+/// Applies the keys of one section table (`bridge`, `support.left`, ...) as one layer.
+fn apply_section(
+    s: &mut Settings,
+    layer: &mut Layer,
+    section: &str,
+    t: &Table,
+) -> Result<(), JobError> {
+    for (k, v) in t {
+        let key = format!("{section}.{k}");
+        if section == "support" && (k == "left" || k == "right") {
+            continue;
+        }
+        let field = Field::lookup(&key).ok_or_else(|| unknown(&key))?;
+        layer.apply(s, field, &key, v)?;
+    }
+    Ok(())
+}
+
+/// Parses a `--set` value: TOML value syntax; a bare word (`rigid`, `analytic`) is taken as a string.
+fn parse_set_value(arg: &str, raw: &str) -> Result<Value, JobError> {
+    let raw = raw.trim();
+    match raw.parse::<Value>() {
+        Ok(v) => Ok(v),
+        Err(e) => {
+            let bare = !raw.is_empty()
+                && raw.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                && raw
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if bare {
+                Ok(Value::String(raw.to_string()))
+            } else {
+                Err(JobError::BadSet {
+                    arg: arg.to_string(),
+                    message: format!(
+                        "the value is not TOML ({}); strings need quotes: key=\"text\"",
+                        e.message()
+                    ),
+                })
+            }
+        }
+    }
+}
+
+/// Inserts `v` at the dotted path `path` of a raw table, creating tables on the way.
+fn insert_path(t: &mut Table, arg: &str, path: &[&str], v: Value) -> Result<(), JobError> {
+    let (last, init) = path.split_last().expect("non-empty path");
+    let mut cur = t;
+    for p in init {
+        let entry = cur
+            .entry(p.to_string())
+            .or_insert_with(|| Value::Table(Table::new()));
+        cur = entry.as_table_mut().ok_or_else(|| JobError::BadSet {
+            arg: arg.to_string(),
+            message: format!("`{p}` is not a table"),
+        })?;
+    }
+    cur.insert(last.to_string(), v);
+    Ok(())
+}
+
+/// Sorts the keys of a table, recursively (tables inside arrays too).
+fn sorted(t: &Table) -> Table {
+    fn sort_value(v: &Value) -> Value {
+        match v {
+            Value::Table(t) => Value::Table(sorted(t)),
+            Value::Array(a) => Value::Array(a.iter().map(sort_value).collect()),
+            v => v.clone(),
+        }
+    }
+    let mut keys: Vec<&String> = t.keys().collect();
+    keys.sort();
+    keys.into_iter()
+        .map(|k| (k.clone(), sort_value(&t[k])))
+        .collect()
+}
+
+fn float(x: f64) -> Value {
+    Value::Float(x)
+}
+
+fn support_table(s: &SupportSettings) -> Table {
+    let mut t = Table::new();
+    t.insert(
+        "admissible_beta_s".into(),
+        Value::Array(s.admissible_beta_s.iter().map(|x| float(*x)).collect()),
+    );
+    t.insert("bar_length_m".into(), float(s.bar_length_m));
+    t.insert("bars".into(), Value::Integer(i64::from(s.bars)));
+    match s.k_h {
+        HorizontalStiffness::BetaS(b) => t.insert("beta_s".into(), float(b)),
+        HorizontalStiffness::Value(k) => t.insert("k_h_n_per_m".into(), float(k)),
+    };
+    t.insert(
+        "k_v_n_per_m".into(),
+        match s.k_v {
+            VerticalStiffness::Analytic => Value::String("analytic".into()),
+            VerticalStiffness::Value(k) => float(k),
+        },
+    );
+    t.insert("kind".into(), Value::String(s.kind.name().into()));
+    t.insert("lambda_n_s_per_m".into(), float(s.lambda_n_s_per_m));
+    if let Some(x) = s.static_load_n {
+        t.insert("static_load_n".into(), float(x));
+    }
+    if let Some(x) = s.stroke_limit_m {
+        t.insert("stroke_limit_m".into(), float(x));
+    }
+    t.insert("theta0_deg".into(), float(s.theta0_deg));
+    sorted(&t)
 }
 
 impl Job {
     /// Parses a job from TOML text with `--set key=value` overrides applied on top.
+    ///
+    /// Every key, type and range is checked; the first problem is returned.
     pub fn parse(text: &str, sets: &[String]) -> Result<Job, JobError> {
-        let _ = (text, sets);
-        unimplemented!()
+        Job::parse_from(text, sets, "job text")
     }
+
+    /// Reads and parses a job file (see [`Job::parse`]).
+    pub fn from_path(path: &Path, sets: &[String]) -> Result<Job, JobError> {
+        let text = std::fs::read_to_string(path).map_err(|e| JobError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Job::parse_from(&text, sets, &path.display().to_string())
+    }
+
+    fn parse_from(text: &str, sets: &[String], origin: &str) -> Result<Job, JobError> {
+        let table: Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| JobError::Syntax {
+                origin: origin.to_string(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
+        let mut s = Settings::default();
+        let mut grid_table = None;
+        let mut optimize = None;
+
+        // Layer 1: the file.
+        let mut layer = Layer::default();
+        for (section, v) in &table {
+            match section.as_str() {
+                "bridge" | "pedestrian" | "solver" => {
+                    apply_section(&mut s, &mut layer, section, expect_table(section, v)?)?
+                }
+                "support" => {
+                    let t = expect_table(section, v)?;
+                    apply_section(&mut s, &mut layer, "support", t)?;
+                    for end in ["left", "right"] {
+                        if let Some(e) = t.get(end) {
+                            let name = format!("support.{end}");
+                            apply_section(&mut s, &mut layer, &name, expect_table(&name, e)?)?;
+                        }
+                    }
+                }
+                "grid" => grid_table = Some(expect_table(section, v)?.clone()),
+                "optimize" => optimize = Some(expect_table(section, v)?.clone()),
+                other => return Err(unknown(other)),
+            }
+        }
+
+        // Layer 2: --set, in the order given.
+        let mut layer = Layer::default();
+        for arg in sets {
+            let (key, raw) = arg.split_once('=').ok_or_else(|| JobError::BadSet {
+                arg: arg.clone(),
+                message: "expected dotted.key=value".to_string(),
+            })?;
+            let key = key.trim();
+            let v = parse_set_value(arg, raw)?;
+            if let Some(rest) = key.strip_prefix("optimize.") {
+                let path: Vec<&str> = rest.split('.').collect();
+                if path.iter().any(|p| p.is_empty()) {
+                    return Err(unknown(key));
+                }
+                insert_path(optimize.get_or_insert_with(Table::new), arg, &path, v)?;
+                continue;
+            }
+            if key == "grid" || key.starts_with("grid.") {
+                return Err(JobError::BadSet {
+                    arg: arg.clone(),
+                    message: "grid axes are set in the job file's [grid], not with --set"
+                        .to_string(),
+                });
+            }
+            let field = Field::lookup(key).ok_or_else(|| unknown(key))?;
+            layer.apply(&mut s, field, key, &v)?;
+        }
+
+        keys::validate(&s)?;
+        let grid = match &grid_table {
+            Some(t) => Grid::parse(t, &s)?,
+            None => Grid::study_default(),
+        };
+        // A support-kind axis makes other keys relevant: check the base under every kind.
+        for axis in &grid.axes {
+            if let Some(f @ Field::Support(_, keys::SupportField::Kind)) = Field::lookup(&axis.key)
+            {
+                for value in &axis.values {
+                    let mut t = s.clone();
+                    set_field(&mut t, f, &axis.key, &value.to_toml())?;
+                    keys::validate(&t)?;
+                }
+            }
+        }
+        let model = s.to_model();
+        qzs_solver::validate(&model)?;
+        Ok(Job {
+            model,
+            grid,
+            settings: s,
+            optimize,
+            source: text.to_string(),
+        })
+    }
+
     /// The built-in default job (an empty file: the study's footbridge and grid).
     pub fn default_job() -> Job {
-        unimplemented!()
+        Job::parse("", &[]).expect("the default job is valid")
     }
-    /// The canonical text of the job (merged and normalized TOML, overrides applied), stored with outputs.
+
+    /// The original job text (empty for the default job).
+    pub fn source_text(&self) -> &str {
+        &self.source
+    }
+
+    /// The raw `[optimize]` section (with `--set optimize.*` applied), unvalidated: qzs-optimize owns it.
+    pub fn optimize_table(&self) -> Option<&Table> {
+        self.optimize.as_ref()
+    }
+
+    /// The canonical text of the job: every key with its effective value (defaults included) in sorted
+    /// key order, both supports spelled out, the grid axes as explicit lists in declared order and
+    /// `[optimize]` raw (sorted). Formatting, comments, key order and spelled-out defaults do not
+    /// change it, and parsing it gives an equal job.
     pub fn canonical_text(&self) -> String {
-        unimplemented!()
+        let s = &self.settings;
+        let mut root = Table::new();
+
+        let b = &s.bridge;
+        let mut t = Table::new();
+        t.insert(
+            "bending_stiffness_n_m2".into(),
+            float(b.bending_stiffness_n_m2),
+        );
+        t.insert("damping_ratio".into(), float(b.damping_ratio));
+        t.insert("gravity_m_per_s2".into(), float(b.gravity_m_per_s2));
+        t.insert("length_m".into(), float(b.length_m));
+        t.insert(
+            "mass_per_length_kg_per_m".into(),
+            float(b.mass_per_length_kg_per_m),
+        );
+        root.insert("bridge".into(), Value::Table(t));
+
+        let mut g = Table::new();
+        for axis in &self.grid.axes {
+            let int = Field::lookup(&axis.key).is_some_and(Field::is_integer);
+            let values = axis
+                .values
+                .iter()
+                .map(|v| match v {
+                    AxisValue::Number(x) if int => Value::Integer(*x as i64),
+                    v => v.to_toml(),
+                })
+                .collect();
+            g.insert(axis.key.clone(), Value::Array(values));
+        }
+        root.insert("grid".into(), Value::Table(g));
+
+        if let Some(o) = &self.optimize {
+            root.insert("optimize".into(), Value::Table(sorted(o)));
+        }
+
+        let p = &s.pedestrian;
+        let mut t = Table::new();
+        t.insert("entry_ramp_s".into(), float(p.entry_ramp_s));
+        t.insert("fp_hz".into(), float(p.fp_hz));
+        t.insert("harmonics".into(), Value::Integer(i64::from(p.harmonics)));
+        t.insert(
+            "load_model".into(),
+            Value::String(p.load_model.name().into()),
+        );
+        t.insert("mass_kg".into(), float(p.mass_kg));
+        t.insert(
+            "phases_rad".into(),
+            Value::Array(p.phases_rad.iter().map(|x| float(*x)).collect()),
+        );
+        match p.speed {
+            Speed::Constant(v) => t.insert("speed_m_per_s".into(), float(v)),
+            Speed::StepLength(l) => t.insert("step_length_m".into(), float(l)),
+        };
+        t.insert("tail_s".into(), float(p.tail_s));
+        root.insert("pedestrian".into(), Value::Table(sorted(&t)));
+
+        let mut t = Table::new();
+        t.insert("modes".into(), Value::Integer(s.solver.modes as i64));
+        t.insert("rtol".into(), float(s.solver.rtol));
+        root.insert("solver".into(), Value::Table(t));
+
+        let mut t = Table::new();
+        t.insert("left".into(), Value::Table(support_table(&s.left)));
+        t.insert("right".into(), Value::Table(support_table(&s.right)));
+        root.insert("support".into(), Value::Table(t));
+
+        toml::to_string(&root).expect("a table of finite values serializes")
     }
-    /// SHA-256 hex of `canonical_text()`.
+
+    /// SHA-256 hex (64 lowercase digits) of `canonical_text()`.
     pub fn hash(&self) -> String {
-        unimplemented!()
+        let digest = Sha256::digest(self.canonical_text().as_bytes());
+        digest.iter().map(|b| format!("{b:02x}")).collect()
     }
+
     /// The model of design `design_id` (base model with that design's axis values applied; f_p untouched).
     pub fn design_model(&self, design_id: u64) -> Result<Model, JobError> {
-        let _ = design_id;
-        unimplemented!()
+        self.apply_values(&self.grid.design_point(design_id))
+    }
+
+    /// The base model with dotted-key values applied on top (one layer: alternatives replace the base's,
+    /// both alternatives among `values` is an error; `support.*` values before `support.left.*`/`right.*`).
+    /// Ranges are checked.
+    pub fn model_with(&self, values: &[(String, AxisValue)]) -> Result<Model, JobError> {
+        let v: Vec<(&str, &AxisValue)> = values.iter().map(|(k, v)| (k.as_str(), v)).collect();
+        self.apply_values(&v)
+    }
+
+    fn apply_values(&self, values: &[(&str, &AxisValue)]) -> Result<Model, JobError> {
+        let mut s = self.settings.clone();
+        let mut layer = Layer::default();
+        let fields = values
+            .iter()
+            .map(|(k, _)| Field::lookup(k).ok_or_else(|| unknown(k)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let one_end = |f: &Field| matches!(f, Field::Support(End::Left | End::Right, _));
+        for pass_one_end in [false, true] {
+            for ((key, value), field) in values.iter().zip(&fields) {
+                if one_end(field) == pass_one_end {
+                    layer.apply(&mut s, *field, key, &value.to_toml())?;
+                }
+            }
+        }
+        keys::validate(&s)?;
+        Ok(s.to_model())
     }
 }
 
-impl Grid {
-    /// The axes other than f_p, in declared order.
-    pub fn design_axes(&self) -> Vec<&Axis> {
-        self.axes.iter().filter(|a| a.key != FP_KEY).collect()
-    }
-    /// Number of designs (product of design-axis lengths).
-    pub fn design_count(&self) -> u64 {
-        self.design_axes().iter().map(|a| a.values.len() as u64).product()
-    }
-}
+#[cfg(test)]
+mod tests;

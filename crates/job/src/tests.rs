@@ -1,0 +1,531 @@
+//! Unit tests of job parsing, layering, canonical text and ids.
+
+use super::*;
+use qzs_solver::{LoadModel, SupportKind};
+
+fn parse(text: &str) -> Result<Job, JobError> {
+    Job::parse(text, &[])
+}
+
+fn with_sets(text: &str, sets: &[&str]) -> Result<Job, JobError> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Job::parse(text, &sets)
+}
+
+#[test]
+fn empty_file_is_the_default_model() {
+    let job = parse("").unwrap();
+    assert_eq!(job.model, Model::default());
+    assert_eq!(job, Job::default_job());
+    assert_eq!(job.grid, Grid::study_default());
+    assert!(job.optimize_table().is_none());
+    assert_eq!(job.source_text(), "");
+}
+
+#[test]
+fn spelling_out_every_default_gives_the_same_job_and_hash() {
+    let text = r#"
+[bridge]
+length_m = 50.0
+mass_per_length_kg_per_m = 500.0
+bending_stiffness_n_m2 = 5.1e9
+damping_ratio = 0.004
+gravity_m_per_s2 = 9.81
+
+[pedestrian]
+mass_kg = 73.85
+fp_hz = 2.0
+harmonics = 4
+phases_rad = [0.0, 0.0, 0.0, 0.0]
+load_model = "mass"
+step_length_m = 0.75
+tail_s = 2.0
+entry_ramp_s = 0.0
+
+[support]
+kind = "qzs"
+k_v_n_per_m = "analytic"
+bar_length_m = 0.5
+bars = 3
+theta0_deg = 42.5
+beta_s = 1.0
+lambda_n_s_per_m = 19811.0
+admissible_beta_s = [0.7, 1.0]
+
+[solver]
+modes = 4
+rtol = 1e-7
+
+[grid]
+"support.theta0_deg" = { from = 5.0, to = 60.0, step = 2.5 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = 31 }
+"support.lambda_n_s_per_m" = { from = 0.0, to = 50000.0, count = 26 }
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, step = 0.03 }
+"#;
+    let job = parse(text).unwrap();
+    let default = Job::default_job();
+    assert_eq!(job, default);
+    assert_eq!(job.hash(), default.hash());
+    assert_eq!(job.source_text(), text);
+}
+
+#[test]
+fn every_key_is_parsed_into_the_model() {
+    let text = r#"
+[bridge]
+length_m = 40
+mass_per_length_kg_per_m = 600.0
+bending_stiffness_n_m2 = 4e9
+damping_ratio = 0.01
+gravity_m_per_s2 = 9.8
+
+[pedestrian]
+mass_kg = 80.0
+fp_hz = 1.8
+harmonics = 2
+phases_rad = [0.0, 0.1]
+load_model = "mass-convective"
+speed_m_per_s = 1.3
+tail_s = 3.0
+entry_ramp_s = 0.5
+
+[support]
+kind = "qzs"
+k_v_n_per_m = 3.5e5
+bar_length_m = 0.4
+bars = 4
+theta0_deg = 30
+k_h_n_per_m = 5e5
+lambda_n_s_per_m = 1000
+admissible_beta_s = [0.6, 0.95]
+stroke_limit_m = 0.05
+static_load_n = 100000
+
+[support.right]
+kind = "linear"
+lambda_n_s_per_m = 2000
+
+[solver]
+modes = 6
+rtol = 1e-6
+"#;
+    let m = parse(text).unwrap().model;
+    assert_eq!(m.bridge.length_m, 40.0);
+    assert_eq!(m.bridge.mass_per_length_kg_per_m, 600.0);
+    assert_eq!(m.bridge.bending_stiffness_n_m2, 4e9);
+    assert_eq!(m.bridge.damping_ratio, 0.01);
+    assert_eq!(m.bridge.gravity_m_per_s2, 9.8);
+    let p = &m.pedestrian;
+    assert_eq!(p.mass_kg, 80.0);
+    assert_eq!(p.fp_hz, 1.8);
+    assert_eq!(p.harmonics, 2);
+    assert_eq!(p.phases_rad, vec![0.0, 0.1, 0.0, 0.0]);
+    assert_eq!(p.load_model, LoadModel::MassConvective);
+    assert_eq!(p.speed, Speed::Constant(1.3));
+    assert_eq!(p.tail_s, 3.0);
+    assert_eq!(p.entry_ramp_s, 0.5);
+    let l = &m.left;
+    assert_eq!(l.kind, SupportKind::Qzs);
+    assert_eq!(l.k_v, VerticalStiffness::Value(3.5e5));
+    assert_eq!(l.bar_length_m, 0.4);
+    assert_eq!(l.bars, 4);
+    assert_eq!(l.theta0_rad, 30f64.to_radians());
+    assert_eq!(l.k_h, HorizontalStiffness::Value(5e5));
+    assert_eq!(l.lambda_n_s_per_m, 1000.0);
+    assert_eq!(l.admissible_beta_s, [0.6, 0.95]);
+    assert_eq!(l.stroke_limit_m, Some(0.05));
+    assert_eq!(l.static_load_n, Some(100000.0));
+    let r = &m.right;
+    assert_eq!(r.kind, SupportKind::Linear);
+    assert_eq!(r.lambda_n_s_per_m, 2000.0);
+    assert_eq!(r.k_v, VerticalStiffness::Value(3.5e5));
+    assert_eq!(r.stroke_limit_m, Some(0.05));
+    assert_eq!(m.solver.modes, 6);
+    assert_eq!(m.solver.rtol, 1e-6);
+}
+
+#[test]
+fn set_overrides_the_file_with_toml_values() {
+    let job = with_sets(
+        "[support]\ntheta0_deg = 30.0\n",
+        &[
+            "support.kind=\"linear\"",
+            "support.k_v_n_per_m=0",
+            "pedestrian.phases_rad=[0.0,0.1,0,0]",
+            "solver.modes=6",
+            "support.left.lambda_n_s_per_m=5",
+            "bridge.length_m = 45.5",
+        ],
+    )
+    .unwrap();
+    let m = &job.model;
+    assert_eq!(m.left.kind, SupportKind::Linear);
+    assert_eq!(m.right.k_v, VerticalStiffness::Value(0.0));
+    assert_eq!(m.pedestrian.phases_rad, vec![0.0, 0.1, 0.0, 0.0]);
+    assert_eq!(m.solver.modes, 6);
+    assert_eq!(m.left.lambda_n_s_per_m, 5.0);
+    assert_eq!(m.right.lambda_n_s_per_m, 19811.0);
+    assert_eq!(m.bridge.length_m, 45.5);
+    // Bare words are strings.
+    let job = with_sets("", &["support.kind=rigid", "support.k_v_n_per_m=analytic"]).unwrap();
+    assert_eq!(job.model.left.kind, SupportKind::Rigid);
+}
+
+#[test]
+fn alternatives_replace_each_other_across_layers() {
+    let m = with_sets("", &["pedestrian.speed_m_per_s=1.2"])
+        .unwrap()
+        .model;
+    assert_eq!(m.pedestrian.speed, Speed::Constant(1.2));
+    assert_eq!(m.pedestrian.speed_m_per_s(), 1.2);
+    let m = with_sets(
+        "[support]\nbeta_s = 0.8\n",
+        &["support.k_h_n_per_m=414523.72"],
+    )
+    .unwrap()
+    .model;
+    assert_eq!(m.left.k_h, HorizontalStiffness::Value(414523.72));
+    assert_eq!(m.right.k_h, HorizontalStiffness::Value(414523.72));
+    let m = with_sets(
+        "[pedestrian]\nspeed_m_per_s = 1.0\n",
+        &["pedestrian.step_length_m=0.7"],
+    )
+    .unwrap()
+    .model;
+    assert_eq!(m.pedestrian.speed, Speed::StepLength(0.7));
+    // One end overrides the shared value.
+    let m = parse("[support]\nbeta_s = 0.8\n[support.left]\nk_h_n_per_m = 3e5\n")
+        .unwrap()
+        .model;
+    assert_eq!(m.left.k_h, HorizontalStiffness::Value(3e5));
+    assert_eq!(m.right.k_h, HorizontalStiffness::BetaS(0.8));
+}
+
+#[test]
+fn both_alternatives_in_one_layer_is_an_error() {
+    let e = parse("[pedestrian]\nstep_length_m = 0.7\nspeed_m_per_s = 1.2\n").unwrap_err();
+    assert!(
+        matches!(&e, JobError::Conflict { a, b } if a == "pedestrian.step_length_m" && b == "pedestrian.speed_m_per_s"),
+        "{e}"
+    );
+    let e = parse("[support]\nbeta_s = 0.9\nk_h_n_per_m = 4e5\n").unwrap_err();
+    assert!(matches!(e, JobError::Conflict { .. }), "{e}");
+    let e = with_sets("", &["support.beta_s=0.9", "support.k_h_n_per_m=4e5"]).unwrap_err();
+    assert!(
+        e.to_string().contains("support.beta_s") && e.to_string().contains("support.k_h_n_per_m"),
+        "{e}"
+    );
+}
+
+fn err(text: &str, sets: &[&str]) -> String {
+    with_sets(text, sets).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_values_name_the_key_the_value_and_what_is_allowed() {
+    let e = err("", &["support.kind=\"linear\"", "support.k_v_n_per_m=-5"]);
+    assert!(
+        e.contains("support.k_v_n_per_m") && e.contains("-5") && e.contains("≥ 0"),
+        "{e}"
+    );
+    let e = err("", &["support.theta0_deg=95"]);
+    assert!(
+        e.contains("support.theta0_deg = 95") && e.contains("90"),
+        "{e}"
+    );
+    let e = err("", &["support.theta0_deg=0"]);
+    assert!(e.contains("support.theta0_deg"), "{e}");
+    let e = err("[support.left]\nbar_length_m = 0\n", &[]);
+    assert!(
+        e.contains("support.left.bar_length_m = 0") && e.contains("> 0"),
+        "{e}"
+    );
+    let e = err("", &["pedestrian.fp_hz=0"]);
+    assert!(e.contains("pedestrian.fp_hz = 0"), "{e}");
+    let e = err("", &["bridge.length_m=nan"]);
+    assert!(e.contains("bridge.length_m = nan"), "{e}");
+    let e = err("", &["bridge.length_m=inf"]);
+    assert!(e.contains("bridge.length_m = inf"), "{e}");
+    let e = err("", &["pedestrian.harmonics=5"]);
+    assert!(
+        e.contains("pedestrian.harmonics = 5") && e.contains("0 to 4"),
+        "{e}"
+    );
+    let e = err("", &["pedestrian.harmonics=-1"]);
+    assert!(e.contains("pedestrian.harmonics"), "{e}");
+    let e = err("", &["solver.modes=0"]);
+    assert!(e.contains("solver.modes = 0"), "{e}");
+    let e = err("", &["support.kind=\"magic\""]);
+    assert!(
+        e.contains("support.kind = \"magic\"") && e.contains("\"rigid\", \"linear\", \"qzs\""),
+        "{e}"
+    );
+    let e = err("", &["pedestrian.load_model=\"walk\""]);
+    assert!(
+        e.contains("\"force\", \"mass\", \"mass-convective\""),
+        "{e}"
+    );
+    let e = err("", &["support.k_h_n_per_m=-1"]);
+    assert!(e.contains("support.k_h_n_per_m = -1"), "{e}");
+    let e = err("", &["support.lambda_n_s_per_m=-1"]);
+    assert!(e.contains("support.lambda_n_s_per_m = -1"), "{e}");
+    let e = err("", &["support.admissible_beta_s=[1.0, 0.7]"]);
+    assert!(e.contains("support.admissible_beta_s"), "{e}");
+    let e = err("", &["pedestrian.speed_m_per_s=0"]);
+    assert!(e.contains("pedestrian.speed_m_per_s = 0"), "{e}");
+    let e = err("", &["pedestrian.phases_rad=[0,0,0,0,0]"]);
+    assert!(e.contains("pedestrian.phases_rad"), "{e}");
+    let e = err("", &["solver.rtol=0"]);
+    assert!(e.contains("solver.rtol"), "{e}");
+    let e = err("", &["bridge.damping_ratio=1"]);
+    assert!(e.contains("bridge.damping_ratio"), "{e}");
+}
+
+#[test]
+fn wrong_types_name_the_key() {
+    let e = parse("[bridge]\nlength_m = \"long\"\n").unwrap_err();
+    assert_eq!(
+        e,
+        JobError::WrongType {
+            key: "bridge.length_m".into(),
+            expected: "a number".into(),
+            found: "\"long\"".into()
+        }
+    );
+    let e = err("[support]\nbars = 2.5\n", &[]);
+    assert!(e.contains("support.bars") && e.contains("integer"), "{e}");
+    let e = err("[support]\nk_v_n_per_m = \"auto\"\n", &[]);
+    assert!(
+        e.contains("support.k_v_n_per_m") && e.contains("analytic"),
+        "{e}"
+    );
+    let e = err("bridge = 5\n", &[]);
+    assert!(e.contains("bridge") && e.contains("table"), "{e}");
+    let e = err("[support]\nleft = 1\n", &[]);
+    assert!(e.contains("support.left"), "{e}");
+}
+
+#[test]
+fn unknown_keys_suggest_the_nearest() {
+    let e = with_sets("", &["bridge.lenght_m=50"]).unwrap_err();
+    assert_eq!(
+        e,
+        JobError::UnknownKey {
+            key: "bridge.lenght_m".into(),
+            suggestion: Some("bridge.length_m".into())
+        }
+    );
+    assert!(e.to_string().contains("did you mean bridge.length_m?"));
+    let e = err("[brige]\nlength_m = 50\n", &[]);
+    assert!(e.contains("did you mean bridge?"), "{e}");
+    let e = err("[support.middle]\nkind = \"qzs\"\n", &[]);
+    assert!(e.contains("support.middle"), "{e}");
+    let e = err("[pedestrian]\nfp = 2.0\n", &[]);
+    assert!(e.contains("pedestrian.fp"), "{e}");
+    let e = err("length_m = 50\n", &[]);
+    assert!(e.contains("did you mean bridge.length_m?"), "{e}");
+    let e = err("", &["nonsense"]);
+    assert!(e.contains("--set nonsense"), "{e}");
+    let e = err("", &["grid.x=[1]"]);
+    assert!(e.contains("[grid]"), "{e}");
+    let e = err("[bridge\n", &[]);
+    assert!(e.contains("not valid TOML"), "{e}");
+}
+
+#[test]
+fn ignored_support_keys_are_not_checked() {
+    // Rigid: every support key but kind is ignored.
+    let job = parse("[support]\nkind = \"rigid\"\ntheta0_deg = 95\nbar_length_m = -1\n").unwrap();
+    assert_eq!(job.model.left.kind, SupportKind::Rigid);
+    assert_eq!(job.model.left.bar_length_m, 0.5);
+    // Linear with a given k_v: the QZS-only keys are ignored.
+    let job =
+        parse("[support]\nkind = \"linear\"\nk_v_n_per_m = 1e5\ntheta0_deg = 95\nbeta_s = -2\n")
+            .unwrap();
+    assert_eq!(job.model.left.k_v, VerticalStiffness::Value(1e5));
+    // ... but the kind axis of a grid makes them relevant again.
+    let e = parse("[support]\nkind = \"rigid\"\ntheta0_deg = 95\n[grid]\n\"support.kind\" = [\"rigid\", \"qzs\"]\n")
+        .unwrap_err();
+    assert!(e.to_string().contains("support.theta0_deg"), "{e}");
+}
+
+#[test]
+fn missing_file_is_a_clear_error() {
+    let e = Job::from_path(Path::new("/nonexistent/job.toml"), &[]).unwrap_err();
+    assert!(
+        matches!(&e, JobError::Io { path, .. } if path == "/nonexistent/job.toml"),
+        "{e}"
+    );
+}
+
+#[test]
+fn canonical_text_round_trips_and_ignores_formatting() {
+    let a = r#"
+# a comment
+[support]
+theta0_deg = 30.0
+beta_s = 0.9
+[pedestrian]
+speed_m_per_s = 1.2
+[grid]
+"support.kind" = ["linear", "qzs"]
+"pedestrian.fp_hz" = { from = 1.5, to = 2.1, step = 0.3 }
+"solver.modes" = [4, 6]
+[optimize]
+seed = 7
+generations = 50
+[optimize.bounds]
+theta0_deg = [5, 60]
+"#;
+    let b = r#"
+[grid]
+"support.kind" = ["linear","qzs"]
+"pedestrian.fp_hz" = [1.5, 1.8, 2.1]
+"solver.modes" = { from = 4, to = 6, step = 2 }
+[optimize]
+bounds = { theta0_deg = [5, 60] }
+generations = 50
+seed = 7
+[pedestrian]
+speed_m_per_s = 1.20
+[support.left]
+beta_s = 0.9
+theta0_deg = 30
+[support.right]
+theta0_deg = 30
+beta_s = 0.9
+[bridge]
+length_m = 50
+"#;
+    let ja = parse(a).unwrap();
+    let jb = parse(b).unwrap();
+    assert_eq!(ja, jb);
+    assert_eq!(ja.canonical_text(), jb.canonical_text());
+    assert_eq!(ja.hash(), jb.hash());
+    let again = parse(&ja.canonical_text()).unwrap();
+    assert_eq!(again, ja);
+    assert_eq!(again.canonical_text(), ja.canonical_text());
+    assert_eq!(again.model, ja.model);
+    // The declared order of grid axes matters.
+    let c = a.replace("\"solver.modes\" = [4, 6]\n", "").replace(
+        "\"support.kind\" = [\"linear\", \"qzs\"]\n",
+        "\"support.kind\" = [\"linear\", \"qzs\"]\n\"solver.modes\" = [4, 6]\n",
+    );
+    let jc = parse(&c).unwrap();
+    assert_ne!(jc.grid, ja.grid);
+    assert_ne!(jc.hash(), ja.hash());
+    // Any value change changes the hash.
+    let jd = with_sets(a, &["bridge.damping_ratio=0.005"]).unwrap();
+    assert_ne!(jd.hash(), ja.hash());
+    let je = with_sets(a, &["optimize.seed=8"]).unwrap();
+    assert_ne!(je.hash(), ja.hash());
+    assert_eq!(je.optimize_table().unwrap()["seed"].as_integer(), Some(8));
+}
+
+#[test]
+fn default_canonical_text_round_trips() {
+    let d = Job::default_job();
+    let text = d.canonical_text();
+    assert!(
+        text.contains("[support.left]") && text.contains("\"pedestrian.fp_hz\""),
+        "{text}"
+    );
+    let again = parse(&text).unwrap();
+    assert_eq!(again, d);
+    assert_eq!(again.hash(), d.hash());
+    assert_eq!(d.hash().len(), 64);
+}
+
+#[test]
+fn optimize_section_is_kept_raw() {
+    let job = with_sets(
+        "[optimize]\nanything = { goes = true }\n",
+        &["optimize.population=20", "optimize.nested.x=1"],
+    )
+    .unwrap();
+    let t = job.optimize_table().unwrap();
+    assert_eq!(t["anything"]["goes"].as_bool(), Some(true));
+    assert_eq!(t["population"].as_integer(), Some(20));
+    assert_eq!(t["nested"]["x"].as_integer(), Some(1));
+    let job = with_sets("", &["optimize.seed=3"]).unwrap();
+    assert_eq!(job.optimize_table().unwrap()["seed"].as_integer(), Some(3));
+}
+
+#[test]
+fn design_models_apply_grid_values() {
+    let job = parse(
+        r#"
+[grid]
+"support.theta0_deg" = [30.0, 45.0]
+"pedestrian.fp_hz" = [1.5, 2.0, 2.5]
+"support.k_h_n_per_m" = [4e5, 5e5]
+"#,
+    )
+    .unwrap();
+    assert_eq!(job.grid.design_count(), 4);
+    assert_eq!(job.grid.run_count(), 12);
+    let m = job.design_model(1).unwrap();
+    assert_eq!(m.left.theta0_rad, 30f64.to_radians());
+    assert_eq!(m.right.k_h, HorizontalStiffness::Value(5e5));
+    assert_eq!(m.pedestrian.fp_hz, 2.0, "f_p untouched");
+    let m = job.design_model(2).unwrap();
+    assert_eq!(m.left.theta0_rad, 45f64.to_radians());
+    assert_eq!(m.left.k_h, HorizontalStiffness::Value(4e5));
+    assert_eq!(job.grid.fp_values(2.0), vec![1.5, 2.0, 2.5]);
+}
+
+#[test]
+fn model_with_applies_values_as_one_layer() {
+    let job = Job::default_job();
+    let m = job
+        .model_with(&[
+            ("support.k_h_n_per_m".into(), AxisValue::Number(6e5)),
+            ("support.theta0_deg".into(), AxisValue::Number(20.0)),
+            ("pedestrian.fp_hz".into(), AxisValue::Number(2.4)),
+            ("support.kind".into(), AxisValue::Text("qzs".into())),
+        ])
+        .unwrap();
+    assert_eq!(m.left.k_h, HorizontalStiffness::Value(6e5));
+    assert_eq!(m.left.theta0_rad, 20f64.to_radians());
+    assert_eq!(m.pedestrian.fp_hz, 2.4);
+    // One-end values are applied after shared ones whatever their order.
+    let m = job
+        .model_with(&[
+            ("support.left.theta0_deg".into(), AxisValue::Number(10.0)),
+            ("support.theta0_deg".into(), AxisValue::Number(20.0)),
+        ])
+        .unwrap();
+    assert_eq!(m.left.theta0_rad, 10f64.to_radians());
+    assert_eq!(m.right.theta0_rad, 20f64.to_radians());
+    let e = job
+        .model_with(&[("support.theta0_deg".into(), AxisValue::Number(95.0))])
+        .unwrap_err();
+    assert!(e.to_string().contains("support.theta0_deg"));
+    let e = job
+        .model_with(&[
+            ("support.k_h_n_per_m".into(), AxisValue::Number(6e5)),
+            ("support.beta_s".into(), AxisValue::Number(0.9)),
+        ])
+        .unwrap_err();
+    assert!(matches!(e, JobError::Conflict { .. }));
+    let e = job
+        .model_with(&[("support.thet0_deg".into(), AxisValue::Number(9.0))])
+        .unwrap_err();
+    assert!(e.to_string().contains("did you mean support.theta0_deg"));
+}
+
+#[test]
+fn grid_axis_values_are_checked_before_anything_runs() {
+    let e =
+        parse("[grid]\n\"support.theta0_deg\" = { from = 50, to = 95, step = 5 }\n").unwrap_err();
+    let t = e.to_string();
+    assert!(t.contains("support.theta0_deg") && t.contains("90"), "{t}");
+    let e = parse("[grid]\n\"support.beta_s\" = []\n").unwrap_err();
+    assert!(matches!(e, JobError::EmptyAxis { .. }));
+    // A grid axis replaces the file's alternative.
+    let job = parse("[support]\nk_h_n_per_m = 4e5\n[grid]\n\"support.beta_s\" = [0.8]\n").unwrap();
+    assert_eq!(
+        job.design_model(0).unwrap().left.k_h,
+        HorizontalStiffness::BetaS(0.8)
+    );
+}
