@@ -459,7 +459,7 @@ pub(crate) fn set_field(
                 return Err(JobError::OutOfRange {
                     key: key.to_string(),
                     value: v.to_string(),
-                    allowed: "an integer from 1 to 200".to_string(),
+                    allowed: "an integer from 1 to 60".to_string(),
                 });
             }
         }
@@ -701,13 +701,13 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
             "a finite number ≥ 0 (s)",
         ),
         SolverModes => {
-            if (1..=200).contains(&s.solver.modes) {
+            if (1..=60).contains(&s.solver.modes) {
                 Ok(())
             } else {
                 Err(JobError::OutOfRange {
                     key,
                     value: s.solver.modes.to_string(),
-                    allowed: "an integer from 1 to 200".to_string(),
+                    allowed: "an integer from 1 to 60".to_string(),
                 })
             }
         }
