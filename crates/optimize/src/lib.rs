@@ -1,2 +1,35 @@
-//! The qzs design search: differential evolution then bounded Nelder-Mead, seeded, checkpointed every generation.
+//! # qzs-optimize
+//!
+//! The qzs design search (MODEL.md §7): differential evolution followed by a
+//! bounded Nelder–Mead refinement from the best point, seeded and
+//! reproducible whatever the thread count, checkpointed after every
+//! generation so that an interrupted search continues on the same trajectory.
+//!
+//! The core is generic over [`Problem`]; [`bridge::BridgeProblem`] is the
+//! footbridge's worst-case response over a pacing-frequency band.
+//!
+//! ```
+//! use qzs_optimize::{de, test_problems::{TestFunction, TestProblem}};
+//! let problem = TestProblem::new(TestFunction::Sphere, 2);
+//! let settings = de::DeSettings { population: 12, generations: 60, ..Default::default() };
+//! let mut state = de::DeState::new(&settings);
+//! while !state.finished(&settings) {
+//!     de::generation(&problem, &settings, &mut state);
+//! }
+//! assert!(state.best.unwrap().eval.objective < 1e-4);
+//! ```
 #![deny(missing_docs)]
+
+pub mod bridge;
+pub mod config;
+pub mod de;
+pub mod error;
+pub mod nelder_mead;
+pub mod output;
+pub mod problem;
+pub mod rng;
+pub mod search;
+pub mod test_problems;
+
+pub use error::OptimizeError;
+pub use problem::{Evaluation, Problem};

@@ -1,0 +1,460 @@
+//! The footbridge as a [`Problem`]: the worst case of one response over a
+//! pacing-frequency band (MODEL.md §7), with the β_s window, optional
+//! response windows, and every unstable / non-equilibrium / stroke-exceeded /
+//! diverged design infeasible.
+
+use crate::config::{Constraint, OptimizeConfig};
+use crate::de::Record;
+use crate::error::OptimizeError;
+use crate::output;
+use crate::problem::{Evaluation, Problem};
+use arrow_array::{ArrayRef, Float64Array, StringArray};
+use qzs_job::{AxisValue, Job};
+use qzs_solver::{Design, Model, RunResult, Status, SupportKind};
+use rayon::prelude::*;
+use std::path::Path;
+use std::sync::Arc;
+use toml::{Table, Value};
+
+/// Violation added for a design without a stable static equilibrium (or one the solver rejects).
+pub const STATIC_PENALTY: f64 = 1.0e6;
+/// Violation added for a design whose run stops (stroke exceeded, diverged).
+pub const RUN_PENALTY: f64 = 1.0e3;
+
+/// Names of the derived columns of a bridge evaluation.
+pub const DERIVED: [&str; 4] = ["k_v_n_per_m", "k_h_n_per_m", "beta_s", "worst_fp_hz"];
+
+/// The bridge design problem of a job.
+#[derive(Debug, Clone)]
+pub struct BridgeProblem {
+    job: Job,
+    config: OptimizeConfig,
+}
+
+/// The full result of one bridge evaluation.
+#[derive(Debug, Clone)]
+pub struct BridgeEvaluation {
+    /// The evaluation seen by the search.
+    pub eval: Evaluation,
+    /// Worst-case value of every response over the band (NaN where not computed), in [`qzs_solver::Responses::named`] order.
+    pub worst: Vec<(&'static str, f64)>,
+}
+
+fn window_violation(v: f64, c: &Constraint) -> f64 {
+    let scale = c.high.abs().max(c.low.abs()).max(f64::MIN_POSITIVE);
+    if v.is_nan() {
+        1.0
+    } else if v < c.low {
+        (c.low - v) / scale
+    } else if v > c.high {
+        (v - c.high) / scale
+    } else {
+        0.0
+    }
+}
+
+impl BridgeProblem {
+    /// The problem of `job` with the search settings `config`; checks that every variable is a
+    /// numeric job key whose bounds the job accepts.
+    pub fn new(job: Job, config: OptimizeConfig) -> Result<BridgeProblem, OptimizeError> {
+        let p = BridgeProblem { job, config };
+        for v in &p.config.variables {
+            for x in [v.low, v.high] {
+                p.job
+                    .model_with(&[(v.key.clone(), AxisValue::Number(x))])
+                    .map_err(|e| OptimizeError::Invalid {
+                        key: format!("variables.\"{}\"", v.key),
+                        value: format!("[{}, {}]", v.low, v.high),
+                        allowed: format!("bounds the job accepts for {}: {e}", v.key),
+                    })?;
+            }
+        }
+        let all: Vec<(String, AxisValue)> = p
+            .config
+            .variables
+            .iter()
+            .map(|v| (v.key.clone(), AxisValue::Number(v.low)))
+            .collect();
+        p.job.model_with(&all).map_err(|e| OptimizeError::Invalid {
+            key: "variables".into(),
+            value: p
+                .config
+                .variables
+                .iter()
+                .map(|v| v.key.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            allowed: format!("variables that can be set together: {e}"),
+        })?;
+        Ok(p)
+    }
+
+    /// The job.
+    pub fn job(&self) -> &Job {
+        &self.job
+    }
+
+    /// The search settings.
+    pub fn config(&self) -> &OptimizeConfig {
+        &self.config
+    }
+
+    /// The job values of a point `x`.
+    pub fn assignment(&self, x: &[f64]) -> Vec<(String, AxisValue)> {
+        self.config
+            .variables
+            .iter()
+            .zip(x)
+            .map(|(v, xi)| (v.key.clone(), AxisValue::Number(*xi)))
+            .collect()
+    }
+
+    /// The model of a point `x`.
+    pub fn model(&self, x: &[f64]) -> Result<Model, OptimizeError> {
+        Ok(self.job.model_with(&self.assignment(x))?)
+    }
+
+    /// Runs a design at each pacing frequency (in parallel, results in order).
+    pub fn runs(design: &Design, fp_hz: &[f64]) -> Vec<RunResult> {
+        let base = &design.model().pedestrian;
+        fp_hz
+            .par_iter()
+            .map(|fp| {
+                let mut ped = base.clone();
+                ped.fp_hz = *fp;
+                design.run(&ped)
+            })
+            .collect()
+    }
+
+    /// Evaluates `x` with the worst case of every response.
+    pub fn evaluate_detail(&self, x: &[f64]) -> BridgeEvaluation {
+        let nan_worst = || qzs_solver::Responses::NAN.named().to_vec();
+        let fail = |status: &str, violation: f64, derived: Vec<f64>| BridgeEvaluation {
+            eval: Evaluation {
+                objective: f64::NAN,
+                feasible: false,
+                violation,
+                status: status.into(),
+                derived,
+            },
+            worst: nan_worst(),
+        };
+        let nan4 = vec![f64::NAN; DERIVED.len()];
+        let Ok(model) = self.model(x) else {
+            return fail("invalid", STATIC_PENALTY * 10.0, nan4);
+        };
+        let Ok(design) = Design::new(&model) else {
+            return fail("error", STATIC_PENALTY * 10.0, nan4);
+        };
+        let st = design.statics();
+        let mut derived = vec![
+            st.left.k_v_n_per_m,
+            st.left.k_h_n_per_m,
+            st.left.beta_s,
+            f64::NAN,
+        ];
+        let mut violation = 0.0;
+        for c in self
+            .config
+            .constraints
+            .iter()
+            .filter(|c| c.name == "beta_s")
+        {
+            for s in [&st.left, &st.right] {
+                if s.kind == SupportKind::Qzs {
+                    violation += window_violation(s.beta_s, c);
+                }
+            }
+        }
+        if st.status != Status::Ok {
+            return fail(st.status.name(), STATIC_PENALTY + violation, derived);
+        }
+        let runs = BridgeProblem::runs(&design, &self.config.fp_hz);
+        let mut worst = nan_worst();
+        let mut worst_fp = f64::NAN;
+        let mut failed: Option<Status> = None;
+        for (fp, r) in self.config.fp_hz.iter().zip(&runs) {
+            if r.status != Status::Ok && failed.is_none() {
+                failed = Some(r.status);
+            }
+            for (k, (name, v)) in r.responses.named().iter().enumerate() {
+                if v.is_finite() && (worst[k].1.is_nan() || *v > worst[k].1) {
+                    worst[k].1 = *v;
+                    if *name == self.config.objective {
+                        worst_fp = *fp;
+                    }
+                }
+            }
+        }
+        derived[3] = worst_fp;
+        let objective = worst
+            .iter()
+            .find(|(n, _)| *n == self.config.objective)
+            .map(|(_, v)| *v)
+            .unwrap_or(f64::NAN);
+        for c in self
+            .config
+            .constraints
+            .iter()
+            .filter(|c| c.name != "beta_s")
+        {
+            let v = worst
+                .iter()
+                .find(|(n, _)| *n == c.name)
+                .map(|(_, v)| *v)
+                .unwrap_or(f64::NAN);
+            violation += window_violation(v, c);
+        }
+        let (feasible, status) = match failed {
+            Some(s) => {
+                violation += RUN_PENALTY;
+                (false, s.name().to_string())
+            }
+            None if !objective.is_finite() => {
+                violation += RUN_PENALTY;
+                (false, Status::Diverged.name().to_string())
+            }
+            None if violation > 0.0 => (false, "inadmissible".to_string()),
+            None => (true, "ok".to_string()),
+        };
+        BridgeEvaluation {
+            eval: Evaluation {
+                objective,
+                feasible,
+                violation,
+                status,
+                derived,
+            },
+            worst,
+        }
+    }
+
+    /// Writes the runs of `x` over `config.response_fp_hz` (one row per f_p) to `path`.
+    pub fn write_response(
+        &self,
+        path: &Path,
+        x: &[f64],
+        metadata: &[(String, String)],
+    ) -> Result<(), OptimizeError> {
+        let model = self.model(x)?;
+        let design = Design::new(&model)?;
+        let fps = &self.config.response_fp_hz;
+        let runs = BridgeProblem::runs(&design, fps);
+        let mut cols: Vec<(String, ArrayRef, bool)> = vec![
+            (
+                "fp_hz".into(),
+                Arc::new(Float64Array::from(fps.clone())),
+                false,
+            ),
+            (
+                "speed_m_per_s".into(),
+                Arc::new(Float64Array::from_iter_values(
+                    runs.iter().map(|r| r.speed_m_per_s),
+                )),
+                false,
+            ),
+        ];
+        for (k, (name, _)) in qzs_solver::Responses::NAN.named().iter().enumerate() {
+            let v = runs.iter().map(|r| r.responses.named()[k].1);
+            cols.push((
+                name.to_string(),
+                Arc::new(Float64Array::from_iter_values(v)),
+                false,
+            ));
+        }
+        cols.push((
+            "status".into(),
+            Arc::new(StringArray::from_iter_values(
+                runs.iter().map(|r| r.status.name()),
+            )),
+            false,
+        ));
+        cols.push((
+            "error".into(),
+            Arc::new(StringArray::from(
+                runs.iter().map(|r| r.error.clone()).collect::<Vec<_>>(),
+            )),
+            true,
+        ));
+        output::write_columns(path, cols, metadata)
+    }
+
+    /// A job file for the design `best`: the job's canonical text without
+    /// `[grid]` and `[optimize]`, the variables set to their best values, and
+    /// `pedestrian.fp_hz` at the worst-case pacing frequency. Runnable with `qzs simulate`.
+    pub fn best_job_text(&self, best: &Record) -> String {
+        let mut root: Table = self
+            .job
+            .canonical_text()
+            .parse()
+            .expect("canonical text is TOML");
+        root.remove("grid");
+        root.remove("optimize");
+        for (v, x) in self.config.variables.iter().zip(&best.x) {
+            let parts: Vec<&str> = v.key.split('.').collect();
+            let targets: Vec<Vec<&str>> = match parts.as_slice() {
+                ["support", field] => vec![
+                    vec!["support", "left", field],
+                    vec!["support", "right", field],
+                ],
+                _ => vec![parts.clone()],
+            };
+            for t in targets {
+                set_path(&mut root, &t, *x);
+            }
+        }
+        let fp = best.eval.derived.get(3).copied().unwrap_or(f64::NAN);
+        if fp.is_finite() {
+            set_path(&mut root, &["pedestrian", "fp_hz"], fp);
+        }
+        let obj = &self.config.objective;
+        let mut head = format!(
+            "# Best design of `qzs optimize` ({} evaluation {} of generation {}).\n# {obj} = {} (worst case over the band, at pedestrian.fp_hz = {fp} Hz); feasible = {}, status = {}.\n",
+            "DE or local", best.index, best.generation, best.eval.objective, best.eval.feasible, best.eval.status
+        );
+        for (k, v) in self.config.variables.iter().zip(&best.x) {
+            head.push_str(&format!("# {} = {v}\n", k.key));
+        }
+        head.push('\n');
+        head + &toml::to_string(&root).expect("finite values serialize")
+    }
+}
+
+fn alternative(field: &str) -> Option<&'static str> {
+    match field {
+        "k_h_n_per_m" => Some("beta_s"),
+        "beta_s" => Some("k_h_n_per_m"),
+        "speed_m_per_s" => Some("step_length_m"),
+        "step_length_m" => Some("speed_m_per_s"),
+        _ => None,
+    }
+}
+
+fn set_path(root: &mut Table, path: &[&str], x: f64) {
+    let (last, dirs) = path.split_last().expect("a dotted key");
+    let mut t = root;
+    for d in dirs {
+        t = t
+            .entry(d.to_string())
+            .or_insert_with(|| Value::Table(Table::new()))
+            .as_table_mut()
+            .expect("a table");
+    }
+    if let Some(a) = alternative(last) {
+        t.remove(a);
+    }
+    let v = match t.get(*last) {
+        Some(Value::Integer(_)) => Value::Integer(x.round() as i64),
+        _ => Value::Float(x),
+    };
+    t.insert(last.to_string(), v);
+}
+
+impl Problem for BridgeProblem {
+    fn dim(&self) -> usize {
+        self.config.variables.len()
+    }
+
+    fn bounds(&self) -> Vec<[f64; 2]> {
+        self.config
+            .variables
+            .iter()
+            .map(|v| [v.low, v.high])
+            .collect()
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.evaluate_detail(x).eval
+    }
+
+    fn variable_names(&self) -> Vec<String> {
+        let short: Vec<&str> = self.config.variables.iter().map(|v| v.column()).collect();
+        self.config
+            .variables
+            .iter()
+            .zip(&short)
+            .map(|(v, s)| {
+                if short.iter().filter(|t| *t == s).count() > 1 {
+                    v.key.replace('.', "_")
+                } else {
+                    s.to_string()
+                }
+            })
+            .collect()
+    }
+
+    fn derived_names(&self) -> Vec<String> {
+        DERIVED.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(text: &str) -> Job {
+        Job::parse(text, &[]).unwrap()
+    }
+
+    #[test]
+    fn variables_are_checked_against_the_job() {
+        let j = job("[optimize.variables]\n\"support.theta0_deg\" = [5.0, 95.0]\n");
+        let c = OptimizeConfig::parse(j.optimize_table()).unwrap();
+        match BridgeProblem::new(j, c) {
+            Err(OptimizeError::Invalid { key, .. }) => {
+                assert_eq!(key, "variables.\"support.theta0_deg\"")
+            }
+            other => panic!("{other:?}"),
+        }
+        let j = job("[optimize.variables]\n\"support.beta_s\" = [0.7, 1.0]\n\"support.k_h_n_per_m\" = [1e5, 2e6]\n");
+        let c = OptimizeConfig::parse(j.optimize_table()).unwrap();
+        assert!(matches!(
+            BridgeProblem::new(j, c),
+            Err(OptimizeError::Invalid { .. })
+        ));
+        let j = job("[optimize.variables]\n\"support.nonsense_m\" = [1, 2]\n");
+        let c = OptimizeConfig::parse(j.optimize_table()).unwrap();
+        assert!(matches!(
+            BridgeProblem::new(j, c),
+            Err(OptimizeError::Invalid { .. })
+        ));
+    }
+
+    #[test]
+    fn column_names_are_flattened_keys() {
+        let j = job("[optimize.variables]\n\"support.left.theta0_deg\" = [20, 60]\n\"support.right.theta0_deg\" = [20, 60]\n\"support.lambda_n_s_per_m\" = [0, 1]\n");
+        let c = OptimizeConfig::parse(j.optimize_table()).unwrap();
+        let p = BridgeProblem::new(j, c).unwrap();
+        assert_eq!(
+            p.variable_names(),
+            [
+                "support_left_theta0_deg",
+                "support_right_theta0_deg",
+                "lambda_n_s_per_m"
+            ]
+        );
+    }
+
+    #[test]
+    fn best_job_replaces_the_alternative_key_and_parses_to_the_same_model() {
+        let j = job("[support]\nbeta_s = 0.9\n");
+        let c = OptimizeConfig::parse(None).unwrap();
+        let p = BridgeProblem::new(j, c).unwrap();
+        let x = vec![40.0, 5.0e5, 1.0e4];
+        let rec = Record {
+            generation: 3,
+            index: 1,
+            x: x.clone(),
+            eval: Evaluation {
+                derived: vec![1.0, 2.0, 0.9, 2.1],
+                ..Evaluation::feasible(0.01)
+            },
+        };
+        let text = p.best_job_text(&rec);
+        let back = Job::parse(&text, &[]).unwrap();
+        let mut want = p.model(&x).unwrap();
+        want.pedestrian.fp_hz = 2.1;
+        assert_eq!(back.model, want);
+    }
+}

@@ -1,0 +1,625 @@
+//! The checkpointed search in an output folder: DE generations, each
+//! committed as `evaluations/gen-NNNN.parquet` and then recorded in
+//! `state.json` (both written atomically), then the local refinement
+//! (`evaluations/local.parquet`), then the merged `evaluations.parquet`.
+//!
+//! Running again in the same folder continues from the last committed
+//! generation; since the checkpoint holds the population, its evaluations
+//! and the random state bit for bit, the continued search follows the same
+//! trajectory as an uninterrupted one. A folder of a different job, settings
+//! or problem is refused.
+
+use crate::de::{self, DeSettings, DeState, Record};
+use crate::error::OptimizeError;
+use crate::nelder_mead::{nelder_mead, LocalSettings};
+use crate::output::{self, atomic_write_text, TMP_SUFFIX};
+use crate::problem::{Evaluation, Problem};
+use crate::rng::Rng;
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+/// Version of `state.json`.
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 1;
+
+/// What a search folder belongs to; a mismatch refuses the resume.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Identity {
+    /// The job's canonical hash.
+    pub job_hash: String,
+    /// Fingerprint of the search settings.
+    pub settings: String,
+    /// Which problem (`bridge`, or an analytic test problem).
+    pub problem: String,
+}
+
+/// How to run a search in a folder.
+#[derive(Debug, Clone)]
+pub struct SearchSpec {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// DE settings.
+    pub de: DeSettings,
+    /// Local refinement settings.
+    pub local: LocalSettings,
+    /// Identity recorded in and checked against `state.json`.
+    pub identity: Identity,
+    /// Key-value metadata of the Parquet files.
+    pub metadata: Vec<(String, String)>,
+}
+
+/// Phase of the search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Differential evolution.
+    Evolution,
+    /// Local refinement.
+    Local,
+}
+
+/// A progress report.
+#[derive(Debug, Clone)]
+pub struct Progress {
+    /// Current phase.
+    pub phase: Phase,
+    /// DE generations completed.
+    pub generations_done: usize,
+    /// DE generations in all.
+    pub generations: usize,
+    /// Evaluations so far (DE and local).
+    pub evaluations: u64,
+    /// Budget of evaluations (DE and local).
+    pub budget: u64,
+    /// Best evaluation so far.
+    pub best: Option<Evaluation>,
+}
+
+/// The result of [`run_search`].
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The best record of the whole search (DE and local), by Deb's rules.
+    pub best: Record,
+    /// Evaluations in all.
+    pub evaluations: u64,
+    /// The generation the run continued from, if it resumed a folder.
+    pub resumed_at: Option<usize>,
+    /// Everything done (false: stopped by the progress callback).
+    pub finished: bool,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StoredEval {
+    objective_bits: u64,
+    feasible: bool,
+    violation_bits: u64,
+    status: String,
+    derived_bits: Vec<u64>,
+}
+
+impl StoredEval {
+    fn from(e: &Evaluation) -> StoredEval {
+        StoredEval {
+            objective_bits: e.objective.to_bits(),
+            feasible: e.feasible,
+            violation_bits: e.violation.to_bits(),
+            status: e.status.clone(),
+            derived_bits: e.derived.iter().map(|v| v.to_bits()).collect(),
+        }
+    }
+    fn to(&self) -> Evaluation {
+        Evaluation {
+            objective: f64::from_bits(self.objective_bits),
+            feasible: self.feasible,
+            violation: f64::from_bits(self.violation_bits),
+            status: self.status.clone(),
+            derived: self
+                .derived_bits
+                .iter()
+                .map(|b| f64::from_bits(*b))
+                .collect(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StoredRecord {
+    generation: usize,
+    index: usize,
+    x_bits: Vec<u64>,
+    eval: StoredEval,
+    /// Human-readable copy (not read back).
+    x: Vec<f64>,
+    /// Human-readable copy (not read back; null when not finite).
+    objective: Option<f64>,
+}
+
+impl StoredRecord {
+    fn from(r: &Record) -> StoredRecord {
+        StoredRecord {
+            generation: r.generation,
+            index: r.index,
+            x_bits: r.x.iter().map(|v| v.to_bits()).collect(),
+            eval: StoredEval::from(&r.eval),
+            x: r.x.clone(),
+            objective: r.eval.objective.is_finite().then_some(r.eval.objective),
+        }
+    }
+    fn to(&self) -> Record {
+        Record {
+            generation: self.generation,
+            index: self.index,
+            x: self.x_bits.iter().map(|b| f64::from_bits(*b)).collect(),
+            eval: self.eval.to(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Checkpoint {
+    format_version: u32,
+    engine_version: String,
+    job_hash: String,
+    settings: String,
+    problem: String,
+    /// `evolution` or `done`.
+    phase: String,
+    generations_done: usize,
+    evaluations: u64,
+    rng: Rng,
+    population_bits: Vec<Vec<u64>>,
+    fitness: Vec<StoredEval>,
+    best: Option<StoredRecord>,
+    final_best: Option<StoredRecord>,
+}
+
+/// Path of the checkpoint in a folder.
+pub fn state_path(dir: &Path) -> PathBuf {
+    dir.join("state.json")
+}
+
+/// Path of the committed evaluations of DE generation `g` (counting from 0).
+pub fn generation_path(dir: &Path, g: usize) -> PathBuf {
+    dir.join("evaluations").join(format!("gen-{g:04}.parquet"))
+}
+
+/// Path of the committed evaluations of the local refinement.
+pub fn local_path(dir: &Path) -> PathBuf {
+    dir.join("evaluations").join("local.parquet")
+}
+
+/// Path of the merged evaluation table.
+pub fn evaluations_path(dir: &Path) -> PathBuf {
+    dir.join("evaluations.parquet")
+}
+
+fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
+    for d in [dir.to_path_buf(), dir.join("evaluations")] {
+        let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().ends_with(TMP_SUFFIX) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn load(dir: &Path, spec: &SearchSpec) -> Result<Option<Checkpoint>, OptimizeError> {
+    let path = state_path(dir);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| OptimizeError::io(&path, e))?;
+    let c: Checkpoint = serde_json::from_str(&text).map_err(|e| OptimizeError::Checkpoint {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let changed = |what: &str, stored: &str, current: &str| OptimizeError::Changed {
+        dir: dir.display().to_string(),
+        what: what.to_string(),
+        stored: stored.to_string(),
+        current: current.to_string(),
+    };
+    if c.format_version != CHECKPOINT_FORMAT_VERSION {
+        return Err(changed(
+            "checkpoint format version",
+            &c.format_version.to_string(),
+            &CHECKPOINT_FORMAT_VERSION.to_string(),
+        ));
+    }
+    if c.problem != spec.identity.problem {
+        return Err(changed("problem", &c.problem, &spec.identity.problem));
+    }
+    if c.job_hash != spec.identity.job_hash {
+        return Err(changed("job hash", &c.job_hash, &spec.identity.job_hash));
+    }
+    if c.settings != spec.identity.settings {
+        return Err(changed(
+            "[optimize] settings",
+            &c.settings,
+            &spec.identity.settings,
+        ));
+    }
+    Ok(Some(c))
+}
+
+fn save(
+    spec: &SearchSpec,
+    state: &DeState,
+    final_best: Option<&Record>,
+) -> Result<(), OptimizeError> {
+    let c = Checkpoint {
+        format_version: CHECKPOINT_FORMAT_VERSION,
+        engine_version: env!("CARGO_PKG_VERSION").to_string(),
+        job_hash: spec.identity.job_hash.clone(),
+        settings: spec.identity.settings.clone(),
+        problem: spec.identity.problem.clone(),
+        phase: if final_best.is_some() {
+            "done"
+        } else {
+            "evolution"
+        }
+        .to_string(),
+        generations_done: state.generations_done,
+        evaluations: state.evaluations,
+        rng: state.rng.clone(),
+        population_bits: state
+            .population
+            .iter()
+            .map(|x| x.iter().map(|v| v.to_bits()).collect())
+            .collect(),
+        fitness: state.fitness.iter().map(StoredEval::from).collect(),
+        best: state.best.as_ref().map(StoredRecord::from),
+        final_best: final_best.map(StoredRecord::from),
+    };
+    let text = serde_json::to_string_pretty(&c).expect("checkpoint serializes");
+    atomic_write_text(&state_path(&spec.dir), &text)
+}
+
+fn restore(c: &Checkpoint) -> DeState {
+    DeState {
+        generations_done: c.generations_done,
+        population: c
+            .population_bits
+            .iter()
+            .map(|x| x.iter().map(|b| f64::from_bits(*b)).collect())
+            .collect(),
+        fitness: c.fitness.iter().map(StoredEval::to).collect(),
+        rng: c.rng.clone(),
+        evaluations: c.evaluations,
+        best: c.best.as_ref().map(StoredRecord::to),
+    }
+}
+
+/// The merged parts in order: every DE generation, then the local refinement.
+fn parts(dir: &Path, generations: usize) -> Vec<PathBuf> {
+    let mut p: Vec<PathBuf> = (0..generations).map(|g| generation_path(dir, g)).collect();
+    p.push(local_path(dir));
+    p
+}
+
+/// Runs (or continues) the search of `problem` in `spec.dir`, in the current
+/// rayon pool. `progress` is called after each generation and local step; it
+/// may stop the search after a generation (`ControlFlow::Break`), leaving a
+/// folder that a later call continues.
+pub fn run_search<P: Problem + ?Sized>(
+    problem: &P,
+    spec: &SearchSpec,
+    progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
+) -> Result<Outcome, OptimizeError> {
+    let dir = &spec.dir;
+    let eval_dir = dir.join("evaluations");
+    std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
+    remove_tmp_files(dir)?;
+    let var_cols = problem.variable_names();
+    let derived = problem.derived_names();
+    let gens = spec.de.generations;
+    let budget = (spec.de.population * gens + spec.local.max_evaluations) as u64;
+    let stored = load(dir, spec)?;
+    let resumed_at = stored.as_ref().map(|c| c.generations_done);
+
+    if let Some(c) = &stored {
+        for g in 0..c.generations_done {
+            let p = generation_path(dir, g);
+            output::row_count(&p).map_err(|e| OptimizeError::Checkpoint {
+                path: p.display().to_string(),
+                reason: format!("committed generation {g} is missing or corrupt ({e}); start again in a new folder"),
+            })?;
+        }
+        if let Some(fb) = &c.final_best {
+            output::row_count(&local_path(dir))?;
+            output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
+            let best = fb.to();
+            let _ = progress(&Progress {
+                phase: Phase::Local,
+                generations_done: gens,
+                generations: gens,
+                evaluations: c.evaluations,
+                budget,
+                best: Some(best.eval.clone()),
+            });
+            return Ok(Outcome {
+                best,
+                evaluations: c.evaluations,
+                resumed_at,
+                finished: true,
+            });
+        }
+    }
+    let mut state = match &stored {
+        Some(c) => restore(c),
+        None => DeState::new(&spec.de),
+    };
+    // Files past the checkpoint were written by an interrupted run: they will be rewritten.
+    for g in state.generations_done..gens {
+        let _ = std::fs::remove_file(generation_path(dir, g));
+    }
+    let _ = std::fs::remove_file(local_path(dir));
+    let report =
+        |state: &DeState, phase: Phase, evaluations: u64, best: Option<&Evaluation>| Progress {
+            phase,
+            generations_done: state.generations_done,
+            generations: gens,
+            evaluations,
+            budget,
+            best: best.cloned(),
+        };
+
+    if progress(&report(
+        &state,
+        Phase::Evolution,
+        state.evaluations,
+        state.best.as_ref().map(|b| &b.eval),
+    ))
+    .is_break()
+    {
+        return Ok(Outcome {
+            best: state.best.clone().unwrap_or_else(|| empty_record(problem)),
+            evaluations: state.evaluations,
+            resumed_at,
+            finished: false,
+        });
+    }
+    while !state.finished(&spec.de) {
+        let g = state.generations_done;
+        let records = de::generation(problem, &spec.de, &mut state);
+        output::write_records(
+            &generation_path(dir, g),
+            &var_cols,
+            &derived,
+            &records,
+            &spec.metadata,
+        )?;
+        save(spec, &state, None)?;
+        let p = report(
+            &state,
+            Phase::Evolution,
+            state.evaluations,
+            state.best.as_ref().map(|b| &b.eval),
+        );
+        if progress(&p).is_break() && !state.finished(&spec.de) {
+            return Ok(Outcome {
+                best: state.best.clone().expect("a generation was evaluated"),
+                evaluations: state.evaluations,
+                resumed_at,
+                finished: false,
+            });
+        }
+    }
+
+    let de_best = state.best.clone().expect("at least one generation");
+    let de_evals = state.evaluations;
+    let local = {
+        let mut on_step = |n: usize, best: &Evaluation| {
+            let b = if best.deb_cmp(&de_best.eval).is_lt() {
+                best
+            } else {
+                &de_best.eval
+            };
+            let _ = progress(&report(&state, Phase::Local, de_evals + n as u64, Some(b)));
+        };
+        nelder_mead(problem, &spec.local, &de_best, gens, &mut on_step)
+    };
+    output::write_records(
+        &local_path(dir),
+        &var_cols,
+        &derived,
+        &local,
+        &spec.metadata,
+    )?;
+    let mut best = de_best;
+    for r in &local {
+        if r.eval.deb_cmp(&best.eval).is_lt() {
+            best = r.clone();
+        }
+    }
+    state.evaluations += local.len() as u64;
+    save(spec, &state, Some(&best))?;
+    output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
+    let _ = progress(&report(
+        &state,
+        Phase::Local,
+        state.evaluations,
+        Some(&best.eval),
+    ));
+    Ok(Outcome {
+        best,
+        evaluations: state.evaluations,
+        resumed_at,
+        finished: true,
+    })
+}
+
+fn empty_record<P: Problem + ?Sized>(problem: &P) -> Record {
+    Record {
+        generation: 0,
+        index: 0,
+        x: vec![f64::NAN; problem.dim()],
+        eval: Evaluation {
+            objective: f64::NAN,
+            feasible: false,
+            violation: f64::INFINITY,
+            status: "not_evaluated".into(),
+            derived: Vec::new(),
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_problems::{TestFunction, TestProblem};
+
+    fn spec(dir: &Path, seed: u64) -> SearchSpec {
+        SearchSpec {
+            dir: dir.to_path_buf(),
+            de: DeSettings {
+                population: 12,
+                generations: 25,
+                seed,
+                ..DeSettings::default()
+            },
+            local: LocalSettings {
+                max_evaluations: 60,
+                ..LocalSettings::default()
+            },
+            identity: Identity {
+                job_hash: "h".into(),
+                settings: format!("s{seed}"),
+                problem: "test".into(),
+            },
+            metadata: vec![],
+        }
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    fn bits(r: &Record) -> (Vec<u64>, u64) {
+        (
+            r.x.iter().map(|v| v.to_bits()).collect(),
+            r.eval.objective.to_bits(),
+        )
+    }
+
+    #[test]
+    fn converges_on_shifted_rosenbrock() {
+        let d = tempfile::tempdir().unwrap();
+        let p = TestProblem::new(TestFunction::Rosenbrock, 3);
+        let mut s = spec(d.path(), 1);
+        s.de.population = 30;
+        s.de.generations = 60;
+        s.local.max_evaluations = 400;
+        s.local.tolerance = 1e-10;
+        let o = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        assert!(o.finished);
+        assert!(o.best.eval.objective < 1e-6, "{}", o.best.eval.objective);
+        let m = p.minimizer();
+        assert!(
+            o.best.x.iter().zip(&m).all(|(a, b)| (a - b).abs() < 1e-2),
+            "{:?}",
+            o.best.x
+        );
+        let rows = output::row_count(&evaluations_path(d.path())).unwrap();
+        assert_eq!(rows, o.evaluations);
+    }
+
+    #[test]
+    fn same_seed_same_result_on_one_and_two_threads() {
+        let p = TestProblem::new(TestFunction::Rastrigin, 3);
+        let d1 = tempfile::tempdir().unwrap();
+        let d2 = tempfile::tempdir().unwrap();
+        let o1 = in_pool(1, || {
+            run_search(&p, &spec(d1.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
+        });
+        let o2 = in_pool(2, || {
+            run_search(&p, &spec(d2.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
+        });
+        assert_eq!(bits(&o1.best), bits(&o2.best));
+        assert_eq!(o1.evaluations, o2.evaluations);
+        let s1 = std::fs::read_to_string(state_path(d1.path())).unwrap();
+        let s2 = std::fs::read_to_string(state_path(d2.path())).unwrap();
+        assert_eq!(s1, s2, "checkpoints identical");
+        let d3 = tempfile::tempdir().unwrap();
+        let o3 = run_search(&p, &spec(d3.path(), 6), &mut |_| ControlFlow::Continue(())).unwrap();
+        assert_ne!(
+            bits(&o1.best),
+            bits(&o3.best),
+            "another seed, another trajectory"
+        );
+    }
+
+    #[test]
+    fn interrupted_then_resumed_equals_uninterrupted() {
+        let p = TestProblem::new(TestFunction::Rosenbrock, 2);
+        let whole = tempfile::tempdir().unwrap();
+        let o_whole = run_search(&p, &spec(whole.path(), 3), &mut |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+
+        let cut = tempfile::tempdir().unwrap();
+        let s = spec(cut.path(), 3);
+        let mut stop_at = |pr: &Progress| {
+            if pr.generations_done >= 7 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        };
+        let o1 = run_search(&p, &s, &mut stop_at).unwrap();
+        assert!(!o1.finished);
+        // Simulate a crash after the generation file but before its checkpoint, and a stale temp file.
+        std::fs::write(generation_path(cut.path(), 7), b"garbage").unwrap();
+        std::fs::write(cut.path().join("state.json.tmp"), b"{").unwrap();
+        let mut stop_again = |pr: &Progress| {
+            if pr.generations_done >= 15 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        };
+        let o2 = run_search(&p, &s, &mut stop_again).unwrap();
+        assert_eq!(o2.resumed_at, Some(7));
+        assert!(!o2.finished);
+        let o3 = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        assert_eq!(o3.resumed_at, Some(15));
+        assert!(o3.finished);
+        assert_eq!(bits(&o3.best), bits(&o_whole.best));
+        assert_eq!(o3.evaluations, o_whole.evaluations);
+        assert!(!cut.path().join("state.json.tmp").exists());
+        assert_eq!(
+            std::fs::read(evaluations_path(cut.path())).unwrap(),
+            std::fs::read(evaluations_path(whole.path())).unwrap(),
+            "same rows, no duplicates"
+        );
+        // A finished folder returns the stored result.
+        let o4 = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        assert_eq!(bits(&o4.best), bits(&o_whole.best));
+    }
+
+    #[test]
+    fn a_changed_job_or_setting_is_refused() {
+        let p = TestProblem::new(TestFunction::Sphere, 2);
+        let d = tempfile::tempdir().unwrap();
+        let mut s = spec(d.path(), 1);
+        s.de.generations = 2;
+        run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        let mut s2 = s.clone();
+        s2.identity.job_hash = "other".into();
+        assert!(
+            matches!(run_search(&p, &s2, &mut |_| ControlFlow::Continue(())), Err(OptimizeError::Changed { what, .. }) if what == "job hash")
+        );
+        let mut s3 = s.clone();
+        s3.identity.settings = "other".into();
+        assert!(matches!(
+            run_search(&p, &s3, &mut |_| ControlFlow::Continue(())),
+            Err(OptimizeError::Changed { .. })
+        ));
+    }
+}
