@@ -714,8 +714,8 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
         SolverRtol => rule(
             k,
             s.solver.rtol,
-            s.solver.rtol > 0.0 && s.solver.rtol < 1.0,
-            "0 < rtol < 1",
+            s.solver.rtol > 0.0 && s.solver.rtol <= 0.01,
+            "0 < rtol ≤ 0.01 (dimensionless)",
         ),
         Support(end, f) => {
             let same = s.left == s.right;

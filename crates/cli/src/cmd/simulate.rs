@@ -1,10 +1,175 @@
-//! `qzs simulate` (to be implemented by its owner).
+//! `qzs simulate`: one pedestrian crossing one design at `pedestrian.fp_hz`.
+//!
+//! JSON output: the fields of `qzs modes --json` (the design's own status as
+//! `design_status`), `speed_m_per_s`, `fp_hz`, every response of MODEL.md §6,
+//! the run's `status` and `error`, and the Sétra comfort class. Non-finite
+//! numbers are `null`.
+
+use super::modes::{num, show, statics_json, statics_text, JobArgs};
+use crate::exit::CliError;
+use qzs_solver::{Design, RunResult};
+use serde_json::Value;
+use std::path::PathBuf;
 
 /// Arguments of `qzs simulate`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    job: JobArgs,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    json: bool,
+    /// Write the sampled time history to this Parquet file
+    /// (columns t_s, w_mid_m, acc_mid_m_s2, u_left_m, u_right_m, x_p_m, load_n).
+    #[arg(long, value_name = "FILE.parquet")]
+    out: Option<PathBuf>,
+    /// Sampling interval of the time history written by --out, s.
+    #[arg(long, value_name = "S", default_value_t = 0.005)]
+    sample_dt: f64,
+}
+
+/// Sétra (2006) comfort class of a peak vertical acceleration, m/s²: CL1 ≤ 0.5, CL2 ≤ 1.0, CL3 ≤ 2.5, CL4 above.
+pub(crate) fn comfort_class(max_acc_m_s2: f64) -> Option<&'static str> {
+    if !max_acc_m_s2.is_finite() {
+        None
+    } else if max_acc_m_s2 <= 0.5 {
+        Some("CL1")
+    } else if max_acc_m_s2 <= 1.0 {
+        Some("CL2")
+    } else if max_acc_m_s2 <= 2.5 {
+        Some("CL3")
+    } else {
+        Some("CL4")
+    }
+}
 
 /// Runs `qzs simulate`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("qzs simulate is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.sample_dt.is_finite() && args.sample_dt > 0.0) {
+        return Err(CliError::bad_input(format!(
+            "--sample-dt {}: allowed a finite number of seconds > 0",
+            args.sample_dt
+        )));
+    }
+    let job = args.job.load()?;
+    let design = Design::new(&job.model)?;
+    let pedestrian = &job.model.pedestrian;
+    let result = match &args.out {
+        Some(path) => {
+            let (result, history) = design.run_with_history(pedestrian, args.sample_dt);
+            let meta = qzs_table::Metadata {
+                job_text: job.canonical_text(),
+                job_hash: job.hash(),
+                engine_version: qzs_sweep::ENGINE_VERSION.to_string(),
+                git_commit: qzs_sweep::GIT_COMMIT.to_string(),
+                extra: vec![
+                    ("command".into(), "simulate".into()),
+                    ("source_job_text".into(), job.source_text().to_string()),
+                    ("fp_hz".into(), pedestrian.fp_hz.to_string()),
+                    ("sample_dt_s".into(), args.sample_dt.to_string()),
+                    ("status".into(), result.status.name().to_string()),
+                ],
+            };
+            qzs_table::write_history(path, &history, &meta)?;
+            result
+        }
+        None => design.run(pedestrian),
+    };
+    if args.json {
+        let mut o = statics_json(design.statics());
+        o.insert("design_status".into(), o["status"].clone());
+        o.insert("job_hash".into(), Value::String(job.hash()));
+        o.insert("fp_hz".into(), num(pedestrian.fp_hz));
+        o.insert("speed_m_per_s".into(), num(result.speed_m_per_s));
+        for (name, value) in result.responses.named() {
+            o.insert(name.into(), num(value));
+        }
+        o.insert("status".into(), Value::String(result.status.name().into()));
+        o.insert(
+            "error".into(),
+            result.error.clone().map_or(Value::Null, Value::String),
+        );
+        o.insert(
+            "comfort_class".into(),
+            comfort_class(result.responses.max_acc_m_s2)
+                .map_or(Value::Null, |c| Value::String(c.into())),
+        );
+        if let Some(p) = &args.out {
+            o.insert(
+                "history_file".into(),
+                Value::String(p.display().to_string()),
+            );
+        }
+        println!("{}", Value::Object(o));
+    } else {
+        print!("{}", summary(&design, &result, pedestrian.fp_hz));
+        if let Some(p) = &args.out {
+            println!("time history written to {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn summary(design: &Design, r: &RunResult, fp_hz: f64) -> String {
+    let x = &r.responses;
+    let mut s = String::new();
+    s.push_str(&format!("run status: {}\n", r.status));
+    if let Some(e) = &r.error {
+        s.push_str(&format!("error: {e}\n"));
+    }
+    s.push_str(&format!(
+        "pacing frequency {fp_hz} Hz, walking speed {} m/s\n",
+        show(r.speed_m_per_s, 1.0, 4)
+    ));
+    let mm = |v: f64| format!("{} mm ({} m)", show(v, 1e3, 4), show(v, 1.0, 7));
+    s.push_str(&format!(
+        "max mid-span deflection          {} at t = {} s\n",
+        mm(x.max_defl_m),
+        show(x.t_at_max_s, 1.0, 3)
+    ));
+    s.push_str(&format!(
+        "max bending-only deflection      {}\n",
+        mm(x.max_flex_m)
+    ));
+    s.push_str(&format!(
+        "rms mid-span deflection          {}\n",
+        mm(x.rms_defl_m)
+    ));
+    s.push_str(&format!(
+        "max mid-span acceleration        {} m/s² (comfort class {}, Sétra 2006)\n",
+        show(x.max_acc_m_s2, 1.0, 4),
+        comfort_class(x.max_acc_m_s2).unwrap_or("-")
+    ));
+    s.push_str(&format!(
+        "rms mid-span acceleration        {} m/s²\n",
+        show(x.rms_acc_m_s2, 1.0, 4)
+    ));
+    s.push_str(&format!(
+        "max support stroke left / right  {} / {} mm\n",
+        show(x.max_stroke_left_m, 1e3, 4),
+        show(x.max_stroke_right_m, 1e3, 4)
+    ));
+    s.push_str(&format!(
+        "max support force left / right   {} / {} kN\n",
+        show(x.max_support_force_left_n, 1e-3, 4),
+        show(x.max_support_force_right_n, 1e-3, 4)
+    ));
+    s.push('\n');
+    s.push_str(&statics_text(design.statics()));
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::comfort_class;
+
+    #[test]
+    fn comfort_classes_follow_setra() {
+        assert_eq!(comfort_class(0.5), Some("CL1"));
+        assert_eq!(comfort_class(0.51), Some("CL2"));
+        assert_eq!(comfort_class(1.0), Some("CL2"));
+        assert_eq!(comfort_class(2.5), Some("CL3"));
+        assert_eq!(comfort_class(2.6), Some("CL4"));
+        assert_eq!(comfort_class(f64::NAN), None);
+    }
 }
