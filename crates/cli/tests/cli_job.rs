@@ -1,0 +1,260 @@
+//! Command-line behaviour of `qzs modes` and `qzs simulate`, and of bad job input
+//! (exit code 2, the key named, nothing written).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn qzs(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_qzs"))
+        .args(args)
+        .output()
+        .expect("qzs runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = qzs(args);
+    assert!(
+        out.status.success(),
+        "qzs {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn jobs_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../jobs")
+}
+
+/// Runs `qzs simulate ARGS --json --out FILE` and checks: exit 2, `key` in the message, no FILE.
+fn assert_bad_input(args: &[&str], key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("th.parquet");
+    let out_s = out_path.to_str().unwrap();
+    for cmd in ["simulate", "modes"] {
+        let mut all = vec![cmd];
+        all.extend_from_slice(args);
+        all.push("--json");
+        if cmd == "simulate" {
+            all.extend_from_slice(&["--out", out_s]);
+        }
+        let out = qzs(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "qzs {all:?}: {stderr}");
+        assert!(stderr.contains(key), "qzs {all:?}: message does not name {key}: {stderr}");
+        assert!(out.stdout.is_empty(), "qzs {all:?} printed results on bad input");
+        assert!(!out_path.exists(), "qzs {all:?} wrote --out on bad input");
+    }
+}
+
+#[test]
+fn negative_stiffness_is_bad_input() {
+    assert_bad_input(
+        &["--set", "support.kind=\"linear\"", "--set", "support.k_v_n_per_m=-5"],
+        "support.k_v_n_per_m = -5",
+    );
+}
+
+#[test]
+fn theta0_outside_0_90_is_bad_input() {
+    assert_bad_input(&["--set", "support.theta0_deg=95"], "support.theta0_deg = 95");
+    assert_bad_input(&["--set", "support.theta0_deg=0"], "support.theta0_deg = 0");
+}
+
+#[test]
+fn bar_length_zero_is_bad_input() {
+    assert_bad_input(&["--set", "support.bar_length_m=0"], "support.bar_length_m = 0");
+}
+
+#[test]
+fn fp_zero_is_bad_input() {
+    assert_bad_input(&["--set", "pedestrian.fp_hz=0"], "pedestrian.fp_hz = 0");
+}
+
+#[test]
+fn nan_is_bad_input() {
+    assert_bad_input(&["--set", "bridge.length_m=nan"], "bridge.length_m = nan");
+}
+
+#[test]
+fn unknown_key_is_bad_input_with_a_suggestion() {
+    assert_bad_input(&["--set", "bridge.lenght_m=50"], "did you mean bridge.length_m?");
+}
+
+#[test]
+fn unknown_support_kind_is_bad_input_naming_the_allowed_ones() {
+    assert_bad_input(&["--set", "support.kind=\"magic\""], "\"rigid\", \"linear\", \"qzs\"");
+}
+
+#[test]
+fn both_alternatives_are_bad_input() {
+    assert_bad_input(
+        &["--set", "support.beta_s=0.9", "--set", "support.k_h_n_per_m=4e5"],
+        "support.k_h_n_per_m",
+    );
+}
+
+#[test]
+fn wrong_type_in_a_job_file_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let job = dir.path().join("bad.toml");
+    std::fs::write(&job, "[bridge]\nlength_m = \"long\"\n").unwrap();
+    assert_bad_input(&[job.to_str().unwrap()], "bridge.length_m = \"long\"");
+    std::fs::write(&job, "[pedestrian]\nstep_length_m = 0.7\nspeed_m_per_s = 1.2\n").unwrap();
+    assert_bad_input(&[job.to_str().unwrap()], "pedestrian.speed_m_per_s");
+    std::fs::write(&job, "[grid]\n\"support.theta0_deg\" = [30, 95]\n").unwrap();
+    assert_bad_input(&[job.to_str().unwrap()], "support.theta0_deg");
+}
+
+#[test]
+fn missing_job_file_is_bad_input() {
+    assert_bad_input(&["/nonexistent/qzs-job.toml"], "/nonexistent/qzs-job.toml");
+}
+
+#[test]
+fn bad_sample_dt_is_bad_input() {
+    let out = qzs(&["simulate", "--sample-dt", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--sample-dt"));
+}
+
+const STATIC_FIELDS: [&str; 19] = [
+    "frequencies_hz",
+    "k_lin_left_n_per_m",
+    "k_lin_right_n_per_m",
+    "z_s_left_m",
+    "z_s_right_m",
+    "beta_s",
+    "k_v_n_per_m",
+    "k_h_n_per_m",
+    "status",
+    "equilibrium_found",
+    "stable",
+    "negative_stiffness_in_stroke",
+    "admissible",
+    "equilibrium_found_left",
+    "stable_right",
+    "negative_stiffness_in_stroke_left",
+    "admissible_right",
+    "kind_left",
+    "job_hash",
+];
+
+#[test]
+fn modes_json_shape_and_reference_values() {
+    let j = json(&["modes", "--json"]);
+    for k in STATIC_FIELDS {
+        assert!(j.get(k).is_some(), "modes --json lacks {k}: {j}");
+    }
+    assert_eq!(j["frequencies_hz"].as_array().unwrap().len(), 4);
+    assert_eq!(j["status"], "ok");
+    // Analytic design at 42.5°: k_v* = 363.02 kN/m, k_h = k_h,QZSS = 460.58 kN/m (MODEL.md §2).
+    assert!((j["k_v_n_per_m"].as_f64().unwrap() - 363_015.9).abs() < 1.0, "{j}");
+    assert!((j["k_h_n_per_m"].as_f64().unwrap() - 460_581.9).abs() < 1.0, "{j}");
+    let j = json(&["modes", "--set", "solver.modes=6", "--json"]);
+    assert_eq!(j["frequencies_hz"].as_array().unwrap().len(), 6);
+    // Rigid: f1 = 2.006688 Hz; k_lin is infinite, written as null; beta_s not applicable: null.
+    let j = json(&["modes", "--set", "support.kind=\"rigid\"", "--json"]);
+    let f1 = j["frequencies_hz"][0].as_f64().unwrap();
+    assert!((f1 - 2.006688).abs() < 2e-5, "{f1}");
+    assert!(j["k_lin_left_n_per_m"].is_null(), "{j}");
+    assert!(j["beta_s"].is_null(), "{j}");
+}
+
+#[test]
+fn modes_text_has_units() {
+    let out = qzs(&["modes"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for unit in ["kN/m", "mm", "Hz"] {
+        assert!(text.contains(unit), "modes table lacks {unit}: {text}");
+    }
+}
+
+#[test]
+fn simulate_json_has_every_response() {
+    let j = json(&["simulate", "--json"]);
+    for k in STATIC_FIELDS.iter().copied().chain([
+        "max_defl_m",
+        "t_at_max_s",
+        "max_flex_m",
+        "max_acc_m_s2",
+        "rms_defl_m",
+        "rms_acc_m_s2",
+        "max_stroke_left_m",
+        "max_stroke_right_m",
+        "max_support_force_left_n",
+        "max_support_force_right_n",
+        "error",
+        "speed_m_per_s",
+        "comfort_class",
+        "design_status",
+    ]) {
+        assert!(j.get(k).is_some(), "simulate --json lacks {k}: {j}");
+    }
+    assert_eq!(j["status"], "ok", "{j}");
+    assert!(j["error"].is_null());
+    assert_eq!(j["speed_m_per_s"].as_f64(), Some(1.5));
+    assert!(j["max_defl_m"].as_f64().unwrap() > 0.0);
+    let acc = j["max_acc_m_s2"].as_f64().unwrap();
+    let class = if acc <= 0.5 {
+        "CL1"
+    } else if acc <= 1.0 {
+        "CL2"
+    } else if acc <= 2.5 {
+        "CL3"
+    } else {
+        "CL4"
+    };
+    assert_eq!(j["comfort_class"], class);
+}
+
+#[test]
+fn set_alternatives_replace_the_defaults() {
+    let j = json(&["simulate", "--set", "pedestrian.speed_m_per_s=1.2", "--json"]);
+    assert_eq!(j["speed_m_per_s"].as_f64(), Some(1.2));
+    // k_h = 0.9·k_h,QZSS at θ0 = 42.5° (460 581.9 N/m).
+    let j = json(&["modes", "--set", "support.k_h_n_per_m=414523.72", "--json"]);
+    let beta = j["beta_s"].as_f64().unwrap();
+    assert!((beta - 0.9).abs() < 1e-6, "beta_s {beta}");
+    // A later layer replaces the file's alternative.
+    let dir = tempfile::tempdir().unwrap();
+    let job = dir.path().join("job.toml");
+    std::fs::write(&job, "[support]\nbeta_s = 0.8\n").unwrap();
+    let j = json(&["modes", job.to_str().unwrap(), "--set", "support.k_h_n_per_m=414523.72", "--json"]);
+    assert!((j["beta_s"].as_f64().unwrap() - 0.9).abs() < 1e-6);
+}
+
+#[test]
+fn simulate_text_summary_has_units() {
+    let out = qzs(&["simulate"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for unit in [" mm", " m)", " m/s²", " kN", " Hz", " s"] {
+        assert!(text.contains(unit), "summary lacks {unit:?}: {text}");
+    }
+}
+
+#[test]
+fn simulate_out_writes_a_parquet_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("th.parquet");
+    let out = qzs(&["simulate", "--out", p.to_str().unwrap(), "--sample-dt", "0.01"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&p).unwrap();
+    assert_eq!(&bytes[..4], b"PAR1");
+    assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
+    let text = String::from_utf8_lossy(&bytes);
+    for col in ["t_s", "w_mid_m", "acc_mid_m_s2", "u_left_m", "u_right_m", "x_p_m", "load_n"] {
+        assert!(text.contains(col), "history lacks column {col}");
+    }
+}
+
+#[test]
+fn shipped_jobs_parse_and_default_toml_is_the_default_job() {
+    let default = json(&["modes", "--json"]);
+    let file = json(&["modes", jobs_dir().join("default.toml").to_str().unwrap(), "--json"]);
+    assert_eq!(default["job_hash"], file["job_hash"], "jobs/default.toml differs from the built-in default");
+    let small = json(&["modes", jobs_dir().join("small-sweep.toml").to_str().unwrap(), "--json"]);
+    assert_eq!(small["status"], "ok");
+}
