@@ -82,6 +82,12 @@ impl Design {
         &self.statics
     }
 
+    /// The assembled system (integrable designs only).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn system(&self) -> Option<&System> {
+        self.system.as_ref()
+    }
+
     /// Runs the pedestrian across the bridge; a non-integrable design gives a status-only result.
     pub fn run(&self, pedestrian: &Pedestrian) -> RunResult {
         self.run_inner(pedestrian, Integrator::Fast, None).0

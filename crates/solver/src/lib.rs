@@ -24,6 +24,7 @@ mod reference;
 pub mod results;
 mod run;
 pub mod support;
+pub mod test_models;
 mod track;
 
 pub use design::{validate, Design, Integrator};

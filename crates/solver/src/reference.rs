@@ -71,11 +71,24 @@ pub(crate) fn integrate(
     rtol: f64,
     history_dt: Option<f64>,
 ) -> (Outcome, Option<History>) {
+    integrate_from(sys, load, load_model, rtol, history_dt, None, &mut |_, _| {})
+}
+
+/// As [`integrate`], from the initial state `y0` = (q, q̇) (zero if `None`), calling `probe(t, y)` after every step.
+pub(crate) fn integrate_from(
+    sys: &System,
+    load: &PedestrianLoad,
+    load_model: LoadModel,
+    rtol: f64,
+    history_dt: Option<f64>,
+    y0: Option<&[f64]>,
+    probe: &mut dyn FnMut(f64, &[f64]),
+) -> (Outcome, Option<History>) {
     let n = sys.n;
     let m = 2 * n;
     let mut rhs = Rhs::new(sys, load, load_model);
     let mut rec = Recorder::new(sys, load, history_dt);
-    let mut y = vec![0.0; m];
+    let mut y = y0.map(|v| v.to_vec()).unwrap_or_else(|| vec![0.0; m]);
     let mut k: Vec<Vec<f64>> = vec![vec![0.0; m]; 7];
     let mut ytmp = vec![0.0; m];
     let mut ynew = vec![0.0; m];
@@ -182,6 +195,7 @@ pub(crate) fn integrate(
                     load_n: g,
                 });
             }
+            probe(t, &y);
             if let Some(st) = rec.stop() {
                 break st;
             }
@@ -196,4 +210,57 @@ pub(crate) fn integrate(
         }
     };
     rec.finish(status)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::Design;
+    use crate::test_models::qzs_beta;
+
+    /// Energy of an undamped, unloaded nonlinear QZS free vibration is conserved:
+    /// ½|q̇|² + ½Σω²q² + Σ_ends ∫₀ᵘ r(s) ds, with r the nonlinear remainder.
+    #[test]
+    fn undamped_unloaded_qzs_free_vibration_conserves_energy() {
+        let mut m = qzs_beta(0.9, 42.5, 0.0);
+        m.bridge.damping_ratio = 0.0;
+        m.pedestrian.mass_kg = 0.0; // no load, no moving mass
+        m.pedestrian.speed = crate::model::Speed::Constant(1.0e6);
+        m.pedestrian.tail_s = 20.0;
+        let d = Design::new(&m).unwrap();
+        let sys = d.system().unwrap();
+        let load = PedestrianLoad::new(&m.pedestrian, 50.0, 9.81);
+        let n = sys.n;
+        let mut y0 = vec![0.0; 2 * n];
+        y0[0] = 1.5; // heave: about 1 cm at the supports
+        y0[1] = -0.8; // pitch
+        y0[2] = 0.01;
+        y0[n + 3] = 0.05;
+        let energy = |y: &[f64]| -> f64 {
+            let mut e = 0.0;
+            for r in 0..n {
+                e += 0.5 * y[n + r] * y[n + r] + 0.5 * sys.omega2[r] * y[r] * y[r];
+            }
+            for end in &sys.ends {
+                let u = System::dot(&end.phi, &y[..n]);
+                // ∫₀ᵘ r(s) ds by 20-point composite Simpson
+                let k = 200;
+                let h = u / k as f64;
+                let mut acc = end.remainder(0.0) + end.remainder(u);
+                for i in 1..k {
+                    acc += if i % 2 == 1 { 4.0 } else { 2.0 } * end.remainder(i as f64 * h);
+                }
+                e += acc * h / 3.0;
+            }
+            e
+        };
+        let e0 = energy(&y0);
+        let mut worst = 0.0f64;
+        let (out, _) = integrate_from(sys, &load, LoadModel::Force, 1e-11, None, Some(&y0), &mut |_, y| {
+            worst = worst.max((energy(y) - e0).abs() / e0);
+        });
+        assert_eq!(out.status, crate::results::Status::Ok);
+        assert!(out.responses.max_stroke_left_m > 5e-3, "the nonlinearity must be exercised");
+        assert!(worst < 1e-8, "relative energy drift {worst:e}");
+    }
 }

@@ -1,0 +1,195 @@
+//! Validation of the solver against known answers (MODEL.md; issue "Solver").
+//! Each test says which physical fact it pins.
+
+use approx::assert_relative_eq;
+use qzs_solver::test_models::*;
+use qzs_solver::{Design, Integrator, LoadModel, Model, Status};
+use std::f64::consts::PI;
+
+const TIGHT: f64 = 1e-10;
+
+fn run(m: &Model, integ: Integrator, rtol: f64) -> qzs_solver::RunResult {
+    let d = Design::new(m).expect("valid model");
+    let r = d.run_with(&m.pedestrian, integ, rtol);
+    assert_eq!(r.status, Status::Ok, "{:?}", r.error);
+    r
+}
+
+/// Closed-form modal response of a simply supported beam to a constant force P
+/// crossing at speed v (Frýba, "Vibration of solids and structures under moving
+/// loads", §1.2), summed over the first `n` modes, with modal damping ξ; and the
+/// free vibration after the force leaves. Returns max |w(L/2, t)| over [0, t_end].
+fn closed_form_peak(m: &Model, n: usize, v: f64, t_end: f64) -> f64 {
+    let b = &m.bridge;
+    let (l, mu, ei, xi) = (b.length_m, b.mass_per_length_kg_per_m, b.bending_stiffness_n_m2, b.damping_ratio);
+    let p = m.pedestrian.mass_kg * b.gravity_m_per_s2;
+    let t_c = l / v;
+    let w_at = |t: f64| -> f64 {
+        let mut w = 0.0;
+        for r in 1..=n {
+            let rf = r as f64;
+            let om = (rf * PI / l).powi(2) * (ei / mu).sqrt();
+            let big = rf * PI * v / l;
+            let amp = p * (2.0 / (mu * l)).sqrt(); // forcing A·sin(Ωt)
+            let wd = om * (1.0 - xi * xi).sqrt();
+            let den = (om * om - big * big).powi(2) + (2.0 * xi * om * big).powi(2);
+            // particular solution q_p = a sin Ωt + c cos Ωt
+            let a = amp * (om * om - big * big) / den;
+            let c = -amp * 2.0 * xi * om * big / den;
+            // homogeneous part from q(0) = 0, q'(0) = 0
+            let c1 = -c;
+            let c2 = -(a * big + xi * om * c1) / wd;
+            let q_of = |t: f64| -> (f64, f64) {
+                let e = (-xi * om * t).exp();
+                let q = a * (big * t).sin() + c * (big * t).cos() + e * (c1 * (wd * t).cos() + c2 * (wd * t).sin());
+                let dq = a * big * (big * t).cos() - c * big * (big * t).sin()
+                    + e * (-xi * om * (c1 * (wd * t).cos() + c2 * (wd * t).sin())
+                        + wd * (-c1 * (wd * t).sin() + c2 * (wd * t).cos()));
+                (q, dq)
+            };
+            let q = if t <= t_c {
+                q_of(t).0
+            } else {
+                let (q0, dq0) = q_of(t_c);
+                let s = t - t_c;
+                let e = (-xi * om * s).exp();
+                e * (q0 * (wd * s).cos() + (dq0 + xi * om * q0) / wd * (wd * s).sin())
+            };
+            w += (2.0 / (mu * l)).sqrt() * (rf * PI / 2.0).sin() * q;
+        }
+        w
+    };
+    // dense sampling, then golden refinement of the best sample
+    let dt = 1e-3;
+    let k = (t_end / dt) as usize;
+    let (mut best, mut tb) = (0.0, 0.0);
+    for i in 0..=k {
+        let t = i as f64 * dt;
+        let v = w_at(t).abs();
+        if v > best {
+            best = v;
+            tb = t;
+        }
+    }
+    let (mut lo, mut hi) = (tb - dt, tb + dt);
+    for _ in 0..100 {
+        let m1 = lo + (hi - lo) / 3.0;
+        let m2 = hi - (hi - lo) / 3.0;
+        if w_at(m1).abs() > w_at(m2).abs() {
+            hi = m2
+        } else {
+            lo = m1
+        }
+    }
+    best.max(w_at(0.5 * (lo + hi)).abs())
+}
+
+#[test]
+fn constant_force_on_simply_supported_beam_matches_series_solution_undamped_and_damped() {
+    for xi in [0.0, 0.004, 0.05] {
+        for v in [1.5, 20.0] {
+            let mut m = constant_force(rigid(), v);
+            m.bridge.damping_ratio = xi;
+            m.solver.modes = 4;
+            let t_end = m.bridge.length_m / v + m.pedestrian.tail_s;
+            let exact = closed_form_peak(&m, 4, v, t_end);
+            for integ in [Integrator::Reference, Integrator::Fast] {
+                let r = run(&m, integ, 1e-9);
+                assert_relative_eq!(r.responses.max_defl_m, exact, max_relative = 2e-6);
+            }
+        }
+    }
+}
+
+#[test]
+fn quasi_static_limit_gives_static_deflection_line() {
+    // A very slow pedestrian with no harmonics, ramped in: the peak is the static
+    // mid-span deflection under the load at mid-span.
+    let v = 0.25;
+    for (name, mut m, exact) in [
+        // Simply supported: P L³ / (48 EI), with 20 modes the truncation is below 1e-5.
+        ("rigid", constant_force(rigid(), v), 724.4835 * 50f64.powi(3) / (48.0 * 5.1e9)),
+        // Linear springs add the rigid-body sag P/(2k).
+        (
+            "linear",
+            constant_force(linear(490.5e3, 0.0), v),
+            724.4835 * 50f64.powi(3) / (48.0 * 5.1e9) + 724.4835 / (2.0 * 490.5e3),
+        ),
+    ] {
+        m.pedestrian.entry_ramp_s = 20.0;
+        m.pedestrian.tail_s = 0.0;
+        m.bridge.damping_ratio = 0.05;
+        m.solver.modes = 12;
+        let r = run(&m, Integrator::Fast, 1e-8);
+        assert_relative_eq!(r.responses.max_defl_m, exact, max_relative = 2e-4);
+        assert!((r.responses.t_at_max_s - 25.0 / v).abs() < 5.0, "{name}: peak at {}", r.responses.t_at_max_s);
+    }
+}
+
+#[test]
+fn four_modes_against_twenty_within_one_percent_on_default_cases() {
+    for (name, m) in default_cases() {
+        let r4 = run(&m, Integrator::Fast, 1e-8);
+        let mut m20 = m.clone();
+        m20.solver.modes = 20;
+        let r20 = run(&m20, Integrator::Fast, 1e-8);
+        let rel = (r4.responses.max_defl_m - r20.responses.max_defl_m).abs() / r20.responses.max_defl_m;
+        assert!(rel < 0.01, "{name}: N=4 {} vs N=20 {} ({rel})", r4.responses.max_defl_m, r20.responses.max_defl_m);
+    }
+}
+
+#[test]
+fn moving_mass_against_moving_force_within_one_percent() {
+    for (name, m) in default_cases() {
+        let rm = run(&m, Integrator::Fast, 1e-8);
+        let mut mf = m.clone();
+        mf.pedestrian.load_model = LoadModel::Force;
+        let rf = run(&mf, Integrator::Fast, 1e-8);
+        let mut mc = m.clone();
+        mc.pedestrian.load_model = LoadModel::MassConvective;
+        let rc = run(&mc, Integrator::Fast, 1e-8);
+        for (a, b) in [(rm.responses.max_defl_m, rf.responses.max_defl_m), (rc.responses.max_defl_m, rf.responses.max_defl_m)] {
+            assert!((a - b).abs() / b < 0.01, "{name}: {a} vs {b}");
+        }
+        // the inertia of the walker is not nothing: the runs differ
+        assert_ne!(rm.responses.max_defl_m, rf.responses.max_defl_m, "{name}");
+    }
+}
+
+#[test]
+fn repeated_runs_are_bit_identical() {
+    for (_, m) in default_cases() {
+        let d = Design::new(&m).unwrap();
+        let a = d.run(&m.pedestrian);
+        let b = Design::new(&m).unwrap().run(&m.pedestrian);
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        for ((_, x), (_, y)) in a.responses.named().iter().zip(b.responses.named().iter()) {
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
+    }
+}
+
+#[test]
+fn peak_is_converged_and_matches_the_reference_integrator() {
+    for (name, m) in default_cases() {
+        let d = Design::new(&m).unwrap();
+        let base = d.run(&m.pedestrian);
+        let tight = d.run_with(&m.pedestrian, Integrator::Fast, m.solver.rtol / 100.0);
+        let rel = (base.responses.max_defl_m - tight.responses.max_defl_m).abs() / tight.responses.max_defl_m;
+        assert!(rel < 1e-6, "{name}: tolerance/100 moved max_defl by {rel:e}");
+        let reference = d.run_with(&m.pedestrian, Integrator::Reference, TIGHT);
+        let rel = (base.responses.max_defl_m - reference.responses.max_defl_m).abs() / reference.responses.max_defl_m;
+        assert!(rel < 1e-6, "{name}: fast vs reference {rel:e}");
+    }
+}
+
+#[test]
+fn ideal_qzs_sags_under_the_walkers_weight() {
+    // MODEL.md §8: with zero linear stiffness, the static weight alone moves the
+    // deck by tens of millimetres (hardening cubic spring).
+    let m = default_qzs();
+    let r = run(&m, Integrator::Fast, 1e-8);
+    assert!(r.responses.max_defl_m > 0.01 && r.responses.max_defl_m < 0.2, "{}", r.responses.max_defl_m);
+    assert!(r.responses.max_stroke_left_m > 0.01);
+    assert!(r.responses.max_flex_m < r.responses.max_defl_m);
+}
