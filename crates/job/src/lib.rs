@@ -397,6 +397,8 @@ impl Job {
         }
 
         keys::validate(&s)?;
+        // An empty [optimize] is the same job as none.
+        let optimize = optimize.filter(|t| !t.is_empty());
         let grid = match &grid_table {
             Some(t) => Grid::parse(t, &s)?,
             None => Grid::study_default(),

@@ -447,6 +447,9 @@ fn optimize_section_is_kept_raw() {
     assert_eq!(t["anything"]["goes"].as_bool(), Some(true));
     assert_eq!(t["population"].as_integer(), Some(20));
     assert_eq!(t["nested"]["x"].as_integer(), Some(1));
+    let empty = parse("[optimize]\n").unwrap();
+    assert!(empty.optimize_table().is_none());
+    assert_eq!(empty.hash(), Job::default_job().hash());
     let job = with_sets("", &["optimize.seed=3"]).unwrap();
     assert_eq!(job.optimize_table().unwrap()["seed"].as_integer(), Some(3));
 }
