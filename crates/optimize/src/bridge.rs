@@ -309,9 +309,14 @@ impl BridgeProblem {
             set_path(&mut root, &["pedestrian", "fp_hz"], fp);
         }
         let obj = &self.config.objective;
+        let origin = if best.generation >= self.config.de.generations {
+            format!("local refinement, evaluation {}", best.index)
+        } else {
+            format!("DE generation {}, member {}", best.generation, best.index)
+        };
         let mut head = format!(
-            "# Best design of `qzs optimize` ({} evaluation {} of generation {}).\n# {obj} = {} (worst case over the band, at pedestrian.fp_hz = {fp} Hz); feasible = {}, status = {}.\n",
-            "DE or local", best.index, best.generation, best.eval.objective, best.eval.feasible, best.eval.status
+            "# Best design of `qzs optimize` ({origin}).\n# {obj} = {} (worst case over the band, at pedestrian.fp_hz = {fp} Hz); feasible = {}, status = {}.\n",
+            best.eval.objective, best.eval.feasible, best.eval.status
         );
         for (k, v) in self.config.variables.iter().zip(&best.x) {
             head.push_str(&format!("# {} = {v}\n", k.key));

@@ -1,10 +1,299 @@
-//! `qzs optimize` (to be implemented by its owner).
+//! `qzs optimize`: the study's design search (MODEL.md §7) over the job's
+//! `[optimize]` section: differential evolution, then bounded Nelder–Mead
+//! from the best point; checkpointed after every generation in `--out`, so
+//! running the same command again continues an interrupted search.
+//!
+//! Outputs in the folder: `evaluations.parquet`, `best.toml`,
+//! `best_response.parquet`, `best.json` (plus `state.json` and
+//! `evaluations/`, the checkpoint).
+
+use super::modes::JobArgs;
+use crate::exit::CliError;
+use qzs_optimize::bridge::BridgeProblem;
+use qzs_optimize::config::OptimizeConfig;
+use qzs_optimize::de::Record;
+use qzs_optimize::search::{run_search, Identity, Phase, Progress, SearchSpec};
+use qzs_optimize::test_problems::{TestFunction, TestProblem};
+use qzs_optimize::{OptimizeError, Problem};
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Arguments of `qzs optimize`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    job: JobArgs,
+    /// Output folder; if it holds an interrupted search of the same job, the search continues.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads (0: all cores). The result does not depend on it.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+    /// Testing aid: optimize an analytic function (sphere, rosenbrock, rastrigin,
+    /// constrained-sphere) instead of the bridge, with the job's DE settings.
+    #[arg(long, hide = true, value_name = "NAME")]
+    test_problem: Option<String>,
+    /// Testing aid: number of variables of --test-problem.
+    #[arg(long, hide = true, default_value_t = 3)]
+    test_dim: usize,
+    /// Testing aid: artificial cost of one --test-problem evaluation, ms.
+    #[arg(long, hide = true, default_value_t = 0)]
+    test_delay_ms: u64,
+}
+
+fn map_err(e: OptimizeError) -> anyhow::Error {
+    match e {
+        OptimizeError::Invalid { .. } | OptimizeError::Job(_) => CliError::bad_input(e.to_string()),
+        OptimizeError::Changed { .. } => CliError::refused(e.to_string()),
+        e => anyhow::Error::new(e),
+    }
+}
+
+fn num(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+}
+
+/// Progress: a bar on a terminal, a plain line every few seconds otherwise.
+struct Reporter {
+    bar: Option<indicatif::ProgressBar>,
+    last_line: Instant,
+    objective: String,
+}
+
+impl Reporter {
+    fn new(budget: u64, objective: &str) -> Reporter {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(budget);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} evaluations, {per_sec}, ETA {eta}  {msg}",
+                )
+                .expect("valid template"),
+            );
+            b
+        });
+        Reporter {
+            bar,
+            last_line: Instant::now() - Duration::from_secs(60),
+            objective: objective.to_string(),
+        }
+    }
+
+    fn update(&mut self, p: &Progress) {
+        let best = match &p.best {
+            Some(e) if e.feasible => format!("best {} = {:.6e}", self.objective, e.objective),
+            Some(e) => format!(
+                "no feasible design yet (least violation {:.3e}, {})",
+                e.violation, e.status
+            ),
+            None => "no evaluation yet".to_string(),
+        };
+        let phase = match p.phase {
+            Phase::Evolution => format!("generation {}/{}", p.generations_done, p.generations),
+            Phase::Local => "local refinement".to_string(),
+        };
+        match &self.bar {
+            Some(b) => {
+                b.set_length(p.budget.max(p.evaluations));
+                b.set_position(p.evaluations);
+                b.set_message(format!("{phase}, {best}"));
+            }
+            None => {
+                if self.last_line.elapsed() >= Duration::from_secs(3) {
+                    eprintln!("optimize: {phase}, {} evaluations, {best}", p.evaluations);
+                    self.last_line = Instant::now();
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn best_json(
+    problem: &dyn ProblemNames,
+    best: &Record,
+    evaluations: u64,
+    objective: &str,
+) -> Value {
+    let vars: serde_json::Map<String, Value> = problem
+        .names()
+        .into_iter()
+        .zip(&best.x)
+        .map(|(n, x)| (n, num(*x)))
+        .collect();
+    let derived: serde_json::Map<String, Value> = problem
+        .derived()
+        .into_iter()
+        .zip(&best.eval.derived)
+        .map(|(n, x)| (n, num(*x)))
+        .collect();
+    json!({
+        "objective_name": objective,
+        "objective": num(best.eval.objective),
+        "objective_bits": format!("{:016x}", best.eval.objective.to_bits()),
+        "feasible": best.eval.feasible,
+        "violation": num(best.eval.violation),
+        "status": best.eval.status,
+        "generation": best.generation,
+        "index": best.index,
+        "variables": vars,
+        "x_bits": best.x.iter().map(|v| format!("{:016x}", v.to_bits())).collect::<Vec<_>>(),
+        "derived": derived,
+        "evaluations": evaluations,
+    })
+}
+
+/// Column names of a problem, object-safe.
+trait ProblemNames {
+    fn names(&self) -> Vec<String>;
+    fn derived(&self) -> Vec<String>;
+}
+
+impl<P: Problem> ProblemNames for P {
+    fn names(&self) -> Vec<String> {
+        self.variable_names()
+    }
+    fn derived(&self) -> Vec<String> {
+        self.derived_names()
+    }
+}
+
+fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
+    qzs_optimize::output::atomic_write_text(path, text).map_err(map_err)
+}
 
 /// Runs `qzs optimize`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("qzs optimize is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let job = args.job.load()?;
+    let config = OptimizeConfig::parse(job.optimize_table()).map_err(map_err)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()
+        .map_err(|e| CliError::bad_input(format!("--threads {}: {e}", args.threads)))?;
+    let metadata = vec![
+        ("job_text".to_string(), job.canonical_text()),
+        ("job_hash".to_string(), job.hash()),
+        (
+            "engine_version".to_string(),
+            qzs_sweep::ENGINE_VERSION.to_string(),
+        ),
+        ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
+        (
+            "schema_version".to_string(),
+            qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION.to_string(),
+        ),
+        ("command".to_string(), "optimize".to_string()),
+        ("objective".to_string(), config.objective.clone()),
+    ];
+    let dir = args.out.clone();
+    let mut spec = SearchSpec {
+        dir: dir.clone(),
+        de: config.de.clone(),
+        local: config.local.clone(),
+        identity: Identity {
+            job_hash: job.hash(),
+            settings: config.fingerprint(),
+            problem: "bridge".into(),
+        },
+        metadata,
+    };
+    let budget =
+        (config.de.population * config.de.generations + config.local.max_evaluations) as u64;
+
+    if let Some(name) = &args.test_problem {
+        let f = TestFunction::from_name(name).ok_or_else(|| {
+            CliError::bad_input(format!(
+                "--test-problem {name}: allowed sphere, rosenbrock, rastrigin, constrained-sphere"
+            ))
+        })?;
+        if args.test_dim == 0 {
+            return Err(CliError::bad_input("--test-dim 0: allowed ≥ 1"));
+        }
+        let problem = TestProblem {
+            function: f,
+            dim: args.test_dim,
+            delay_ms: args.test_delay_ms,
+        };
+        spec.identity.problem = format!("test:{name}:{}", args.test_dim);
+        let mut rep = Reporter::new(budget, "f");
+        let outcome = pool.install(|| {
+            run_search(&problem, &spec, &mut |p| {
+                rep.update(p);
+                ControlFlow::Continue(())
+            })
+        });
+        rep.finish();
+        let outcome = outcome.map_err(map_err)?;
+        let j = best_json(&problem, &outcome.best, outcome.evaluations, "f");
+        write_text(&dir.join("best.json"), &format!("{j:#}\n"))?;
+        println!("{j}");
+        return Ok(());
+    }
+
+    let problem = BridgeProblem::new(job.clone(), config.clone()).map_err(map_err)?;
+    let mut rep = Reporter::new(budget, &config.objective);
+    let outcome = pool.install(|| {
+        run_search(&problem, &spec, &mut |p| {
+            rep.update(p);
+            ControlFlow::Continue(())
+        })
+    });
+    rep.finish();
+    let outcome = outcome.map_err(map_err)?;
+    if let Some(at) = outcome.resumed_at {
+        eprintln!(
+            "optimize: continued the search in {} from generation {at}",
+            dir.display()
+        );
+    }
+    let best = &outcome.best;
+    write_text(&dir.join("best.toml"), &problem.best_job_text(best))?;
+    let mut meta = spec.metadata.clone();
+    meta.push(("table".into(), "best_response".into()));
+    meta.push((
+        "best_variables".into(),
+        format!("{:?}", problem.assignment(&best.x)),
+    ));
+    pool.install(|| problem.write_response(&dir.join("best_response.parquet"), &best.x, &meta))
+        .map_err(map_err)?;
+    let j = best_json(&problem, best, outcome.evaluations, &config.objective);
+    write_text(&dir.join("best.json"), &format!("{j:#}\n"))?;
+
+    let vars: Vec<String> = config
+        .variables
+        .iter()
+        .zip(&best.x)
+        .map(|(v, x)| format!("{} = {x:.6}", v.key))
+        .collect();
+    if best.eval.feasible {
+        println!(
+            "best {} = {:.6e} (worst over {} pacing frequencies)",
+            config.objective,
+            best.eval.objective,
+            config.fp_hz.len()
+        );
+    } else {
+        println!(
+            "no feasible design found; least violation {:.3e} ({})",
+            best.eval.violation, best.eval.status
+        );
+    }
+    println!("  {}", vars.join(", "));
+    if let (Some(b), Some(f)) = (best.eval.derived.get(2), best.eval.derived.get(3)) {
+        println!("  beta_s = {b:.4}, worst case at f_p = {f} Hz");
+    }
+    println!(
+        "  {} evaluations; wrote {}/evaluations.parquet, best.toml, best_response.parquet, best.json",
+        outcome.evaluations,
+        dir.display()
+    );
+    Ok(())
 }
