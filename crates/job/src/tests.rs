@@ -532,3 +532,47 @@ fn grid_axis_values_are_checked_before_anything_runs() {
         HorizontalStiffness::BetaS(0.8)
     );
 }
+
+/// Canonical text round trip over many generated jobs with awkward floats
+/// (a small deterministic generator instead of a property-test framework).
+#[test]
+fn canonical_round_trip_on_generated_jobs() {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for _ in 0..300 {
+        let mut u = || (next() >> 11) as f64 / (1u64 << 53) as f64;
+        let theta = 1e-3 + u() * 89.99;
+        let beta = u() * 1.5;
+        let length = 10.0 + u() * 90.0;
+        let fp = 0.1 + 0.2 + u() * 3.0;
+        let lambda = u() * 1e5;
+        let alt_speed = u() < 0.5;
+        let alt_kh = u() < 0.5;
+        let kind = ["rigid", "linear", "qzs"][(u() * 3.0) as usize];
+        let n = 1 + (u() * 4.0) as usize;
+        let axis: Vec<String> = (0..n)
+            .map(|i| format!("{:?}", 0.7 + 0.01 * i as f64 + u() * 1e-9))
+            .collect();
+        let text = format!(
+            "[bridge]\nlength_m = {length:?}\n[pedestrian]\nfp_hz = {fp:?}\n{}\n\
+             [support]\nkind = \"{kind}\"\ntheta0_deg = {theta:?}\n{}\nlambda_n_s_per_m = {lambda:?}\n\
+             [support.right]\ntheta0_deg = {:?}\n\
+             [grid]\n\"support.lambda_n_s_per_m\" = {{ from = 0.0, to = {lambda:?}, count = 3 }}\n\"pedestrian.fp_hz\" = [{}]\n",
+            if alt_speed { format!("speed_m_per_s = {:?}", 0.5 + u()) } else { format!("step_length_m = {:?}", 0.5 + u()) },
+            if alt_kh { format!("k_h_n_per_m = {:?}", u() * 1e6) } else { format!("beta_s = {beta:?}") },
+            theta * 0.5,
+            axis.join(", "),
+        );
+        let job = parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let canon = job.canonical_text();
+        let again = parse(&canon).unwrap_or_else(|e| panic!("{e}\n{canon}"));
+        assert_eq!(again, job, "{text}\n{canon}");
+        assert_eq!(again.model, job.model);
+        assert_eq!(again.canonical_text(), canon);
+    }
+}
