@@ -413,3 +413,4 @@ fn schemas_document_every_response() {
             .is_ok());
     }
 }
+

@@ -1,0 +1,192 @@
+"""Reads the tables of a real `qzs sweep` as an analyst would (pyarrow, DuckDB).
+
+Run: pytest tests/python  (after `cargo build --release -p qzs-cli`).
+The binary is $QZS, else target/release/qzs. Without pyarrow/duckdb (or the
+binary) the tests are skipped, unless CI=true, where they fail.
+"""
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+def _need(what, why):
+    if IN_CI:
+        pytest.fail(f"{what} is required in CI: {why}", pytrace=False)
+    pytest.skip(f"{what} not available: {why}", allow_module_level=True)
+
+
+try:
+    import duckdb
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+except ImportError as e:  # pragma: no cover - depends on the machine
+    _need("pyarrow and duckdb", f"{e} (pip install pyarrow duckdb)")
+
+QZS = pathlib.Path(os.environ.get("QZS", ROOT / "target" / "release" / "qzs"))
+SCHEMA_VERSION = "1"
+META_KEYS = ["job_text", "job_hash", "engine_version", "git_commit", "schema_version"]
+
+# Two small jobs: 2 × 2 designs × 3 f_p = 12 runs; f_p declared last, then first.
+JOBS = {
+    "fp_last": (
+        """
+[pedestrian]
+entry_ramp_s = 0.5
+[grid]
+"support.theta0_deg" = [30.0, 42.5]
+"support.beta_s" = [0.8, 1.0]
+"pedestrian.fp_hz" = [1.8, 2.0, 2.2]
+""",
+        4,
+        3,
+    ),
+    "fp_first": (
+        """
+[pedestrian]
+entry_ramp_s = 0.5
+[grid]
+"pedestrian.fp_hz" = [1.8, 2.0, 2.2]
+"support.theta0_deg" = [30.0, 42.5]
+"support.beta_s" = [0.8, 1.0]
+""",
+        4,
+        3,
+    ),
+}
+
+RESPONSES = [
+    "max_defl_m", "t_at_max_s", "max_flex_m", "max_acc_m_s2", "rms_defl_m", "rms_acc_m_s2",
+    "max_stroke_left_m", "max_stroke_right_m", "max_support_force_left_n", "max_support_force_right_n",
+]
+WORST = [
+    ("max_defl_m", "max_defl"), ("max_flex_m", "max_flex"), ("max_acc_m_s2", "max_acc"),
+    ("rms_defl_m", "rms_defl"), ("rms_acc_m_s2", "rms_acc"),
+    ("max_stroke_left_m", "max_stroke_left"), ("max_stroke_right_m", "max_stroke_right"),
+    ("max_support_force_left_n", "max_support_force_left"),
+    ("max_support_force_right_n", "max_support_force_right"),
+]
+DERIVED = ["k_v_n_per_m", "k_h_n_per_m", "beta_s", "k_v_right_n_per_m", "k_h_right_n_per_m", "beta_s_right"]
+STATUS = pa.dictionary(pa.uint8(), pa.string())
+
+# Expected schemas for axes theta0_deg (column) and beta_s (folded into the derived column).
+RUNS_SCHEMA = (
+    [("run_id", pa.uint64()), ("design_id", pa.uint64()), ("theta0_deg", pa.float64()), ("fp_hz", pa.float64())]
+    + [(d, pa.float64()) for d in DERIVED + ["speed_m_per_s"]]
+    + [(r, pa.float64()) for r in RESPONSES]
+    + [("status", STATUS), ("error", pa.string())]
+)
+DESIGNS_SCHEMA = (
+    [("design_id", pa.uint64()), ("theta0_deg", pa.float64())]
+    + [(d, pa.float64()) for d in DERIVED]
+    + [("design_status", STATUS)]
+    + [(b, pa.bool_()) for b in ["equilibrium_found", "stable", "negative_stiffness_in_stroke", "admissible"]]
+    + [(f, pa.float64()) for f in ["k_lin_left_n_per_m", "k_lin_right_n_per_m", "z_s_left_m", "z_s_right_m",
+                                    "f1_hz", "f2_hz", "f3_hz", "f4_hz"]]
+    + [("frequencies_hz", pa.list_(pa.float64()))]
+    + [c for r, stem in WORST for c in ((f"worst_{r}", pa.float64()), (f"fp_at_worst_{stem}_hz", pa.float64()))]
+    + [(c, pa.uint32()) for c in ["runs_total", "runs_ok", "runs_unstable", "runs_no_equilibrium",
+                                  "runs_stroke_exceeded", "runs_diverged"]]
+    + [("all_ok", pa.bool_())]
+)
+
+
+@pytest.fixture(scope="module", params=sorted(JOBS))
+def sweep(request, tmp_path_factory):
+    if not QZS.exists():
+        _need(f"the qzs binary ({QZS})", "build it with `cargo build --release -p qzs-cli` or set QZS")
+    text, designs, fps = JOBS[request.param]
+    tmp = tmp_path_factory.mktemp(request.param)
+    job = tmp / "job.toml"
+    job.write_text(text)
+    out = tmp / "out"
+    run = subprocess.run([str(QZS), "sweep", str(job), "--out", str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, f"qzs sweep failed ({run.returncode}):\n{run.stdout}\n{run.stderr}"
+    if not (out / "runs.parquet").exists():
+        red = subprocess.run([str(QZS), "reduce", str(out)], capture_output=True, text=True)
+        assert red.returncode == 0, f"qzs reduce failed ({red.returncode}):\n{red.stdout}\n{red.stderr}"
+    return out, designs, fps
+
+
+def _schema_of(path):
+    return [(f.name, f.type) for f in pq.read_schema(path)]
+
+
+def test_columns_and_types_as_documented(sweep):
+    out, _, _ = sweep
+    assert _schema_of(out / "runs.parquet") == RUNS_SCHEMA
+    assert _schema_of(out / "designs.parquet") == DESIGNS_SCHEMA
+
+
+def test_row_counts_equal_the_grid(sweep):
+    out, designs, fps = sweep
+    runs = pq.read_table(out / "runs.parquet")
+    des = pq.read_table(out / "designs.parquet")
+    assert runs.num_rows == designs * fps
+    assert des.num_rows == designs
+    ids = runs.column("run_id").to_pylist()
+    assert ids == list(range(designs * fps)), "runs sorted by run id, no gaps"
+    assert des.column("design_id").to_pylist() == list(range(designs))
+    assert set(runs.column("status").to_pylist()) <= {"ok", "unstable", "no_equilibrium", "stroke_exceeded", "diverged"}
+
+
+def test_worst_case_is_the_max_over_runs(sweep):
+    out, _, _ = sweep
+    con = duckdb.connect()
+    for r, stem in WORST:
+        bad = con.sql(
+            f"""
+            with agg as (
+              select design_id, max({r}) as m from read_parquet('{out}/runs.parquet') group by design_id),
+            at as (
+              select r.design_id, min(r.fp_hz) as fp from read_parquet('{out}/runs.parquet') r
+              join agg using (design_id) where r.{r} = agg.m group by r.design_id)
+            select d.design_id, d.worst_{r}, agg.m, d.fp_at_worst_{stem}_hz, at.fp
+            from read_parquet('{out}/designs.parquet') d
+            join agg using (design_id) left join at using (design_id)
+            where d.worst_{r} is distinct from agg.m or d.fp_at_worst_{stem}_hz is distinct from at.fp
+            """
+        ).fetchall()
+        assert bad == [], f"worst_{r} differs from the max over runs: {bad}"
+    counts = con.sql(
+        f"""select d.design_id from read_parquet('{out}/designs.parquet') d
+            join (select design_id, count(*) n, count(*) filter (where status = 'ok') ok
+                  from read_parquet('{out}/runs.parquet') group by design_id) c using (design_id)
+            where d.runs_total != c.n or d.runs_ok != c.ok or d.all_ok != (c.n = c.ok)"""
+    ).fetchall()
+    assert counts == []
+
+
+def test_metadata_present(sweep):
+    out, _, _ = sweep
+    for name in ["runs.parquet", "designs.parquet"]:
+        meta = {k.decode(): v.decode() for k, v in pq.read_metadata(out / name).metadata.items()}
+        for key in META_KEYS:
+            assert key in meta, f"{name}: metadata key {key} missing"
+        assert meta["schema_version"] == SCHEMA_VERSION
+        assert meta["job_text"].strip()
+        assert len(meta["job_hash"]) == 64
+
+
+def test_chunks_are_queryable_with_duckdb(sweep):
+    out, designs, fps = sweep
+    n, d = duckdb.sql(
+        f"select count(*), count(distinct design_id) from read_parquet('{out}/chunks/*.parquet')"
+    ).fetchall()[0]
+    assert (n, d) == (designs * fps, designs)
+    same = duckdb.sql(
+        f"""select count(*) from read_parquet('{out}/chunks/*.parquet') c
+            join read_parquet('{out}/runs.parquet') r using (run_id)
+            where c.max_defl_m is not distinct from r.max_defl_m and c.status = r.status"""
+    ).fetchall()[0][0]
+    assert same == designs * fps
+
+
+if __name__ == "__main__":
+    sys.exit(pytest.main([__file__, "-v"]))
