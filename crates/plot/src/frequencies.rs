@@ -89,19 +89,25 @@ pub fn model_at(model: &Model, sweep: Sweep, value: f64) -> Model {
     m
 }
 
-/// Frequencies of the model at each value; empty where the design has no
-/// equilibrium, is unstable or its modal basis fails.
-pub fn compute(model: &Model, sweep: Sweep, values: &[f64]) -> Result<Vec<Vec<f64>>, PlotError> {
+/// Checks that the model has a QZS support to sweep.
+pub fn check_qzs(model: &Model) -> Result<(), PlotError> {
     if model.left.kind != SupportKind::Qzs && model.right.kind != SupportKind::Qzs {
         return Err(PlotError::InvalidArgument {
             name: "support.kind".into(),
             value: model.left.kind.name().into(),
-            allowed: "frequencies sweeps k_h or β_s of a QZS support; set support.kind=qzs".into(),
+            allowed: "frequencies sweeps k_h or β_s of a QZS support; set support.kind=\"qzs\""
+                .into(),
         });
     }
-    values
+    Ok(())
+}
+
+/// Natural frequencies of each model; empty where the design has no
+/// equilibrium, is unstable or its modal basis fails.
+pub fn compute(models: &[Model]) -> Result<Vec<Vec<f64>>, PlotError> {
+    models
         .iter()
-        .map(|&v| match Design::new(&model_at(model, sweep, v)) {
+        .map(|m| match Design::new(m) {
             Ok(d) => Ok(d.statics().frequencies_hz.clone()),
             Err(SolverError::ModalRoots { .. }) => Ok(vec![]),
             Err(e) => Err(PlotError::Solver(e)),
@@ -180,8 +186,10 @@ pub fn chart(
     range: Range,
     title: Option<&str>,
 ) -> Result<LineChart, PlotError> {
+    check_qzs(model)?;
     let values = range.values();
-    let freqs = compute(model, sweep, &values)?;
+    let models: Vec<Model> = values.iter().map(|&v| model_at(model, sweep, v)).collect();
+    let freqs = compute(&models)?;
     chart_from(model, sweep, &values, &freqs, title)
 }
 

@@ -62,7 +62,9 @@ pub fn panels(history: &Table, how: Rms, title: Option<&str>) -> Result<Panels, 
             what: format!("{}: fewer than two samples", history.path.display()),
         });
     }
-    if t.windows(2).any(|p| p[1].partial_cmp(&p[0]) != Some(std::cmp::Ordering::Greater)) {
+    if t.windows(2)
+        .any(|p| p[1].partial_cmp(&p[0]) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(PlotError::InvalidArgument {
             name: "t_s".into(),
             value: history.path.display().to_string(),

@@ -59,6 +59,9 @@ pub struct Table {
     pub rows: usize,
     /// The file's key-value metadata.
     pub metadata: BTreeMap<String, String>,
+    /// The design axis columns named by the job stored in the metadata
+    /// (`job_text`), in declared order; `None` without a readable job.
+    pub job_axes: Option<Vec<String>>,
 }
 
 impl Table {
@@ -111,12 +114,24 @@ impl Table {
             .filter_map(|(n, c)| c.map(|c| (n, c)))
             .unzip();
         debug_assert!(columns.iter().all(|c| c.len() == rows));
+        let job_axes = metadata
+            .get("job_text")
+            .and_then(|text| qzs_job::Job::parse(text, &[]).ok())
+            .map(|job| {
+                let layout = qzs_table::Layout::new(&job.grid);
+                layout
+                    .axis_columns()
+                    .into_iter()
+                    .map(|(_, c)| c.to_string())
+                    .collect()
+            });
         Ok(Table {
             path: path.to_path_buf(),
             names,
             columns,
             rows,
             metadata,
+            job_axes,
         })
     }
 
@@ -134,6 +149,7 @@ impl Table {
             columns,
             rows,
             metadata: BTreeMap::new(),
+            job_axes: None,
         }
     }
 
@@ -296,12 +312,20 @@ const AXIS_NAMES: [&str; 16] = [
 ];
 
 impl Table {
-    /// Numeric columns that look like design axes (named like a job key:
-    /// `theta0_deg`, `beta_s`, `lambda_n_s_per_m`, ..., also with a
-    /// `left_`/`right_` prefix or a dotted key), in file order. Derived
-    /// values such as k_v from an analytic design are included: they tell
-    /// designs apart just as well.
+    /// The numeric design axis columns: those of the job in the file's
+    /// metadata when there is one; otherwise the columns named like a job
+    /// key (`theta0_deg`, `beta_s`, `lambda_n_s_per_m`, ..., also with a
+    /// `left_`/`right_` prefix or a dotted key), in file order.
     pub fn axis_columns(&self) -> Vec<&str> {
+        if let Some(axes) = &self.job_axes {
+            return self
+                .names
+                .iter()
+                .filter(|n| axes.contains(n))
+                .filter(|n| matches!(self.column(n), Ok(Column::Number(_))))
+                .map(String::as_str)
+                .collect();
+        }
         self.names
             .iter()
             .filter(|n| {
