@@ -516,6 +516,11 @@ fn null_vector4(m: &[[f64; 4]; 4]) -> [f64; 4] {
 
 /// Builds a normalized, signed flexural mode for the root λ.
 fn flexural_mode(p: &Problem, lam: f64, bridge: &Bridge) -> Result<Mode, ()> {
+    flexural_mode_in(p, lam, bridge, lam < LAMBDA_SWITCH)
+}
+
+/// As [`flexural_mode`], in the series (`series = true`) or exponential basis.
+fn flexural_mode_in(p: &Problem, lam: f64, bridge: &Bridge, series: bool) -> Result<Mode, ()> {
     let length_m = bridge.length_m;
     let mass = bridge.mass_per_length_kg_per_m;
     let lam3 = lam * lam * lam;
@@ -523,7 +528,7 @@ fn flexural_mode(p: &Problem, lam: f64, bridge: &Bridge) -> Result<Mode, ()> {
     let (sr, tr) = p.right.weights(lam3);
     let beta = lam / length_m;
     let e = (-lam).exp();
-    let (repr, mut base) = if lam < LAMBDA_SWITCH {
+    let (repr, mut base) = if series {
         // φ = α(s_L S − t_L V) + β_T T satisfies the left end; right end rows at u = λ.
         let [s, t, u, v] = krylov(lam);
         let f1pp = sl * u - tl * t;
@@ -1302,6 +1307,21 @@ mod tests {
         }
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+
+        #[test]
+        fn modal_random_ends_twenty_modes(lgl in -3.0f64..12.0, lgr in -3.0f64..12.0, free in 0usize..4) {
+            // Also exercise exactly free or rigid ends against a spring at the other end.
+            let k_l = match free { 1 => 0.0, 2 => f64::INFINITY, _ => 10f64.powf(lgl) };
+            let k_r = 10f64.powf(lgr);
+            let b = basis(k_l, k_r, 20);
+            let w = b.omega_rad_s();
+            prop_assert!(w.windows(2).all(|p| p[1] > p[0]));
+            check_basis(&b, k_l, k_r, 1e-8);
+        }
+    }
+
     #[test]
     fn modal_series_match_closed_forms() {
         for lam in [0.3, 1.0, 1.5, 1.99, 2.5] {
@@ -1368,6 +1388,45 @@ mod tests {
                     r + 1,
                     "{k_l}/{k_r} above root {r}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn modal_series_and_exponential_shapes_agree() {
+        // Both representations of the same root, around the switch at βL = 2.
+        let br = bridge();
+        let scale = br.length_m.powi(3) / br.bending_stiffness_n_m2;
+        for (k_l, k_r) in [
+            (1e5, 1e5),
+            (0.0, 3e5),
+            (f64::INFINITY, 2e3),
+            (4e5, 1e12),
+            (1.0, 0.0),
+        ] {
+            let p = Problem {
+                left: End::from_stiffness(k_l, scale),
+                right: End::from_stiffness(k_r, scale),
+            };
+            let b = basis(k_l, k_r, 3);
+            for &lam in b.beta_l().iter().filter(|l| **l > 0.3 && **l < 4.0) {
+                let ms = flexural_mode_in(&p, lam, &br, true).unwrap();
+                let me = flexural_mode_in(&p, lam, &br, false).unwrap();
+                for order in 0..4 {
+                    let vals = |m: &Mode| -> Vec<f64> {
+                        (0..=20)
+                            .map(|i| m.eval(br.length_m * i as f64 / 20.0, br.length_m, order))
+                            .collect()
+                    };
+                    let (vs, ve) = (vals(&ms), vals(&me));
+                    let max = vs.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                    for (a, e) in vs.iter().zip(&ve) {
+                        assert!(
+                            (a - e).abs() < 1e-11 * max,
+                            "{k_l}/{k_r} λ {lam} order {order}: {a} vs {e}"
+                        );
+                    }
+                }
             }
         }
     }
