@@ -413,4 +413,3 @@ fn schemas_document_every_response() {
             .is_ok());
     }
 }
-
