@@ -7,8 +7,8 @@
 #   scripts/slurm/local-cluster.sh env   [STATE_DIR]   print `export SLURM_CONF=...` (eval it to use the cluster)
 #
 # STATE_DIR (default: ${QZS_SLURM_STATE:-/tmp/qzs-slurm-local}) holds everything: slurm.conf,
-# state, spool, logs, the munge socket and the daemons' PID files. `start` needs an empty or
-# missing STATE_DIR. Needs root (SlurmUser=root) and the Debian packages
+# state, spool, logs, the munge socket and the daemons' PID files. `start` needs a fresh or
+# missing STATE_DIR (no slurm.conf in it). Needs root (SlurmUser=root) and the Debian packages
 # slurmctld slurmd slurm-client munge. `stop` never kills anything but the PIDs it started.
 set -euo pipefail
 
@@ -98,6 +98,8 @@ start() {
         die "$state already holds a cluster; stop it first or choose another STATE_DIR"
     fi
     mkdir -p "$state"/{ctld,spool,log,munge}
+    # munged runs as user munge and must reach its folder (mktemp -d makes 0700 folders).
+    chmod a+x "$state"
     chown munge:munge "$state/munge"
     chmod 0755 "$state/munge"
     write_conf
