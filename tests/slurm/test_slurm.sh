@@ -131,6 +131,16 @@ say "reference run (single process)"
 [[ -f $ref/runs.parquet && -f $ref/designs.parquet ]] || fail "the reference run wrote no final tables"
 say "reference done"
 
+# The wrapper refuses bad arguments before submitting anything.
+rc=0
+"$submit" --qzs "$qzs" --indices "$tasks" "$job" "$tmp/bad" "$tasks" 2>/dev/null || rc=$?
+((rc == 2)) || fail "submit --indices $tasks of $tasks tasks: exit $rc, expected 2"
+dry=$("$submit" --dry-run --qzs "$qzs" --cpus 1 "$job" "$tmp/dry" "$tasks" -- "${sweep_opts[@]}")
+[[ $dry == *"--array=0-$((tasks - 1))"*"--requeue"*"sweep.sbatch $tasks $job"* ]] ||
+    fail "submit --dry-run printed an unexpected array command: $dry"
+[[ $dry == *"--dependency=afterok:ARRAY_JOB_ID,singleton"*"reduce.sbatch"* ]] ||
+    fail "submit --dry-run printed an unexpected reduce command: $dry"
+
 # 2. The array with its dependent reduce. Every committed chunk is traced.
 export QZS_TRACE_CHUNKS=$tmp/trace
 read -r array reduce < <("$submit" --qzs "$qzs" --cpus 1 "$job" "$out" "$tasks" -- "${sweep_opts[@]}")
@@ -200,9 +210,9 @@ s = json.loads(sys.argv[1])
 print(str(s["complete"]).lower(), str(s["reduced"]).lower(), s["chunks_total"])' "$status_json")
 [[ $complete == true && $reduced == true ]] || fail "status after the run: complete=$complete reduced=$reduced"
 [[ -s $QZS_TRACE_CHUNKS ]] || fail "no chunk trace written to $QZS_TRACE_CHUNKS"
-dups=$(sort "$QZS_TRACE_CHUNKS" | uniq -d)
+dups=$(grep '^computed ' "$QZS_TRACE_CHUNKS" | sort | uniq -d)
 [[ -z $dups ]] || fail "chunks computed more than once: $dups"
-traced=$(sort -u "$QZS_TRACE_CHUNKS" | wc -l)
+traced=$(grep '^computed ' "$QZS_TRACE_CHUNKS" | sort -u | wc -l)
 ((traced == chunks_total)) || fail "$traced chunks traced, $chunks_total in the sweep"
 say "all $chunks_total chunks computed exactly once"
 
