@@ -243,6 +243,73 @@ impl LineChart {
     }
 }
 
+/// The corner where the legend box (a fraction `box_w` × `box_h` of the
+/// plotting area) covers the least of the curves.
+fn legend_corner(
+    chart: &LineChart,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    box_w: f64,
+    box_h: f64,
+) -> SeriesLabelPosition {
+    // Points along every segment, 40 per segment piece, in [0, 1]².
+    let mut pts = Vec::new();
+    for s in &chart.series {
+        for seg in s.segments() {
+            for w in seg.windows(2) {
+                for k in 0..40 {
+                    let t = k as f64 / 40.0;
+                    let x = w[0].0 + (w[1].0 - w[0].0) * t;
+                    let y = w[0].1 + (w[1].1 - w[0].1) * t;
+                    pts.push(((x - x0) / (x1 - x0), (y - y0) / (y1 - y0)));
+                }
+            }
+            if let Some(last) = seg.last() {
+                pts.push(((last.0 - x0) / (x1 - x0), (last.1 - y0) / (y1 - y0)));
+            }
+        }
+    }
+    let m = 0.02;
+    let candidates = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - box_w - m, 1.0 - m),
+            (1.0 - box_h - m, 1.0 - m),
+        ),
+        (
+            SeriesLabelPosition::UpperLeft,
+            (m, box_w + m),
+            (1.0 - box_h - m, 1.0 - m),
+        ),
+        (
+            SeriesLabelPosition::LowerRight,
+            (1.0 - box_w - m, 1.0 - m),
+            (m, box_h + m),
+        ),
+        (
+            SeriesLabelPosition::LowerLeft,
+            (m, box_w + m),
+            (m, box_h + m),
+        ),
+        (
+            SeriesLabelPosition::MiddleRight,
+            (1.0 - box_w - m, 1.0 - m),
+            (0.5 - box_h / 2.0, 0.5 + box_h / 2.0),
+        ),
+    ];
+    let covered = |(xa, xb): (f64, f64), (ya, yb): (f64, f64)| {
+        pts.iter()
+            .filter(|p| p.0 >= xa && p.0 <= xb && p.1 >= ya && p.1 <= yb)
+            .count()
+    };
+    candidates
+        .into_iter()
+        .map(|(pos, xs, ys)| (covered(xs, ys), pos))
+        .min_by_key(|(n, _)| *n)
+        .map(|(_, pos)| pos)
+        .unwrap_or(SeriesLabelPosition::UpperRight)
+}
+
 /// Minimum and maximum of the finite values, if any.
 pub(crate) fn min_max(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     values
@@ -379,8 +446,21 @@ fn draw_line_chart<DB: DrawingBackend>(
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
     }
     if chart.series.iter().any(|s| !s.label.is_empty()) {
+        let (pw, ph) = ctx.plotting_area().dim_in_pixel();
+        let entries = chart.series.len() + chart.markers.len();
+        let longest = chart
+            .series
+            .iter()
+            .map(|s| s.label.chars().count())
+            .chain(chart.markers.iter().map(|m| m.label.chars().count()))
+            .max()
+            .unwrap_or(0);
+        let font_px = size.font(14.0);
+        let box_w = ((longest as f64 * 0.58 * font_px + 50.0) / pw.max(1) as f64).min(1.0);
+        let box_h = ((entries as f64 * 1.4 * font_px + 12.0) / ph.max(1) as f64).min(1.0);
+        let position = legend_corner(chart, x_range, y_range, box_w, box_h);
         ctx.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(position)
             .label_font(tick_font)
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(120, 120, 120))

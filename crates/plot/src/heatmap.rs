@@ -392,13 +392,17 @@ impl Figure for HeatMap {
         let r = (cell_px / 7.0).clamp(1.0, 8.0) as i32;
         ctx.draw_series(dots.iter().map(|&(p, col)| Circle::new(p, r, col.filled())))
             .map_err(PlotError::draw)?;
-        let cross_style = ShapeStyle::from(RGBColor(200, 0, 0)).stroke_width((r as u32 / 3).max(1));
-        ctx.draw_series(
-            crosses
-                .iter()
-                .map(|&p| Cross::new(p, (2 * r).max(2), cross_style)),
-        )
-        .map_err(PlotError::draw)?;
+        // A white cross on a black halo reads on every colour.
+        let w = (r as u32 / 3).max(1);
+        for (colour, width) in [(BLACK, w + 2), (WHITE, w)] {
+            let style = ShapeStyle::from(colour).stroke_width(width);
+            ctx.draw_series(
+                crosses
+                    .iter()
+                    .map(|&p| Cross::new(p, (2 * r).max(2), style)),
+            )
+            .map_err(PlotError::draw)?;
+        }
         draw_colorbar(&side, size, lo, hi, &self.value_label)
     }
 }
@@ -471,7 +475,7 @@ fn draw_colorbar<DB: DrawingBackend>(
     let legend = [
         (UNSTABLE_GREY, Some(BLACK), false, "unstable"),
         (NO_EQUILIBRIUM_GREY, Some(WHITE), false, "no equilibrium"),
-        (WHITE, None, true, "β_s outside window"),
+        (viridis(0.35), None, true, "β_s outside window"),
     ];
     for (fill, dot, cross, text) in legend {
         side.draw(&Rectangle::new([(x0, y), (x0 + sw, y + sw)], fill.filled()))
@@ -482,12 +486,10 @@ fn draw_colorbar<DB: DrawingBackend>(
                 .map_err(PlotError::draw)?;
         }
         if cross {
-            side.draw(&Cross::new(
-                c,
-                (sw / 3).max(2),
-                RGBColor(200, 0, 0).stroke_width(2),
-            ))
-            .map_err(PlotError::draw)?;
+            for (colour, width) in [(BLACK, 4), (WHITE, 2)] {
+                side.draw(&Cross::new(c, (sw / 3).max(2), colour.stroke_width(width)))
+                    .map_err(PlotError::draw)?;
+            }
         }
         side.draw(&Text::new(
             text,

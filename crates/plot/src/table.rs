@@ -315,13 +315,13 @@ impl Table {
     /// The numeric design axis columns: those of the job in the file's
     /// metadata when there is one; otherwise the columns named like a job
     /// key (`theta0_deg`, `beta_s`, `lambda_n_s_per_m`, ..., also with a
-    /// `left_`/`right_` prefix or a dotted key), in file order.
+    /// `left_`/`right_` prefix or a dotted key), in file order; with a job, in its declared order.
     pub fn axis_columns(&self) -> Vec<&str> {
         if let Some(axes) = &self.job_axes {
-            return self
-                .names
+            // Declared order.
+            return axes
                 .iter()
-                .filter(|n| axes.contains(n))
+                .filter_map(|a| self.names.iter().find(|n| *n == a))
                 .filter(|n| matches!(self.column(n), Ok(Column::Number(_))))
                 .map(String::as_str)
                 .collect();

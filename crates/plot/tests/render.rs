@@ -409,8 +409,8 @@ fn heatmap_svg_has_one_rect_per_cell_and_marks() {
     assert_eq!(counts["rect"], 12 + COLORBAR_STEPS + OTHER_RECTS);
     // Dots: one unstable and one no-equilibrium cell plus the two legend swatches.
     assert_eq!(counts["circle"], 4);
-    // Crosses (two lines each): four inadmissible cells plus the legend swatch.
-    assert_eq!(counts["line"] - count_axis_lines(&path), 2 * 5);
+    // White crosses (two lines each): four inadmissible cells plus the legend swatch.
+    assert_eq!(count_white_lines(&path), 2 * 5);
     let png = dir.join("heatmap.png");
     save(
         &map,
@@ -427,12 +427,12 @@ fn heatmap_svg_has_one_rect_per_cell_and_marks() {
     assert!(count_color(&px, heatmap::NO_EQUILIBRIUM_GREY) > 500);
 }
 
-/// Lines of the axes and ticks (black or grey, not the red crosses).
-fn count_axis_lines(path: &Path) -> usize {
+/// White lines: the crosses of inadmissible designs (each on a black halo).
+fn count_white_lines(path: &Path) -> usize {
     let text = std::fs::read_to_string(path).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     doc.descendants()
-        .filter(|n| n.has_tag_name("line") && n.attribute("stroke") != Some("#C80000"))
+        .filter(|n| n.has_tag_name("line") && n.attribute("stroke") == Some("#FFFFFF"))
         .count()
 }
 
