@@ -11,9 +11,12 @@
 //! initial vertices and shrink steps are evaluated in parallel in a fixed
 //! order; the rest is serial, so the result does not depend on threads.
 //!
-//! Stops when every vertex is feasible, the objective spread is at most
+//! A run ends when every vertex is feasible, the objective spread is at most
 //! `tolerance`·|f_best| and the simplex spread is at most `tolerance` in
-//! scaled units, or after `max_evaluations` evaluations.
+//! scaled units, or when a simplex with an infeasible vertex has collapsed
+//! below [`RESTART_SPREAD`] (typical against the β_s constraint). It is then restarted with a fresh
+//! simplex at its best vertex, as long as a run improves on its start; the
+//! whole refinement stops after `max_evaluations` evaluations.
 //!
 //! ## References
 //! - J. A. Nelder, R. Mead, "A simplex method for function minimization",
@@ -71,6 +74,9 @@ impl Default for LocalSettings {
         }
     }
 }
+
+/// Simplex spread (scaled units) below which a run counts as collapsed and is restarted.
+pub const RESTART_SPREAD: f64 = 1e-3;
 
 struct Ctx<'a, P: Problem + ?Sized> {
     problem: &'a P,
@@ -155,89 +161,108 @@ pub fn nelder_mead<P: Problem + ?Sized>(
             .collect(),
     );
     let h = settings.initial_step;
-    let others: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            let mut u = u0.clone();
-            u[i] = if u[i] + h <= 1.0 { u[i] + h } else { u[i] - h };
-            u
-        })
-        .collect();
-    let evals = ctx.eval_many(&others);
-    let mut simplex: Vec<(Vec<f64>, Evaluation)> = vec![(u0, start.eval.clone())];
-    simplex.extend(others.into_iter().zip(evals));
-    if simplex.len() < n + 1 {
-        return ctx.records;
-    }
-    loop {
-        simplex.sort_by(|a, b| a.1.deb_cmp(&b.1));
-        on_step(ctx.records.len(), &simplex[0].1);
-        if ctx.left() == 0 {
-            break;
-        }
-        let f0 = simplex[0].1.objective;
-        let converged = simplex
-            .iter()
-            .all(|v| v.1.feasible && v.1.objective.is_finite())
-            && simplex.iter().all(|v| {
-                (v.1.objective - f0).abs() <= settings.tolerance * f0.abs().max(f64::MIN_POSITIVE)
+    let mut start_u = u0;
+    let mut start_e = start.eval.clone();
+    'outer: loop {
+        let u0 = start_u.clone();
+        let others: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let mut u = u0.clone();
+                u[i] = if u[i] + h <= 1.0 { u[i] + h } else { u[i] - h };
+                u
             })
-            && simplex.iter().all(|v| {
-                v.0.iter()
-                    .zip(&simplex[0].0)
-                    .all(|(a, b)| (a - b).abs() <= settings.tolerance)
-            });
-        if converged {
+            .collect();
+        let evals = ctx.eval_many(&others);
+        let mut simplex: Vec<(Vec<f64>, Evaluation)> = vec![(u0, start_e.clone())];
+        simplex.extend(others.into_iter().zip(evals));
+        if simplex.len() < n + 1 {
+            break 'outer;
+        }
+        loop {
+            simplex.sort_by(|a, b| a.1.deb_cmp(&b.1));
+            on_step(ctx.records.len(), &simplex[0].1);
+            if ctx.left() == 0 {
+                break 'outer;
+            }
+            let f0 = simplex[0].1.objective;
+            let converged = simplex
+                .iter()
+                .all(|v| v.1.feasible && v.1.objective.is_finite())
+                && simplex.iter().all(|v| {
+                    (v.1.objective - f0).abs()
+                        <= settings.tolerance * f0.abs().max(f64::MIN_POSITIVE)
+                })
+                && simplex.iter().all(|v| {
+                    v.0.iter()
+                        .zip(&simplex[0].0)
+                        .all(|(a, b)| (a - b).abs() <= settings.tolerance)
+                });
+            let collapsed = simplex.iter().any(|v| !v.1.feasible)
+                && simplex.iter().all(|v| {
+                    v.0.iter()
+                        .zip(&simplex[0].0)
+                        .all(|(a, b)| (a - b).abs() <= RESTART_SPREAD)
+                });
+            if converged || collapsed {
+                break;
+            }
+            let centroid: Vec<f64> = (0..n)
+                .map(|j| simplex[..n].iter().map(|v| v.0[j]).sum::<f64>() / n as f64)
+                .collect();
+            let worst = simplex[n].clone();
+            let xr = lin(&centroid, &worst.0, -1.0);
+            let Some(er) = ctx.eval(&xr) else { break };
+            if er.deb_cmp(&simplex[0].1) == Ordering::Less {
+                let xe = lin(&centroid, &worst.0, -2.0);
+                let Some(ee) = ctx.eval(&xe) else {
+                    simplex[n] = (xr, er);
+                    break 'outer;
+                };
+                simplex[n] = if ee.deb_cmp(&er) == Ordering::Less {
+                    (xe, ee)
+                } else {
+                    (xr, er)
+                };
+                continue;
+            }
+            if er.deb_cmp(&simplex[n - 1].1) == Ordering::Less {
+                simplex[n] = (xr, er);
+                continue;
+            }
+            let outside = er.deb_cmp(&worst.1) == Ordering::Less;
+            let xc = if outside {
+                lin(&centroid, &xr, 0.5)
+            } else {
+                lin(&centroid, &worst.0, 0.5)
+            };
+            let Some(ec) = ctx.eval(&xc) else { break };
+            let accept = if outside {
+                ec.no_worse_than(&er)
+            } else {
+                ec.deb_cmp(&worst.1) == Ordering::Less
+            };
+            if accept {
+                simplex[n] = (xc, ec);
+                continue;
+            }
+            // Shrink towards the best vertex.
+            let best_u = simplex[0].0.clone();
+            let shrunk: Vec<Vec<f64>> = simplex[1..]
+                .iter()
+                .map(|v| lin(&best_u, &v.0, 0.5))
+                .collect();
+            let evals = ctx.eval_many(&shrunk);
+            for (k, (u, e)) in shrunk.into_iter().zip(evals).enumerate() {
+                simplex[k + 1] = (u, e);
+            }
+        }
+        simplex.sort_by(|a, b| a.1.deb_cmp(&b.1));
+        // Restart from the best vertex while a run improves on its start.
+        if simplex[0].1.deb_cmp(&start_e) != Ordering::Less {
             break;
         }
-        let centroid: Vec<f64> = (0..n)
-            .map(|j| simplex[..n].iter().map(|v| v.0[j]).sum::<f64>() / n as f64)
-            .collect();
-        let worst = simplex[n].clone();
-        let xr = lin(&centroid, &worst.0, -1.0);
-        let Some(er) = ctx.eval(&xr) else { break };
-        if er.deb_cmp(&simplex[0].1) == Ordering::Less {
-            let xe = lin(&centroid, &worst.0, -2.0);
-            let Some(ee) = ctx.eval(&xe) else {
-                simplex[n] = (xr, er);
-                break;
-            };
-            simplex[n] = if ee.deb_cmp(&er) == Ordering::Less {
-                (xe, ee)
-            } else {
-                (xr, er)
-            };
-            continue;
-        }
-        if er.deb_cmp(&simplex[n - 1].1) == Ordering::Less {
-            simplex[n] = (xr, er);
-            continue;
-        }
-        let outside = er.deb_cmp(&worst.1) == Ordering::Less;
-        let xc = if outside {
-            lin(&centroid, &xr, 0.5)
-        } else {
-            lin(&centroid, &worst.0, 0.5)
-        };
-        let Some(ec) = ctx.eval(&xc) else { break };
-        let accept = if outside {
-            ec.no_worse_than(&er)
-        } else {
-            ec.deb_cmp(&worst.1) == Ordering::Less
-        };
-        if accept {
-            simplex[n] = (xc, ec);
-            continue;
-        }
-        // Shrink towards the best vertex.
-        let best_u = simplex[0].0.clone();
-        let shrunk: Vec<Vec<f64>> = simplex[1..]
-            .iter()
-            .map(|v| lin(&best_u, &v.0, 0.5))
-            .collect();
-        let evals = ctx.eval_many(&shrunk);
-        for (k, (u, e)) in shrunk.into_iter().zip(evals).enumerate() {
-            simplex[k + 1] = (u, e);
-        }
+        start_u = simplex[0].0.clone();
+        start_e = simplex[0].1.clone();
     }
     ctx.records
 }
