@@ -96,7 +96,6 @@ fn reduced_search_beats_a_coarse_grid_and_is_feasible() {
         .map(|e| e.objective)
         .fold(f64::INFINITY, f64::min);
     assert!(grid_best.is_finite(), "the grid has feasible points");
-    }
     assert!(
         best.eval.objective <= grid_best,
         "search best {} vs grid best {grid_best}",
