@@ -1,0 +1,718 @@
+//! The scheduler: plan, locks, manifest, resume scan, worker pool, commit, reduce.
+
+use crate::backend::{Backend, ChunkSummary};
+use crate::error::SweepError;
+use crate::fsutil::{self, is_temp_name, now_unix_s, write_atomic, FileLock, TryLock};
+use crate::manifest::{
+    engine_compatible, job_differences, Manifest, OverrideRecord, MANIFEST_FORMAT,
+};
+use crate::plan::ChunkPlan;
+use crate::progress::{format_duration, Display, Reporter};
+use crate::shard::Shard;
+use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT, TRACE_ENV};
+use rayon::prelude::*;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::Duration;
+
+/// Options of one sweep process.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// The output folder.
+    pub out_dir: PathBuf,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// This process's share of the chunks.
+    pub shard: Shard,
+    /// Re-run committed chunks that contain diverged/panicked runs.
+    pub retry_failed: bool,
+    /// Continue a folder made for a different job (recorded in the manifest).
+    pub force_job_change: bool,
+    /// Continue a folder made by an incompatible engine version (recorded in the manifest).
+    pub force_engine_change: bool,
+    /// Target runs per chunk for a new folder (None: [`DEFAULT_CHUNK_RUNS`]; an existing folder keeps its own).
+    pub chunk_runs: Option<u64>,
+    /// How progress is shown.
+    pub display: Display,
+    /// Interval of plain progress lines.
+    pub line_interval: Duration,
+}
+
+impl SweepOptions {
+    /// Defaults for a folder: all cores, whole sweep, progress auto, lines every 5 s.
+    pub fn new(out_dir: impl Into<PathBuf>) -> SweepOptions {
+        SweepOptions {
+            out_dir: out_dir.into(),
+            threads: None,
+            shard: Shard::ALL,
+            retry_failed: false,
+            force_job_change: false,
+            force_engine_change: false,
+            chunk_runs: None,
+            display: Display::Auto,
+            line_interval: Duration::from_secs(5),
+        }
+    }
+}
+
+/// What a sweep process did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutcome {
+    /// Chunks computed (and committed) by this process.
+    pub chunks_computed: u64,
+    /// Runs computed by this process.
+    pub runs_computed: u64,
+    /// Chunks of this shard already committed before (skipped).
+    pub chunks_skipped: u64,
+    /// Chunks of the whole grid still missing (other shards) when this process finished.
+    pub chunks_missing: u64,
+    /// Whether this process wrote the final tables.
+    pub reduced: bool,
+    /// Whether the final tables are complete and current.
+    pub complete: bool,
+}
+
+/// `DIR/chunks/chunk-NNNNNN.parquet`.
+pub fn chunk_path(dir: &Path, chunk: u64) -> PathBuf {
+    dir.join("chunks").join(format!("chunk-{chunk:06}.parquet"))
+}
+
+/// `DIR/chunks/chunk-NNNNNN.summary.json`.
+pub fn summary_path(dir: &Path, chunk: u64) -> PathBuf {
+    dir.join("chunks")
+        .join(format!("chunk-{chunk:06}.summary.json"))
+}
+
+/// `DIR/reduce.json`: present when the final tables are current.
+pub fn reduce_marker(dir: &Path) -> PathBuf {
+    dir.join("reduce.json")
+}
+
+/// The chunk index in a chunk-folder file name (`chunk-000012.parquet`, `.chunk-000012.parquet.tmp-9`, ...).
+pub fn chunk_index_of_name(name: &str) -> Option<u64> {
+    let rest = name.trim_start_matches('.').strip_prefix("chunk-")?;
+    let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+    if digits.len() < 6 {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// The indices of the committed chunk files in `DIR/chunks` (below `chunk_count`), sorted.
+pub fn committed_chunks(dir: &Path, chunk_count: u64) -> Vec<u64> {
+    let mut v: Vec<u64> = fs::read_dir(dir.join("chunks"))
+        .map(|rd| {
+            rd.flatten()
+                .filter_map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    if name.starts_with('.') || !name.ends_with(".parquet") || is_temp_name(&name) {
+                        return None;
+                    }
+                    chunk_index_of_name(&name).filter(|&c| c < chunk_count)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort_unstable();
+    v
+}
+
+/// The chunks without a committed file, sorted.
+pub fn missing_chunks(dir: &Path, chunk_count: u64) -> Vec<u64> {
+    let have = committed_chunks(dir, chunk_count);
+    let mut missing = Vec::with_capacity(
+        (chunk_count as usize)
+            .saturating_sub(have.len())
+            .min(1 << 20),
+    );
+    let mut it = have.iter().peekable();
+    for c in 0..chunk_count {
+        if it.peek() == Some(&&c) {
+            it.next();
+        } else {
+            missing.push(c);
+        }
+    }
+    missing
+}
+
+fn mkdir(p: &Path) -> Result<(), SweepError> {
+    fs::create_dir_all(p).map_err(|e| SweepError::io(p, e))
+}
+
+fn remove_if_exists(p: &Path) -> Result<(), SweepError> {
+    match fs::remove_file(p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(SweepError::io(p, e)),
+    }
+}
+
+fn nearest_existing(p: &Path) -> PathBuf {
+    let mut cur = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().unwrap_or_default().join(p)
+    };
+    while !cur.exists() {
+        if !cur.pop() {
+            return PathBuf::from("/");
+        }
+    }
+    cur
+}
+
+fn mib(bytes: f64) -> String {
+    if bytes >= 1024.0 * 1024.0 * 1024.0 {
+        format!("{:.2} GiB", bytes / (1024.0 * 1024.0 * 1024.0))
+    } else {
+        format!("{:.1} MiB", bytes / (1024.0 * 1024.0))
+    }
+}
+
+/// The manifest a backend and chunk target would create.
+fn new_manifest<B: Backend>(backend: &B, plan: &ChunkPlan, target: u64) -> Manifest {
+    Manifest {
+        format_version: MANIFEST_FORMAT,
+        job_hash: backend.job_hash(),
+        job_text: backend.job_text(),
+        engine_version: ENGINE_VERSION.to_string(),
+        git_commit: GIT_COMMIT.to_string(),
+        schema_version: backend.schema_version(),
+        axes: backend.axes(),
+        design_count: plan.design_count,
+        run_count: plan.run_count(),
+        fp_count: plan.fp_count,
+        chunk_target_runs: target,
+        designs_per_chunk: plan.designs_per_chunk,
+        chunk_count: plan.chunk_count,
+        created_unix_s: now_unix_s(),
+        overrides: vec![],
+    }
+}
+
+/// Checks that an existing manifest may be continued with this backend;
+/// returns the override records to add (when forced).
+fn check_compatible<B: Backend>(
+    backend: &B,
+    m: &Manifest,
+    opts: &SweepOptions,
+) -> Result<Vec<OverrideRecord>, SweepError> {
+    let dir = opts.out_dir.display();
+    let mut records = vec![];
+    if m.format_version != MANIFEST_FORMAT {
+        return Err(SweepError::refused(format!(
+            "{dir}: manifest format {} is not {MANIFEST_FORMAT}; use a new output folder",
+            m.format_version
+        )));
+    }
+    if !engine_compatible(ENGINE_VERSION, &m.engine_version)
+        || m.schema_version != backend.schema_version()
+    {
+        let what = format!(
+            "engine {} (schema {}) made this folder, this is engine {ENGINE_VERSION} (schema {})",
+            m.engine_version,
+            m.schema_version,
+            backend.schema_version()
+        );
+        if !opts.force_engine_change {
+            return Err(SweepError::refused(format!(
+                "{dir}: incompatible engine: {what}; use a new output folder, or --force-engine-change to continue anyway (recorded)"
+            )));
+        }
+        records.push(OverrideRecord {
+            at_unix_s: now_unix_s(),
+            flag: "--force-engine-change".into(),
+            differences: vec![what],
+            old_job_hash: m.job_hash.clone(),
+            new_job_hash: backend.job_hash(),
+        });
+    }
+    if m.job_hash != backend.job_hash() {
+        let diffs = job_differences(&m.job_text, &backend.job_text());
+        let shape_same = m.design_count == backend.design_count()
+            && m.fp_count == backend.fp_count()
+            && m.axes == backend.axes();
+        let listed = if diffs.is_empty() {
+            "the job hash".to_string()
+        } else {
+            diffs.join("; ")
+        };
+        if !opts.force_job_change || !shape_same {
+            let hint = if shape_same {
+                "use a new output folder, `qzs resume DIR` to continue the stored job, or --force-job-change to continue anyway (recorded in the manifest)"
+            } else {
+                "the grid itself changed, so the committed chunks cannot be reused: use a new output folder"
+            };
+            return Err(SweepError::refused(format!(
+                "{dir} holds a different job: {listed}; {hint}"
+            )));
+        }
+        records.push(OverrideRecord {
+            at_unix_s: now_unix_s(),
+            flag: "--force-job-change".into(),
+            differences: diffs,
+            old_job_hash: m.job_hash.clone(),
+            new_job_hash: backend.job_hash(),
+        });
+    }
+    Ok(records)
+}
+
+fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
+    let p = dir.join("locks").join(format!("{}.lock", shard.tag()));
+    match FileLock::try_exclusive(&p)? {
+        TryLock::Acquired(l) => Ok(l),
+        TryLock::Busy(holder) => Err(SweepError::refused(format!(
+            "shard {shard} of {} is being computed by another process ({}); two processes cannot write the same shard",
+            dir.display(),
+            if holder.is_empty() { "pid unknown".to_string() } else { holder }
+        ))),
+    }
+}
+
+/// A lock every running sweep holds shared; taking it exclusively proves no other sweep runs.
+struct RunningLock {
+    file: fs::File,
+}
+
+impl RunningLock {
+    /// Takes the lock shared; returns whether this process is the only sweep (temp files are safe to remove).
+    fn take(dir: &Path) -> Result<(RunningLock, bool), SweepError> {
+        use std::os::unix::io::AsRawFd;
+        let p = dir.join("locks").join("running.lock");
+        let file = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&p)
+            .map_err(|e| SweepError::io(&p, e))?;
+        // SAFETY: flock on our own descriptor.
+        let alone = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0;
+        Ok((RunningLock { file }, alone))
+    }
+    fn share(&self) {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on our own descriptor.
+        unsafe { libc::flock(self.file.as_raw_fd(), libc::LOCK_SH) };
+    }
+}
+
+/// Removes temporary files in `DIR/chunks` (all of them when `all`, else only those of `shard`'s chunks)
+/// and in `DIR` itself (when `all`).
+fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
+    let mut removed = 0;
+    let mut folders = vec![dir.join("chunks")];
+    if all {
+        folders.push(dir.to_path_buf());
+    }
+    for folder in folders {
+        let rd = fs::read_dir(&folder).map_err(|e| SweepError::io(&folder, e))?;
+        for e in rd.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !is_temp_name(&name) {
+                continue;
+            }
+            let mine = all || chunk_index_of_name(&name).is_some_and(|c| shard.owns(c));
+            if mine && e.file_type().map(|t| t.is_file()).unwrap_or(false) {
+                remove_if_exists(&e.path())?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
+fn read_summary<B: Backend>(
+    backend: &B,
+    dir: &Path,
+    chunk: u64,
+) -> Result<ChunkSummary, SweepError> {
+    let sp = summary_path(dir, chunk);
+    if let Ok(text) = fs::read_to_string(&sp) {
+        if let Ok(s) = serde_json::from_str::<ChunkSummary>(&text) {
+            if s.chunk == chunk {
+                return Ok(s);
+            }
+        }
+    }
+    let s = backend.summarize_chunk(chunk, &chunk_path(dir, chunk))?;
+    let _ = write_atomic(
+        &sp,
+        serde_json::to_string(&s)
+            .expect("summary serializes")
+            .as_bytes(),
+    );
+    Ok(s)
+}
+
+fn trace(line: &str) {
+    if let Some(p) = std::env::var_os(TRACE_ENV) {
+        if let Ok(mut f) = fs::OpenOptions::new().create(true).append(true).open(p) {
+            let _ = f.write_all(format!("{line}\n").as_bytes());
+        }
+    }
+}
+
+/// Runs (or continues) a sweep of `backend`'s grid in `opts.out_dir` for `opts.shard`;
+/// writes the final tables when every chunk of every shard is committed.
+pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOutcome, SweepError> {
+    let dir = opts.out_dir.as_path();
+    let shard = opts.shard;
+
+    // Phase A, read-only: validate, check an existing folder, estimate.
+    backend.validate()?;
+    let existing = Manifest::load(dir)?;
+    let plan = match &existing {
+        Some(m) => {
+            check_compatible(backend, m, opts)?;
+            if let Some(t) = opts.chunk_runs {
+                if t != m.chunk_target_runs {
+                    return Err(SweepError::refused(format!(
+                        "{} was cut into chunks of {} target runs; --chunk-runs {t} would change the chunk boundaries",
+                        dir.display(),
+                        m.chunk_target_runs
+                    )));
+                }
+            }
+            m.plan()
+        }
+        None => {
+            let target = opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS);
+            if target == 0 {
+                return Err(SweepError::bad_input("--chunk-runs 0: must be at least 1"));
+            }
+            ChunkPlan::new(backend.design_count(), backend.fp_count(), target)
+        }
+    };
+    let threads = opts.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    if threads == 0 {
+        return Err(SweepError::bad_input("--threads 0: must be at least 1"));
+    }
+    let shard_runs = plan.shard_runs(shard);
+    // Committed chunks of this shard, from the folder listing (bounded by what is on disk).
+    let committed_runs: u64 = committed_chunks(dir, plan.chunk_count)
+        .into_iter()
+        .filter(|&c| shard.owns(c))
+        .map(|c| plan.runs_in(c))
+        .sum();
+    let missing_runs = shard_runs.saturating_sub(committed_runs);
+    let reduced = reduce_marker(dir).exists();
+    let bpr = backend.bytes_per_run();
+    let need = missing_runs as f64 * bpr
+        + if reduced {
+            0.0
+        } else {
+            plan.run_count() as f64 * bpr
+        };
+    let free = fsutil::free_bytes(&nearest_existing(dir))?;
+    let first_todo = shard
+        .chunks(plan.chunk_count)
+        .find(|&c| !chunk_path(dir, c).exists());
+    let rate = first_todo.and_then(|c| backend.calibrate_runs_per_s(plan.designs(c).start));
+    let eta = rate
+        .map(|r| missing_runs as f64 / (r * threads.min(plan.chunk_count.max(1) as usize) as f64));
+    eprintln!(
+        "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {shard}: {} runs, {} to compute on {threads} thread(s)",
+        plan.design_count, plan.fp_count, plan.run_count(), plan.chunk_count, plan.designs_per_chunk, shard_runs, missing_runs
+    );
+    eprintln!(
+        "estimate: {} on disk (chunks{}), {} free; time ~{}",
+        mib(need),
+        if reduced { "" } else { " + final tables" },
+        mib(free as f64),
+        eta.map(format_duration).unwrap_or_else(|| "unknown".into())
+    );
+    if need > free as f64 {
+        return Err(SweepError::bad_input(format!(
+            "the sweep needs about {} on disk but {} has only {} free; free space, choose another --out, or shard the grid",
+            mib(need),
+            nearest_existing(dir).display(),
+            mib(free as f64)
+        )));
+    }
+
+    // Phase B: folder, locks, manifest.
+    mkdir(&dir.join("chunks"))?;
+    mkdir(&dir.join("locks"))?;
+    let _shard_lock = take_shard_lock(dir, shard)?;
+    let (running, alone) = RunningLock::take(dir)?;
+    {
+        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+        match Manifest::load(dir)? {
+            None => new_manifest(
+                backend,
+                &plan,
+                opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS),
+            )
+            .store(dir)?,
+            Some(mut m) => {
+                let records = check_compatible(backend, &m, opts)?;
+                if !records.is_empty() {
+                    m.job_text = backend.job_text();
+                    m.job_hash = backend.job_hash();
+                    m.overrides.extend(records);
+                    m.store(dir)?;
+                }
+                if m.plan() != plan {
+                    return Err(SweepError::refused(format!(
+                        "{}: the manifest changed while starting; run again",
+                        dir.display()
+                    )));
+                }
+            }
+        }
+    }
+    let removed = clean_temps(dir, shard, alone)?;
+    running.share();
+    if removed > 0 {
+        eprintln!("removed {removed} leftover temporary file(s)");
+    }
+
+    // Resume scan: what of this shard is committed, valid, and (with --retry-failed) free of failures.
+    let mut todo = vec![];
+    let (mut chunks_before, mut runs_before) = (0u64, 0u64);
+    let (mut corrupt, mut retried) = (0u64, 0u64);
+    for c in shard.chunks(plan.chunk_count) {
+        let p = chunk_path(dir, c);
+        if p.exists() {
+            if !backend.chunk_is_valid(&p) {
+                remove_if_exists(&summary_path(dir, c))?;
+                remove_if_exists(&p)?;
+                corrupt += 1;
+                todo.push(c);
+                continue;
+            }
+            if opts.retry_failed && read_summary(backend, dir, c)?.failed > 0 {
+                retried += 1;
+                todo.push(c);
+                continue;
+            }
+            chunks_before += 1;
+            runs_before += plan.runs_in(c);
+        } else {
+            todo.push(c);
+        }
+    }
+    if corrupt > 0 {
+        eprintln!("{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed");
+    }
+    if opts.retry_failed {
+        eprintln!("--retry-failed: {retried} chunk(s) with failed runs will be recomputed");
+    }
+    if !todo.is_empty() {
+        remove_if_exists(&reduce_marker(dir))?;
+    }
+
+    // Compute.
+    let shard_chunks = shard.chunk_count_in(plan.chunk_count);
+    let reporter = Reporter::start(
+        dir,
+        shard,
+        shard_chunks,
+        chunks_before,
+        shard_runs,
+        runs_before,
+        opts.display,
+        opts.line_interval,
+    )?;
+    let counters = reporter.counters();
+    let abort = AtomicBool::new(false);
+    let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))?;
+    pool.install(|| {
+        todo.par_iter().with_max_len(1).for_each(|&c| {
+            if fsutil::stop_requested() || abort.load(Ordering::SeqCst) {
+                return;
+            }
+            let res = (|| -> Result<(), SweepError> {
+                remove_if_exists(&summary_path(dir, c))?;
+                let s = backend.compute_chunk(c, plan.designs(c), &chunk_path(dir, c))?;
+                trace(&format!("computed {c}"));
+                write_atomic(
+                    &summary_path(dir, c),
+                    serde_json::to_string(&s)
+                        .expect("summary serializes")
+                        .as_bytes(),
+                )?;
+                counters.runs.fetch_add(plan.runs_in(c), Ordering::SeqCst);
+                counters.chunks.fetch_add(1, Ordering::SeqCst);
+                Ok(())
+            })();
+            if let Err(e) = res {
+                abort.store(true, Ordering::SeqCst);
+                first_error.lock().expect("not poisoned").get_or_insert(e);
+            }
+        });
+    });
+    let computed = counters.chunks.load(Ordering::SeqCst);
+    let runs_computed = counters.runs.load(Ordering::SeqCst);
+    if let Some(e) = first_error.into_inner().expect("not poisoned") {
+        let _ = reporter.finish("failed");
+        return Err(e);
+    }
+    if fsutil::stop_requested() && computed < todo.len() as u64 {
+        reporter.finish("interrupted")?;
+        return Err(SweepError::Interrupted {
+            chunks_done: computed,
+        });
+    }
+    let fin = reporter.finish("finished")?;
+    eprintln!("{}", crate::progress::progress_line(&fin));
+
+    // Reduce when every chunk of every shard is there.
+    let missing = missing_chunks(dir, plan.chunk_count);
+    let mut outcome = SweepOutcome {
+        chunks_computed: computed,
+        runs_computed,
+        chunks_skipped: chunks_before,
+        chunks_missing: missing.len() as u64,
+        reduced: false,
+        complete: false,
+    };
+    if missing.is_empty() {
+        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+        if reduce_marker(dir).exists() {
+            outcome.complete = true;
+            eprintln!("final tables are current: {}", dir.display());
+        } else {
+            let line = reduce_locked(backend, dir, &plan, false)?;
+            eprintln!("{line}");
+            outcome.reduced = true;
+            outcome.complete = true;
+        }
+    } else {
+        eprintln!(
+            "shard {shard} done; {} chunk(s) of other shards still missing, the last shard to finish writes the final tables",
+            missing.len()
+        );
+    }
+    Ok(outcome)
+}
+
+/// Reduces while holding the folder lock: into a temporary folder, then renamed into place.
+fn reduce_locked<B: Backend>(
+    backend: &B,
+    dir: &Path,
+    plan: &ChunkPlan,
+    partial: bool,
+) -> Result<String, SweepError> {
+    let chunks: Vec<PathBuf> = (0..plan.chunk_count)
+        .map(|c| chunk_path(dir, c))
+        .filter(|p| p.exists())
+        .collect();
+    let tmp = dir.join(format!(".reduce.tmp-{}", std::process::id()));
+    if tmp.exists() {
+        fs::remove_dir_all(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
+    }
+    mkdir(&tmp)?;
+    remove_if_exists(&reduce_marker(dir))?;
+    let line = backend.reduce(&chunks, &tmp, partial)?;
+    let rd = fs::read_dir(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
+    for e in rd.flatten() {
+        let to = dir.join(e.file_name());
+        fs::rename(e.path(), &to).map_err(|err| SweepError::io(&to, err))?;
+    }
+    fs::remove_dir_all(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
+    if let Ok(d) = fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    if !partial {
+        let marker = serde_json::json!({
+            "complete": true,
+            "chunks": plan.chunk_count,
+            "runs": plan.run_count(),
+            "reduced_unix_s": now_unix_s(),
+        });
+        write_atomic(&reduce_marker(dir), marker.to_string().as_bytes())?;
+    }
+    Ok(line)
+}
+
+/// `qzs reduce DIR`: writes the final tables from the committed chunks; refuses an
+/// incomplete folder (listing what is missing and which shards own it) unless `partial`.
+/// Atomic (temporary folder + rename) and idempotent.
+pub fn reduce_dir<B: Backend>(
+    backend: &B,
+    dir: &Path,
+    partial: bool,
+) -> Result<String, SweepError> {
+    let m = Manifest::load(dir)?.ok_or_else(|| {
+        SweepError::bad_input(format!(
+            "{}: no manifest.json; not a sweep folder",
+            dir.display()
+        ))
+    })?;
+    let plan = m.plan();
+    mkdir(&dir.join("locks"))?;
+    let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+    let missing = missing_chunks(dir, plan.chunk_count);
+    if !missing.is_empty() && !partial {
+        return Err(SweepError::refused(format!(
+            "{}: {} of {} chunks are missing ({}); run the missing shards, or reduce --partial",
+            dir.display(),
+            missing.len(),
+            plan.chunk_count,
+            missing_by_shard(&missing, &shard_totals_seen(dir))
+        )));
+    }
+    reduce_locked(backend, dir, &plan, !missing.is_empty())
+}
+
+/// The shard counts N seen in a folder's progress files (1 if none).
+pub fn shard_totals_seen(dir: &Path) -> Vec<u64> {
+    let mut totals: Vec<u64> = crate::status::read_progress_files(dir)
+        .iter()
+        .map(|p| p.shard_total)
+        .collect();
+    totals.sort_unstable();
+    totals.dedup();
+    if totals.is_empty() {
+        totals.push(1);
+    }
+    totals
+}
+
+/// Describes missing chunks by owning shard for each split seen, e.g. `chunks 1, 4 (shard 2/3); ...`.
+pub fn missing_by_shard(missing: &[u64], totals: &[u64]) -> String {
+    let list = |v: &[u64]| {
+        let shown: Vec<String> = v.iter().take(8).map(|c| c.to_string()).collect();
+        if v.len() > 8 {
+            format!("{}, ... ({} in all)", shown.join(", "), v.len())
+        } else {
+            shown.join(", ")
+        }
+    };
+    let mut parts = vec![];
+    for &n in totals {
+        if n <= 1 {
+            parts.push(format!("chunks {}", list(missing)));
+            continue;
+        }
+        for i in 1..=n {
+            let mine: Vec<u64> = missing
+                .iter()
+                .copied()
+                .filter(|&c| Shard::owner_of(c, n) == i)
+                .collect();
+            if !mine.is_empty() {
+                parts.push(format!(
+                    "shard {i}/{n}: {} chunk(s) ({})",
+                    mine.len(),
+                    list(&mine)
+                ));
+            }
+        }
+    }
+    parts.join("; ")
+}

@@ -1,0 +1,365 @@
+//! Scheduler tests with a cheap fake backend (no physics, text chunks).
+
+use crate::backend::{Backend, ChunkSummary};
+use crate::engine::{chunk_path, reduce_dir, run_sweep, summary_path, SweepOptions};
+use crate::error::SweepError;
+use crate::manifest::{AxisInfo, Manifest};
+use crate::progress::Display;
+use crate::shard::Shard;
+use crate::status::folder_status;
+use std::fs;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+struct Fake {
+    text: String,
+    designs: u64,
+    fps: u64,
+    /// Designs whose runs "diverge" while `broken` is set.
+    failing: Vec<u64>,
+    broken: AtomicBool,
+    computed: Mutex<Vec<u64>>,
+}
+
+impl Fake {
+    fn new(designs: u64, fps: u64) -> Fake {
+        Fake {
+            text: format!("[solver]\nmodes = 2\n[grid]\nd = {designs}\n"),
+            designs,
+            fps,
+            failing: vec![],
+            broken: AtomicBool::new(false),
+            computed: Mutex::new(vec![]),
+        }
+    }
+    fn computed(&self) -> Vec<u64> {
+        let mut v = self.computed.lock().unwrap().clone();
+        v.sort_unstable();
+        v
+    }
+}
+
+impl Backend for Fake {
+    fn job_text(&self) -> String {
+        self.text.clone()
+    }
+    fn job_hash(&self) -> String {
+        format!(
+            "{:x}",
+            self.text
+                .bytes()
+                .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64))
+        )
+    }
+    fn schema_version(&self) -> u32 {
+        1
+    }
+    fn axes(&self) -> Vec<AxisInfo> {
+        vec![
+            AxisInfo {
+                key: "d".into(),
+                len: self.designs,
+            },
+            AxisInfo {
+                key: "pedestrian.fp_hz".into(),
+                len: self.fps,
+            },
+        ]
+    }
+    fn design_count(&self) -> u64 {
+        self.designs
+    }
+    fn fp_count(&self) -> u64 {
+        self.fps
+    }
+    fn validate(&self) -> Result<(), SweepError> {
+        Ok(())
+    }
+    fn calibrate_runs_per_s(&self, _design_id: u64) -> Option<f64> {
+        None
+    }
+    fn bytes_per_run(&self) -> f64 {
+        20.0
+    }
+    fn compute_chunk(
+        &self,
+        chunk: u64,
+        designs: Range<u64>,
+        path: &Path,
+    ) -> Result<ChunkSummary, SweepError> {
+        let mut s = ChunkSummary {
+            chunk,
+            ..Default::default()
+        };
+        let mut out = String::new();
+        for d in designs {
+            for f in 0..self.fps {
+                let bad = self.broken.load(Ordering::SeqCst) && self.failing.contains(&d);
+                let st = if bad { "diverged" } else { "ok" };
+                s.add(st, bad);
+                out += &format!("{} {st}\n", d * self.fps + f);
+            }
+        }
+        out += "end\n";
+        crate::fsutil::write_atomic(path, out.as_bytes())?;
+        self.computed.lock().unwrap().push(chunk);
+        Ok(s)
+    }
+    fn chunk_is_valid(&self, path: &Path) -> bool {
+        fs::read_to_string(path)
+            .map(|t| t.ends_with("end\n"))
+            .unwrap_or(false)
+    }
+    fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError> {
+        let t = fs::read_to_string(path).map_err(|e| SweepError::io(path, e))?;
+        let mut s = ChunkSummary {
+            chunk,
+            ..Default::default()
+        };
+        for l in t.lines().filter(|l| *l != "end") {
+            let st = l.split(' ').nth(1).unwrap();
+            s.add(st, st == "diverged");
+        }
+        Ok(s)
+    }
+    fn reduce(
+        &self,
+        chunks: &[PathBuf],
+        out_dir: &Path,
+        _partial: bool,
+    ) -> Result<String, SweepError> {
+        let mut all = String::new();
+        for c in chunks {
+            all += &fs::read_to_string(c).unwrap().replace("end\n", "");
+        }
+        fs::write(out_dir.join("runs.txt"), &all).unwrap();
+        Ok(format!("reduced {} chunks", chunks.len()))
+    }
+}
+
+fn opts(dir: &Path) -> SweepOptions {
+    let mut o = SweepOptions::new(dir);
+    o.display = Display::Quiet;
+    o.chunk_runs = Some(8);
+    o.threads = Some(2);
+    o
+}
+
+fn expected_runs(designs: u64, fps: u64) -> String {
+    (0..designs * fps).map(|r| format!("{r} ok\n")).collect()
+}
+
+#[test]
+fn full_sweep_then_resume_computes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(10, 4);
+    let out = run_sweep(&b, &opts(&dir)).unwrap();
+    assert_eq!(
+        (
+            out.chunks_computed,
+            out.runs_computed,
+            out.reduced,
+            out.complete
+        ),
+        (5, 40, true, true)
+    );
+    assert_eq!(b.computed(), vec![0, 1, 2, 3, 4]);
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt")).unwrap(),
+        expected_runs(10, 4)
+    );
+    let m = Manifest::load(&dir).unwrap().unwrap();
+    assert_eq!(
+        (m.chunk_count, m.designs_per_chunk, m.run_count),
+        (5, 2, 40)
+    );
+    let again = run_sweep(&b, &opts(&dir)).unwrap();
+    assert_eq!(
+        (
+            again.chunks_computed,
+            again.chunks_skipped,
+            again.reduced,
+            again.complete
+        ),
+        (0, 5, false, true)
+    );
+    assert_eq!(b.computed().len(), 5);
+    let st = folder_status(&dir).unwrap();
+    assert_eq!(
+        (
+            st.chunks_done,
+            st.runs_done,
+            st.runs_by_status["ok"],
+            st.complete,
+            st.reduced
+        ),
+        (5, 40, 40, true, true)
+    );
+}
+
+#[test]
+fn shards_one_after_another_match_one_process() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(11, 3);
+    let mut seen = vec![];
+    for i in 1..=3 {
+        let mut o = opts(&dir);
+        o.shard = Shard::new(i, 3).unwrap();
+        let out = run_sweep(&b, &o).unwrap();
+        seen.push((out.reduced, out.chunks_missing));
+        if i < 3 {
+            let err = reduce_dir(&b, &dir, false).unwrap_err();
+            assert!(matches!(err, SweepError::Refused { .. }));
+            assert!(err.to_string().contains("shard 3/3"), "{err}");
+        }
+    }
+    assert!(seen[2].0 && !seen[0].0 && !seen[1].0, "{seen:?}");
+    assert_eq!(b.computed(), (0..6).collect::<Vec<_>>());
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt")).unwrap(),
+        expected_runs(11, 3)
+    );
+    let st = folder_status(&dir).unwrap();
+    assert_eq!(st.shards.len(), 3);
+    assert!(st
+        .shards
+        .iter()
+        .all(|s| s.state == "finished" && s.chunks_done == s.chunks_total));
+}
+
+#[test]
+fn corrupt_chunk_recomputed_and_temps_removed() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(6, 4);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    fs::write(chunk_path(&dir, 1), "0 ok\n1 o").unwrap();
+    fs::remove_file(chunk_path(&dir, 2)).unwrap();
+    let tmp = dir.join("chunks").join(".chunk-000002.parquet.tmp");
+    fs::write(&tmp, "partial").unwrap();
+    let out = run_sweep(&b, &opts(&dir)).unwrap();
+    assert_eq!((out.chunks_computed, out.reduced), (2, true));
+    assert_eq!(b.computed(), vec![0, 1, 1, 2, 2]);
+    assert!(!tmp.exists());
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt")).unwrap(),
+        expected_runs(6, 4)
+    );
+}
+
+#[test]
+fn changed_job_refused_or_forced_and_recorded() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(4, 2);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    let mut c = Fake::new(4, 2);
+    c.text = c.text.replace("modes = 2", "modes = 3");
+    let err = run_sweep(&c, &opts(&dir)).unwrap_err();
+    assert!(matches!(err, SweepError::Refused { .. }), "{err}");
+    assert!(err.to_string().contains("solver.modes: 2 → 3"), "{err}");
+    let mut o = opts(&dir);
+    o.force_job_change = true;
+    run_sweep(&c, &o).unwrap();
+    let m = Manifest::load(&dir).unwrap().unwrap();
+    assert_eq!(m.job_hash, c.job_hash());
+    assert_eq!(m.overrides.len(), 1);
+    assert_eq!(
+        m.overrides[0].differences,
+        vec!["solver.modes: 2 → 3".to_string()]
+    );
+    // A different grid shape is refused even when forced.
+    let e = Fake::new(5, 2);
+    assert!(matches!(run_sweep(&e, &o), Err(SweepError::Refused { .. })));
+}
+
+#[test]
+fn second_process_on_same_shard_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    fs::create_dir_all(dir.join("locks")).unwrap();
+    let held =
+        crate::fsutil::FileLock::try_exclusive(&dir.join("locks/shard-1-of-1.lock")).unwrap();
+    assert!(matches!(held, crate::fsutil::TryLock::Acquired(_)));
+    let b = Fake::new(4, 2);
+    let err = run_sweep(&b, &opts(&dir)).unwrap_err();
+    assert!(matches!(err, SweepError::Refused { .. }), "{err}");
+    assert!(
+        err.to_string()
+            .contains(&format!("pid {}", std::process::id())),
+        "{err}"
+    );
+    // Another shard of the same folder is fine.
+    let mut o = opts(&dir);
+    o.shard = Shard::new(1, 2).unwrap();
+    run_sweep(&b, &o).unwrap();
+    drop(held);
+    // A stale lock file (no holder) does not block.
+    run_sweep(&b, &opts(&dir)).unwrap();
+}
+
+#[test]
+fn retry_failed_reruns_only_chunks_with_failures() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let mut b = Fake::new(8, 4);
+    b.failing = vec![5];
+    b.broken.store(true, Ordering::SeqCst);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    let st = folder_status(&dir).unwrap();
+    assert_eq!((st.runs_failed, st.runs_by_status["diverged"]), (4, 4));
+    b.broken.store(false, Ordering::SeqCst);
+    let mut o = opts(&dir);
+    o.retry_failed = true;
+    let out = run_sweep(&b, &o).unwrap();
+    assert_eq!((out.chunks_computed, out.reduced), (1, true));
+    assert_eq!(b.computed(), vec![0, 1, 2, 2, 3]);
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt")).unwrap(),
+        expected_runs(8, 4)
+    );
+    assert_eq!(folder_status(&dir).unwrap().runs_failed, 0);
+    // A missing summary falls back to reading the chunk.
+    fs::remove_file(summary_path(&dir, 3)).unwrap();
+    let st = folder_status(&dir).unwrap();
+    assert_eq!(st.runs_by_status.get("unsummarized"), Some(&8));
+    run_sweep(&b, &o).unwrap();
+    assert!(summary_path(&dir, 3).exists());
+}
+
+#[test]
+fn partial_reduce() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(6, 4);
+    let mut o = opts(&dir);
+    o.shard = Shard::new(1, 2).unwrap();
+    run_sweep(&b, &o).unwrap();
+    assert!(!dir.join("runs.txt").exists());
+    reduce_dir(&b, &dir, true).unwrap();
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt"))
+            .unwrap()
+            .lines()
+            .count(),
+        16
+    );
+    assert!(!crate::engine::reduce_marker(&dir).exists());
+    let st = folder_status(&dir).unwrap();
+    assert!(!st.complete && !st.reduced && st.chunks_done == 2);
+}
+
+#[test]
+fn not_enough_disk_is_bad_input_and_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("o");
+    let b = Fake::new(u64::MAX / 1_000_000, 1000);
+    let err = run_sweep(&b, &opts(&dir)).unwrap_err();
+    assert!(matches!(err, SweepError::BadInput { .. }), "{err}");
+    assert!(err.to_string().contains("free"), "{err}");
+    assert!(!dir.exists());
+}

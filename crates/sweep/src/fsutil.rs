@@ -1,0 +1,234 @@
+//! File-system helpers: atomic writes, advisory locks, free space, signals.
+
+use crate::error::SweepError;
+use std::fs::{self, File, OpenOptions};
+use std::io::{Read, Seek, Write};
+use std::os::unix::io::AsRawFd;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename, fsync of the folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let res = (|| -> std::io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)?;
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    if res.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    res.map_err(|e| SweepError::io(path, e))
+}
+
+/// Whether a file name is a temporary file left by an atomic write (ours or the table crate's).
+pub fn is_temp_name(name: &str) -> bool {
+    name.contains(".tmp")
+}
+
+/// An exclusive advisory lock (flock) held as long as the value lives; the OS
+/// releases it when the process dies, so a lock file left by a killed process never blocks.
+#[derive(Debug)]
+pub struct FileLock {
+    file: File,
+    path: PathBuf,
+}
+
+/// The outcome of a non-blocking lock attempt.
+#[derive(Debug)]
+pub enum TryLock {
+    /// The lock is ours.
+    Acquired(FileLock),
+    /// Someone else holds it; the text is what the holder wrote into the file (its pid).
+    Busy(String),
+}
+
+fn open_lock(path: &Path) -> Result<File, SweepError> {
+    if let Some(d) = path.parent() {
+        fs::create_dir_all(d).map_err(|e| SweepError::io(d, e))?;
+    }
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| SweepError::io(path, e))
+}
+
+impl FileLock {
+    /// Tries to take the lock without waiting; on success writes `pid <pid>` into the file.
+    pub fn try_exclusive(path: &Path) -> Result<TryLock, SweepError> {
+        let mut file = open_lock(path)?;
+        // SAFETY: flock on a valid, owned file descriptor.
+        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        if rc != 0 {
+            let err = std::io::Error::last_os_error();
+            if err.raw_os_error() == Some(libc::EWOULDBLOCK) {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                return Ok(TryLock::Busy(holder.trim().to_string()));
+            }
+            return Err(SweepError::io(path, err));
+        }
+        let _ = file.set_len(0);
+        let _ = file.rewind();
+        let _ = writeln!(file, "pid {}", std::process::id());
+        let _ = file.flush();
+        Ok(TryLock::Acquired(FileLock {
+            file,
+            path: path.to_path_buf(),
+        }))
+    }
+
+    /// Takes the lock, waiting for the holder to release it.
+    pub fn exclusive(path: &Path) -> Result<FileLock, SweepError> {
+        let file = open_lock(path)?;
+        loop {
+            // SAFETY: flock on a valid, owned file descriptor.
+            let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
+            if rc == 0 {
+                break;
+            }
+            let err = std::io::Error::last_os_error();
+            if err.kind() != std::io::ErrorKind::Interrupted {
+                return Err(SweepError::io(path, err));
+            }
+        }
+        Ok(FileLock {
+            file,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for FileLock {
+    fn drop(&mut self) {
+        // SAFETY: unlocking our own descriptor; closing it would release it anyway.
+        unsafe {
+            libc::flock(self.file.as_raw_fd(), libc::LOCK_UN);
+        }
+    }
+}
+
+/// Free bytes available to this user on the file system holding `path` (statvfs).
+pub fn free_bytes(path: &Path) -> Result<u64, SweepError> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let c = CString::new(path.as_os_str().as_bytes()).map_err(|_| {
+        SweepError::bad_input(format!("{}: path contains a NUL byte", path.display()))
+    })?;
+    // SAFETY: statvfs writes into a zeroed struct we own; c is NUL-terminated.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    let rc = unsafe { libc::statvfs(c.as_ptr(), &mut st) };
+    if rc != 0 {
+        return Err(SweepError::io(path, std::io::Error::last_os_error()));
+    }
+    Ok((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
+}
+
+/// Whether a process with this pid exists (kill(pid, 0)).
+pub fn pid_alive(pid: u32) -> bool {
+    if pid == 0 || pid > i32::MAX as u32 {
+        return false;
+    }
+    // SAFETY: signal 0 only checks for existence.
+    let rc = unsafe { libc::kill(pid as libc::pid_t, 0) };
+    rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(_sig: libc::c_int) {
+    if STOP.swap(true, Ordering::SeqCst) {
+        // Second signal: stop now.
+        // SAFETY: _exit is async-signal-safe.
+        unsafe { libc::_exit(130) };
+    }
+}
+
+/// Installs SIGINT/SIGTERM handlers that ask the sweep to stop after the chunks in flight
+/// (a second signal exits at once with code 130).
+pub fn install_stop_handlers() {
+    // SAFETY: installing a handler that only touches an atomic (async-signal-safe).
+    unsafe {
+        let h = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+        libc::signal(libc::SIGINT, h);
+        libc::signal(libc::SIGTERM, h);
+    }
+}
+
+/// Whether a stop was requested (by a signal or [`request_stop`]).
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
+/// Asks the sweep to stop after the chunks in flight (as SIGINT does).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Peak resident memory of this process (VmHWM), bytes, if known.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let s = fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Seconds since the Unix epoch.
+pub fn now_unix_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_and_locks() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "two");
+        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);
+
+        let lp = d.path().join("locks/x.lock");
+        let held = match FileLock::try_exclusive(&lp).unwrap() {
+            TryLock::Acquired(l) => l,
+            TryLock::Busy(_) => panic!("fresh lock busy"),
+        };
+        // flock locks belong to the open file description: a second open conflicts.
+        match FileLock::try_exclusive(&lp).unwrap() {
+            TryLock::Busy(holder) => assert_eq!(holder, format!("pid {}", std::process::id())),
+            TryLock::Acquired(_) => panic!("lock taken twice"),
+        }
+        drop(held);
+        assert!(matches!(
+            FileLock::try_exclusive(&lp).unwrap(),
+            TryLock::Acquired(_)
+        ));
+        assert!(free_bytes(d.path()).unwrap() > 0);
+        assert!(pid_alive(std::process::id()));
+        assert!(peak_rss_bytes().unwrap() > 0);
+    }
+}

@@ -1,0 +1,396 @@
+//! The real backend: each design is prepared once with `qzs_solver::Design`
+//! and run at every f_p of the grid; chunks are Parquet files of `qzs_table`.
+//! A design or run that fails (an error or a panic) becomes rows with status
+//! `diverged` and the error text, never a hole.
+
+use crate::backend::{Backend, ChunkSummary};
+use crate::error::SweepError;
+use crate::manifest::AxisInfo;
+use crate::{ENGINE_VERSION, GIT_COMMIT};
+use qzs_job::{AxisValue, Job, FP_KEY};
+use qzs_solver::{Design, Model, Responses, RunResult, Statics, Status, SupportStatics};
+use qzs_table::{DesignOutput, Layout, Metadata, RunOutput};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Grids with at most this many designs are validated design by design; larger
+/// ones value by value along each axis (the job crate checks every axis value at parse).
+const VALIDATE_ALL_DESIGNS_MAX: u64 = 1_000_000;
+
+/// Estimated bytes per run on disk (zstd Parquet, chunk files; the final tables about as much again).
+const BYTES_PER_RUN: f64 = 200.0;
+
+/// The sweep backend of a qzs job.
+pub struct QzsBackend {
+    job: Job,
+    layout: Layout,
+    meta: Metadata,
+    fp_values_hz: Vec<f64>,
+}
+
+fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+fn table_err(path: &Path, e: impl std::fmt::Display) -> SweepError {
+    SweepError::Table {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Statics of a design that could not be prepared: NaN values, status `diverged`.
+fn failed_statics(model: Option<&Model>) -> Statics {
+    let side = |kind| SupportStatics {
+        kind,
+        k_v_n_per_m: f64::NAN,
+        k_h_n_per_m: f64::NAN,
+        beta_s: f64::NAN,
+        static_load_n: f64::NAN,
+        z_s_m: f64::NAN,
+        equilibrium_found: false,
+        stable: false,
+        k_lin_n_per_m: f64::NAN,
+        negative_stiffness_in_stroke: false,
+        admissible: false,
+        stroke_down_m: f64::NAN,
+        stroke_up_m: f64::NAN,
+    };
+    let (l, r) = match model {
+        Some(m) => (m.left.kind, m.right.kind),
+        None => (qzs_solver::SupportKind::Qzs, qzs_solver::SupportKind::Qzs),
+    };
+    Statics {
+        left: side(l),
+        right: side(r),
+        frequencies_hz: vec![],
+        status: Status::Diverged,
+    }
+}
+
+fn failed_run(speed_m_per_s: f64, error: String) -> RunResult {
+    RunResult {
+        status: Status::Diverged,
+        speed_m_per_s,
+        responses: Responses::NAN,
+        error: Some(error),
+    }
+}
+
+impl QzsBackend {
+    /// The backend of `job`.
+    pub fn new(job: Job) -> QzsBackend {
+        let layout = Layout::new(&job.grid);
+        let meta = Metadata {
+            job_text: job.canonical_text(),
+            job_hash: job.hash(),
+            engine_version: ENGINE_VERSION.to_string(),
+            git_commit: GIT_COMMIT.to_string(),
+            extra: vec![(
+                "model_defaults".to_string(),
+                Job::default_job().canonical_text(),
+            )],
+        };
+        let fp_values_hz = job.grid.fp_values(job.model.pedestrian.fp_hz);
+        QzsBackend {
+            job,
+            layout,
+            meta,
+            fp_values_hz,
+        }
+    }
+
+    /// The job.
+    pub fn job(&self) -> &Job {
+        &self.job
+    }
+
+    /// Computes one design at every f_p (deterministic; failures become `diverged` rows).
+    pub fn compute_design(&self, design_id: u64) -> DesignOutput {
+        let axis_values: Vec<AxisValue> = self
+            .job
+            .grid
+            .design_point(design_id)
+            .into_iter()
+            .map(|(_, v)| v.clone())
+            .collect();
+        let run_ids = |i: usize| self.job.grid.run_id(design_id, i);
+        let model = match self.job.design_model(design_id) {
+            Ok(m) => m,
+            Err(e) => {
+                return self.all_failed(design_id, axis_values, None, format!("design model: {e}"))
+            }
+        };
+        let design = match catch_unwind(AssertUnwindSafe(|| Design::new(&model))) {
+            Ok(Ok(d)) => d,
+            Ok(Err(e)) => {
+                return self.all_failed(
+                    design_id,
+                    axis_values,
+                    Some(&model),
+                    format!("design: {e}"),
+                )
+            }
+            Err(p) => {
+                let msg = format!("panicked preparing the design: {}", panic_text(p));
+                return self.all_failed(design_id, axis_values, Some(&model), msg);
+            }
+        };
+        let runs = self
+            .fp_values_hz
+            .iter()
+            .enumerate()
+            .map(|(i, &fp)| {
+                let mut ped = model.pedestrian.clone();
+                ped.fp_hz = fp;
+                let result = match catch_unwind(AssertUnwindSafe(|| design.run(&ped))) {
+                    Ok(r) => r,
+                    Err(p) => {
+                        failed_run(ped.speed_m_per_s(), format!("panicked: {}", panic_text(p)))
+                    }
+                };
+                RunOutput {
+                    run_id: run_ids(i),
+                    fp_hz: fp,
+                    result,
+                }
+            })
+            .collect();
+        DesignOutput {
+            design_id,
+            axis_values,
+            statics: design.statics().clone(),
+            runs,
+        }
+    }
+
+    fn all_failed(
+        &self,
+        design_id: u64,
+        axis_values: Vec<AxisValue>,
+        model: Option<&Model>,
+        error: String,
+    ) -> DesignOutput {
+        let runs = self
+            .fp_values_hz
+            .iter()
+            .enumerate()
+            .map(|(i, &fp)| {
+                let speed = model
+                    .map(|m| {
+                        let mut p = m.pedestrian.clone();
+                        p.fp_hz = fp;
+                        p.speed_m_per_s()
+                    })
+                    .unwrap_or(f64::NAN);
+                RunOutput {
+                    run_id: self.job.grid.run_id(design_id, i),
+                    fp_hz: fp,
+                    result: failed_run(speed, error.clone()),
+                }
+            })
+            .collect();
+        DesignOutput {
+            design_id,
+            axis_values,
+            statics: failed_statics(model),
+            runs,
+        }
+    }
+
+    fn check_design(&self, design_id: u64) -> Result<(), SweepError> {
+        let describe = || {
+            self.job
+                .grid
+                .design_point(design_id)
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", v.to_toml()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let model = self.job.design_model(design_id).map_err(|e| {
+            SweepError::bad_input(format!("grid design {design_id} ({}): {e}", describe()))
+        })?;
+        qzs_solver::validate(&model).map_err(|e| {
+            SweepError::bad_input(format!("grid design {design_id} ({}): {e}", describe()))
+        })
+    }
+
+    fn summarize(chunk: u64, designs: &[DesignOutput]) -> ChunkSummary {
+        let mut s = ChunkSummary {
+            chunk,
+            ..Default::default()
+        };
+        for d in designs {
+            for r in &d.runs {
+                s.add(r.result.status.name(), r.result.status == Status::Diverged);
+            }
+        }
+        s
+    }
+}
+
+impl Backend for QzsBackend {
+    fn job_text(&self) -> String {
+        self.meta.job_text.clone()
+    }
+    fn job_hash(&self) -> String {
+        self.meta.job_hash.clone()
+    }
+    fn schema_version(&self) -> u32 {
+        qzs_table::SCHEMA_VERSION
+    }
+    fn axes(&self) -> Vec<AxisInfo> {
+        self.job
+            .grid
+            .axes
+            .iter()
+            .map(|a| AxisInfo {
+                key: a.key.clone(),
+                len: a.values.len() as u64,
+            })
+            .collect()
+    }
+    fn design_count(&self) -> u64 {
+        self.job.grid.design_count()
+    }
+    fn fp_count(&self) -> u64 {
+        self.job.grid.fp_count()
+    }
+
+    fn validate(&self) -> Result<(), SweepError> {
+        let grid = &self.job.grid;
+        for a in &grid.axes {
+            if a.values.is_empty() {
+                return Err(SweepError::bad_input(format!(
+                    "grid.\"{}\": the axis is empty",
+                    a.key
+                )));
+            }
+        }
+        if grid
+            .axes
+            .iter()
+            .try_fold(1u64, |acc, a| acc.checked_mul(a.values.len() as u64))
+            .is_none()
+        {
+            return Err(SweepError::bad_input(
+                "grid: the number of runs overflows 64 bits",
+            ));
+        }
+        for &fp in &self.fp_values_hz {
+            if !(fp.is_finite() && fp > 0.0) {
+                return Err(SweepError::bad_input(format!(
+                    "grid.\"{FP_KEY}\" value {fp}: must be > 0 Hz"
+                )));
+            }
+        }
+        let n = self.design_count();
+        if n <= VALIDATE_ALL_DESIGNS_MAX {
+            for id in 0..n {
+                self.check_design(id)?;
+            }
+        } else {
+            // Each value of each axis, the other axes at their first value.
+            let axes = grid.design_axes();
+            let mut stride = 1u64;
+            for a in axes.iter().rev() {
+                for i in 0..a.values.len() as u64 {
+                    self.check_design(i * stride)?;
+                }
+                stride *= a.values.len() as u64;
+            }
+        }
+        let mut m = self
+            .job
+            .design_model(0)
+            .map_err(|e| SweepError::bad_input(e.to_string()))?;
+        for &fp in &self.fp_values_hz {
+            m.pedestrian.fp_hz = fp;
+            qzs_solver::validate(&m)
+                .map_err(|e| SweepError::bad_input(format!("grid.\"{FP_KEY}\" value {fp}: {e}")))?;
+        }
+        Ok(())
+    }
+
+    fn calibrate_runs_per_s(&self, design_id: u64) -> Option<f64> {
+        let model = self.job.design_model(design_id).ok()?;
+        let t0 = Instant::now();
+        let design = catch_unwind(AssertUnwindSafe(|| Design::new(&model)))
+            .ok()?
+            .ok()?;
+        let setup_s = t0.elapsed().as_secs_f64();
+        let k = self.fp_values_hz.len().min(2);
+        let t1 = Instant::now();
+        for &fp in &self.fp_values_hz[..k] {
+            let mut p = model.pedestrian.clone();
+            p.fp_hz = fp;
+            catch_unwind(AssertUnwindSafe(|| design.run(&p))).ok()?;
+        }
+        let run_s = t1.elapsed().as_secs_f64() / k.max(1) as f64;
+        let per_design_s = setup_s + run_s * self.fp_values_hz.len() as f64;
+        (per_design_s > 0.0).then(|| self.fp_values_hz.len() as f64 / per_design_s)
+    }
+
+    fn bytes_per_run(&self) -> f64 {
+        BYTES_PER_RUN
+    }
+
+    fn compute_chunk(
+        &self,
+        chunk: u64,
+        designs: Range<u64>,
+        path: &Path,
+    ) -> Result<ChunkSummary, SweepError> {
+        let outputs: Vec<DesignOutput> = designs
+            .into_par_iter()
+            .map(|id| self.compute_design(id))
+            .collect();
+        let mut meta = self.meta.clone();
+        meta.extra
+            .push(("chunk_index".to_string(), chunk.to_string()));
+        qzs_table::write_chunk(path, &self.layout, &outputs, &meta)
+            .map_err(|e| table_err(path, e))?;
+        Ok(Self::summarize(chunk, &outputs))
+    }
+
+    fn chunk_is_valid(&self, path: &Path) -> bool {
+        qzs_table::chunk_is_valid(path, &self.layout)
+    }
+
+    fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError> {
+        let designs = qzs_table::read_chunk(path, &self.layout).map_err(|e| table_err(path, e))?;
+        Ok(Self::summarize(chunk, &designs))
+    }
+
+    fn reduce(
+        &self,
+        chunks: &[PathBuf],
+        out_dir: &Path,
+        partial: bool,
+    ) -> Result<String, SweepError> {
+        let mut meta = self.meta.clone();
+        if partial {
+            meta.extra
+                .push(("partial".to_string(), format!("{} chunks", chunks.len())));
+        }
+        let s = qzs_table::reduce(chunks, out_dir, &self.layout, &meta)
+            .map_err(|e| table_err(out_dir, e))?;
+        Ok(format!(
+            "wrote runs.parquet ({} rows) and designs.parquet ({} rows) from {} chunks{}",
+            s.runs,
+            s.designs,
+            s.chunks,
+            if partial { " (partial)" } else { "" }
+        ))
+    }
+}
