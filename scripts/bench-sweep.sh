@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Sweep throughput and memory (see docs/readme/sweep.md):
+#  1. a fixed grid (4000 runs) with --threads 1 and --threads 2: runs/s of each and the ratio
+#     (target >= 1.8x on 2 cores), next to the solver's single-thread throughput (`qzs bench`);
+#  2. peak memory of a 10-million-run grid run as a slice (--shard 1/2000), target < 200 MiB.
+# Usage: scripts/bench-sweep.sh [path/to/qzs]   (default: builds target/release/qzs)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+QZS=${1:-}
+if [ -z "$QZS" ]; then
+  cargo build --release -q -p qzs-cli
+  QZS=target/release/qzs
+fi
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+
+cat > "$TMP/fixed.toml" <<'TOML'
+[pedestrian]
+load_model = "force"
+[grid]
+"support.theta0_deg" = { from = 30.0, to = 50.0, count = 20 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = 10 }
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 20 }
+TOML
+
+rate() { # runs/s of the compute phase, from the finished progress file
+  python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['runs_per_s'])" "$1/progress-shard-1-of-1.json"
+}
+
+declare -A R
+for t in 1 2; do
+  start=$(date +%s.%N)
+  "$QZS" sweep "$TMP/fixed.toml" --out "$TMP/t$t" --threads "$t" --progress quiet 2>/dev/null
+  end=$(date +%s.%N)
+  R[$t]=$(rate "$TMP/t$t")
+  printf 'sweep --threads %s: %8s runs/s (compute), %.2f s wall for 4000 runs\n' "$t" "${R[$t]}" "$(echo "$end - $start" | bc -l)"
+done
+cmp -s "$TMP/t1/runs.parquet" "$TMP/t2/runs.parquet" && echo "tables identical for --threads 1 and 2" || echo "WARNING: tables differ"
+printf 'speed-up 2 threads / 1 thread: %.2fx (target >= 1.8x on 2 idle cores)\n' "$(echo "${R[2]} / ${R[1]}" | bc -l)"
+if solver=$("$QZS" bench --json 2>/dev/null | python3 -c "import json,sys; print('%.1f' % json.load(sys.stdin)['runs_per_s_per_core'])" 2>/dev/null); then
+  echo "solver alone (qzs bench, default design, load model of the bench): $solver runs/s per core"
+fi
+
+# 10 million runs: 100 x 100 x 20 designs x 50 f_p; a 1/2000 slice computes 20 chunks.
+cat > "$TMP/big.toml" <<'TOML'
+[pedestrian]
+load_model = "force"
+[grid]
+"support.theta0_deg" = { from = 10.0, to = 60.0, count = 100 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = 100 }
+"support.lambda_n_s_per_m" = { from = 0.0, to = 50000.0, count = 20 }
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 50 }
+TOML
+echo "10-million-run grid, slice --shard 1/2000:"
+if [ -x /usr/bin/time ]; then
+  /usr/bin/time -v "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress quiet --report-memory 2> "$TMP/time.txt" || { cat "$TMP/time.txt"; exit 1; }
+  grep -E "^(sweep|estimate|peak memory)" "$TMP/time.txt" || true
+  grep "Maximum resident set size" "$TMP/time.txt" | awk '{printf "max RSS (/usr/bin/time): %.1f MiB (target < 200 MiB)\n", $NF/1024}'
+else
+  "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress quiet --report-memory 2>&1 | grep -E "^(sweep|estimate|peak memory)"
+  echo "(target < 200 MiB; install the 'time' package for /usr/bin/time -v)"
+fi
+echo "slice throughput: $(python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['runs_per_s'])" "$TMP/big/progress-shard-1-of-2000.json") runs/s"
