@@ -26,7 +26,14 @@ pub struct Design {
     model: Model,
     statics: Statics,
     system: Option<System>,
+    fast: Option<crate::fast::FastSystem>,
+    table: Option<crate::fast::ShapeTable>,
     basis_error: Option<String>,
+}
+
+/// Steps per pacing period of the fast scheme for a relative tolerance.
+pub(crate) fn steps_per_period(rtol: f64) -> usize {
+    (16.0 * (1e-7 / rtol).powf(0.25)).round().max(6.0) as usize
 }
 
 impl Design {
@@ -64,10 +71,22 @@ impl Design {
                 Err(e) => basis_error = Some(e.to_string()),
             }
         }
+        let fast = system.as_ref().and_then(crate::fast::FastSystem::new);
+        // Load positions coincide for every pacing frequency when v = step length × f_p.
+        let table = match (&fast, &system, model.pedestrian.speed) {
+            (Some(fs), Some(sys), Speed::StepLength(l)) => Some(crate::fast::ShapeTable::new(
+                fs,
+                sys,
+                l / steps_per_period(model.solver.rtol) as f64,
+            )),
+            _ => None,
+        };
         Ok(Design {
             model: model.clone(),
             statics,
             system,
+            fast,
+            table,
             basis_error,
         })
     }
@@ -153,10 +172,32 @@ impl Design {
             self.model.bridge.gravity_m_per_s2,
         );
         let rtol = self.model.solver.rtol;
-        let (out, hist) = match integrator {
-            Integrator::Reference | Integrator::Fast => {
-                crate::reference::integrate(sys, &load, pedestrian.load_model, rtol, history_dt)
+        let (out, hist) = match (integrator, &self.fast, history_dt) {
+            (Integrator::Fast, Some(fs), None) => {
+                let (status, responses, error) = crate::fast::integrate(
+                    fs,
+                    sys,
+                    &load,
+                    pedestrian.load_model,
+                    steps_per_period(rtol),
+                    self.table.as_ref(),
+                );
+                (
+                    crate::run::Outcome {
+                        status,
+                        responses,
+                        error,
+                    },
+                    None,
+                )
             }
+            _ => crate::reference::integrate(
+                sys,
+                &load,
+                pedestrian.load_model,
+                rtol.min(1e-9),
+                history_dt,
+            ),
         };
         (
             RunResult {

@@ -17,6 +17,7 @@
 pub mod design;
 mod dynamics;
 pub mod error;
+mod fast;
 pub mod load;
 pub mod modal;
 pub mod model;

@@ -71,7 +71,15 @@ pub(crate) fn integrate(
     rtol: f64,
     history_dt: Option<f64>,
 ) -> (Outcome, Option<History>) {
-    integrate_from(sys, load, load_model, rtol, history_dt, None, &mut |_, _| {})
+    integrate_from(
+        sys,
+        load,
+        load_model,
+        rtol,
+        history_dt,
+        None,
+        &mut |_, _| {},
+    )
 }
 
 /// As [`integrate`], from the initial state `y0` = (q, q̇) (zero if `None`), calling `probe(t, y)` after every step.
@@ -256,11 +264,22 @@ mod tests {
         };
         let e0 = energy(&y0);
         let mut worst = 0.0f64;
-        let (out, _) = integrate_from(sys, &load, LoadModel::Force, 1e-11, None, Some(&y0), &mut |_, y| {
-            worst = worst.max((energy(y) - e0).abs() / e0);
-        });
+        let (out, _) = integrate_from(
+            sys,
+            &load,
+            LoadModel::Force,
+            1e-11,
+            None,
+            Some(&y0),
+            &mut |_, y| {
+                worst = worst.max((energy(y) - e0).abs() / e0);
+            },
+        );
         assert_eq!(out.status, crate::results::Status::Ok);
-        assert!(out.responses.max_stroke_left_m > 5e-3, "the nonlinearity must be exercised");
+        assert!(
+            out.responses.max_stroke_left_m > 5e-3,
+            "the nonlinearity must be exercised"
+        );
         assert!(worst < 1e-8, "relative energy drift {worst:e}");
     }
 }

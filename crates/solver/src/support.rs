@@ -50,6 +50,17 @@ impl QzsLaw {
         self.bar_length_m * self.theta0_rad.sin() - z_m
     }
 
+    /// The same law with sin θ0 and cos θ0 evaluated once, for hot loops.
+    pub fn prepared(&self) -> PreparedQzs {
+        PreparedQzs {
+            k_v: self.k_v_n_per_m,
+            nk_h: self.bars as f64 * self.k_h_n_per_m,
+            l: self.bar_length_m,
+            s0: self.bar_length_m * self.theta0_rad.sin(),
+            c: self.theta0_rad.cos(),
+        }
+    }
+
     /// Geometric range of z: |s| < L_bar, as (z_min, z_max), m.
     pub fn z_range_m(&self) -> (f64, f64) {
         let s0 = self.bar_length_m * self.theta0_rad.sin();
@@ -80,6 +91,30 @@ impl QzsLaw {
         }
         self.k_v_n_per_m
             + self.bars as f64 * self.k_h_n_per_m * (self.theta0_rad.cos() / (q * q.sqrt()) - 1.0)
+    }
+}
+
+/// A [`QzsLaw`] with its trigonometry done once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedQzs {
+    k_v: f64,
+    nk_h: f64,
+    l: f64,
+    s0: f64,
+    c: f64,
+}
+
+impl PreparedQzs {
+    /// P(z), N (NaN outside the geometric range).
+    #[inline]
+    pub fn force_n(&self, z_m: f64) -> f64 {
+        let s = self.s0 - z_m;
+        let b2 = self.l * self.l - s * s;
+        if b2 <= 0.0 {
+            return f64::NAN;
+        }
+        let b = b2.sqrt();
+        self.k_v * z_m + self.nk_h * (b - self.l * self.c) * s / b
     }
 }
 
@@ -335,6 +370,8 @@ pub enum SupportLaw {
     Qzs {
         /// The mechanism.
         law: QzsLaw,
+        /// The mechanism with its trigonometry evaluated.
+        fast: PreparedQzs,
         /// Equilibrium travel z_s, m.
         z_s_m: f64,
         /// Static load S, N.
@@ -350,17 +387,21 @@ impl SupportLaw {
             SupportKind::Linear => SupportLaw::Linear {
                 k_n_per_m: statics.k_lin_n_per_m,
             },
-            SupportKind::Qzs => SupportLaw::Qzs {
-                law: QzsLaw {
+            SupportKind::Qzs => {
+                let law = QzsLaw {
                     k_v_n_per_m: statics.k_v_n_per_m,
                     k_h_n_per_m: statics.k_h_n_per_m,
                     bars: support.bars,
                     bar_length_m: support.bar_length_m,
                     theta0_rad: support.theta0_rad,
-                },
-                z_s_m: statics.z_s_m,
-                static_load_n: statics.static_load_n,
-            },
+                };
+                SupportLaw::Qzs {
+                    law,
+                    fast: law.prepared(),
+                    z_s_m: statics.z_s_m,
+                    static_load_n: statics.static_load_n,
+                }
+            }
         }
     }
 
@@ -371,10 +412,11 @@ impl SupportLaw {
             SupportLaw::Rigid => 0.0,
             SupportLaw::Linear { k_n_per_m } => k_n_per_m * u_m,
             SupportLaw::Qzs {
-                law,
+                fast,
                 z_s_m,
                 static_load_n,
-            } => law.force_n(z_s_m + u_m) - static_load_n,
+                ..
+            } => fast.force_n(z_s_m + u_m) - static_load_n,
         }
     }
 

@@ -1,6 +1,8 @@
 //! Cases with known answers or fixed roles, shared by tests and benchmarks.
 
-use crate::model::{HorizontalStiffness, LoadModel, Model, Speed, Support, SupportKind, VerticalStiffness};
+use crate::model::{
+    HorizontalStiffness, LoadModel, Model, Speed, Support, SupportKind, VerticalStiffness,
+};
 
 /// The study's footbridge on the default (ideal, β_s = 1) QZS supports with dashpots, moving mass, f_p = 2 Hz.
 pub fn default_qzs() -> Model {
@@ -38,7 +40,10 @@ pub fn linear(k_v_n_per_m: f64, lambda_n_s_per_m: f64) -> Model {
 /// The footbridge on rigid supports (simply supported).
 pub fn rigid() -> Model {
     let mut m = Model::default();
-    let s = Support { kind: SupportKind::Rigid, ..Support::default() };
+    let s = Support {
+        kind: SupportKind::Rigid,
+        ..Support::default()
+    };
     m.left = s.clone();
     m.right = s;
     m

@@ -49,14 +49,21 @@ fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, 
     if bound <= beat {
         return None;
     }
-    const K: usize = 16;
+    const K: usize = 8;
+    let ends = a[0].abs().max(b[0].abs());
     let mut best = (f64::NEG_INFINITY, 0.0);
-    for i in 0..=K {
+    for i in 1..K {
         let th = i as f64 / K as f64;
         let v = hermite5(a, b, h, th).abs();
         if v > best.0 {
             best = (v, th);
         }
+    }
+    // Monotone on this interval: the peak is an end point, already counted.
+    let slope_a = a[1] * a[0].signum();
+    let slope_b = b[1] * b[0].signum();
+    if best.0 <= ends && (slope_a <= 0.0 || slope_b >= 0.0) {
+        return None;
     }
     // Golden-section refinement of |p| around the best grid point.
     let (mut lo, mut hi) = (
@@ -68,7 +75,7 @@ fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, 
     let mut x1 = hi - g * (hi - lo);
     let mut x2 = lo + g * (hi - lo);
     let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..40 {
+    for _ in 0..36 {
         if f1 > f2 {
             hi = x2;
             x2 = x1;
@@ -125,6 +132,32 @@ impl Tracker {
             max_u: [0.0; 2],
             max_force: [0.0; 2],
             t_last: 0.0,
+        }
+    }
+
+    /// True when the interval from the last sample to `next` may hold a new peak of the
+    /// deflection, the bending deflection or the acceleration (then push samples inside it first).
+    pub fn candidate(&self, next: &Sample) -> bool {
+        let Some(p) = &self.prev else { return true };
+        let h = next.t_s - p.t_s;
+        let bound = |a: &[f64; 3], b: &[f64; 3]| {
+            a[0].abs().max(b[0].abs())
+                + 0.5 * h * a[1].abs().max(b[1].abs())
+                + 0.25 * h * h * a[2].abs().max(b[2].abs())
+        };
+        bound(&p.w, &next.w) > self.max_defl
+            || bound(&p.flex, &next.flex) > self.max_flex
+            || p.w[2].abs().max(next.w[2].abs()) > 0.7 * self.max_acc
+    }
+
+    /// Takes the maxima (not the integrals) of samples that are not part of the interpolation chain.
+    pub fn observe(&mut self, samples: &[Sample]) {
+        for s in samples {
+            self.max_acc = self.max_acc.max(s.w[2].abs());
+            for e in 0..2 {
+                self.max_u[e] = self.max_u[e].max(s.u[e].abs());
+                self.max_force[e] = self.max_force[e].max(s.force[e].abs());
+            }
         }
     }
 

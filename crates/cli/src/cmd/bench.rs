@@ -23,6 +23,9 @@ pub struct Args {
     /// Relative tolerance of the reference runs.
     #[arg(long, default_value_t = 1e-11)]
     reference_rtol: f64,
+    /// Skip the reference runs (for profiling the fast path).
+    #[arg(long, hide = true)]
+    skip_reference: bool,
 }
 
 /// Runs `qzs bench`.
@@ -57,7 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     std::hint::black_box(sink);
     let t_ref = Instant::now();
     let mut worst = (0.0f64, f64::NAN);
-    for (p, f) in peds.iter().zip(&fast) {
+    for (p, f) in peds.iter().zip(&fast).filter(|_| !args.skip_reference) {
         let r = design.run_with(p, Integrator::Reference, args.reference_rtol);
         let e = (f.responses.max_defl_m - r.responses.max_defl_m).abs() / r.responses.max_defl_m;
         if !(e <= worst.0) {

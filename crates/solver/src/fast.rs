@@ -1,0 +1,797 @@
+//! The fast integrator (MODEL.md §6a): the linear modal part, dashpots
+//! included, is propagated exactly in the eigenbasis of the 2N×2N first-order
+//! system; the pedestrian force is integrated exactly against a quadratic
+//! interpolant of the mode shapes at three Gauss nodes per step, with its
+//! harmonics integrated in closed form; the nonlinear support remainder and
+//! the moving-mass reaction come from a predictor–corrector on their values
+//! at the step ends. Steps are a fixed fraction of the pacing period, so the
+//! harmonic phases repeat and the load positions coincide for every pacing
+//! frequency (step-length speed), which lets the mode-shape table be shared.
+//!
+//! ## References
+//! - M. Hochbruck, A. Ostermann, "Exponential integrators", Acta Numerica 19
+//!   (2010) 209–286 (exponential quadrature, φ-functions).
+//! - S. M. Cox, P. C. Matthews, "Exponential time differencing for stiff
+//!   systems", J. Comput. Phys. 176 (2002) 430–455.
+
+use crate::dynamics::System;
+use crate::load::PedestrianLoad;
+use crate::model::{LoadModel, Speed};
+use crate::results::{Responses, Status};
+use crate::track::{Sample, Tracker};
+use nalgebra::{Complex, DMatrix};
+
+type C = Complex<f64>;
+
+/// Gauss–Legendre nodes on [0, 1].
+const NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
+
+/// Coefficients L[j][p] of the Lagrange basis ℓ_j(θ) = Σ_p L[j][p]·θ^p on `NODES`.
+fn lagrange_coefficients() -> [[f64; 3]; 3] {
+    let mut l = [[0.0; 3]; 3];
+    for j in 0..3 {
+        let others: Vec<f64> = (0..3).filter(|&k| k != j).map(|k| NODES[k]).collect();
+        let den = (NODES[j] - others[0]) * (NODES[j] - others[1]);
+        // (θ − a)(θ − b) = θ² − (a + b)θ + ab
+        l[j] = [
+            others[0] * others[1] / den,
+            -(others[0] + others[1]) / den,
+            1.0 / den,
+        ];
+    }
+    l
+}
+
+/// 1/k! for k = 0..=22.
+const INV_FACT: [f64; 23] = {
+    let mut t = [1.0; 23];
+    let mut k = 1;
+    while k < 23 {
+        t[k] = t[k - 1] / k as f64;
+        k += 1;
+    }
+    t
+};
+
+/// φ_1, φ_2, φ_3 of a complex argument: φ_k(z) = Σ_n zⁿ/(n + k)!.
+fn phi123(z: C) -> [C; 3] {
+    if z.norm() < 0.5 {
+        // 18 terms: the remainder is below 0.5¹⁸/18! ≈ 6e-22.
+        let mut out = [C::new(0.0, 0.0); 3];
+        for (k, o) in out.iter_mut().enumerate() {
+            let mut acc = C::new(0.0, 0.0);
+            for n in (0..18).rev() {
+                acc = acc * z + INV_FACT[n + k + 1];
+            }
+            *o = acc;
+        }
+        out
+    } else {
+        let p1 = (z.exp() - 1.0) / z;
+        let p2 = (p1 - 1.0) / z;
+        let p3 = (p2 - 0.5) / z;
+        [p1, p2, p3]
+    }
+}
+
+/// The eigen-decomposed modal system of one design.
+#[derive(Debug, Clone)]
+pub(crate) struct FastSystem {
+    n: usize,
+    m2: usize,
+    mu: Vec<C>,
+    /// P = V⁻¹·B, 2N×N row-major.
+    p: Vec<C>,
+    /// (V_bot·Λ), N×2N row-major: row r gives q̈_r's homogeneous part.
+    vbl: Vec<C>,
+    /// Output rows (2N each): w, ẇ, ẅ_hom at mid-span; u, u̇, ü_hom at both ends.
+    rows: [Vec<C>; 9],
+    psi_end: [Vec<C>; 2],
+    /// φ_mid·φ0, φ_mid·φL, φ0·φ0, φ0·φL, φL·φL.
+    dots: [f64; 5],
+    /// Eigenvectors V, 2N×2N row-major.
+    v: Vec<C>,
+}
+
+/// Mode-shape quantities at the load positions x = Δ·(n + θ), θ ∈ THETAS, shared by
+/// every pacing frequency when the speed is step length × f_p (then Δ = step length / M).
+#[derive(Debug, Clone)]
+pub(crate) struct ShapeTable {
+    delta_m: f64,
+    entries: Vec<PosEntry>,
+}
+
+impl ShapeTable {
+    /// Tabulates positions up to the span for steps of Δ = `delta_m`.
+    pub fn new(fs: &FastSystem, sys: &System, delta_m: f64) -> ShapeTable {
+        let steps = (sys.length_m / delta_m).ceil() as usize + 1;
+        let mut buf = vec![0.0; fs.n];
+        let mut entries = Vec::with_capacity(steps * 4);
+        for n in 0..steps {
+            for th in THETAS {
+                entries.push(fs.entry(
+                    sys,
+                    (delta_m * (n as f64 + th)).min(sys.length_m),
+                    false,
+                    &mut buf,
+                ));
+            }
+        }
+        ShapeTable { delta_m, entries }
+    }
+
+    fn get(&self, step: usize, slot: usize) -> Option<&PosEntry> {
+        self.entries.get(step * 4 + slot)
+    }
+}
+
+/// Mode-shape quantities at one load position.
+#[derive(Debug, Clone)]
+struct PosEntry {
+    psi: Vec<C>,
+    xi: Vec<C>,
+    phi2: f64,
+    dot0: f64,
+    dotl: f64,
+    dotmid: f64,
+    /// Convective terms: rows φ'ᵀV_bot and φ''ᵀV_top (empty unless needed).
+    xi1: Vec<C>,
+    xi2: Vec<C>,
+}
+
+impl FastSystem {
+    /// Eigen-decomposes A = [[0, I], [−Ω², −D]]; `None` when the eigenvectors are
+    /// ill-conditioned (a defective or nearly defective system: use the reference integrator).
+    pub fn new(sys: &System) -> Option<FastSystem> {
+        let n = sys.n;
+        let m2 = 2 * n;
+        let mut a = DMatrix::<f64>::zeros(m2, m2);
+        for r in 0..n {
+            a[(r, n + r)] = 1.0;
+            a[(n + r, r)] = -sys.omega2[r];
+            for s in 0..n {
+                a[(n + r, n + s)] = -sys.damp[r * n + s];
+            }
+        }
+        let scale = a.norm().max(1.0);
+        let eig = a.clone().complex_eigenvalues();
+        let mut mu: Vec<C> = eig.iter().cloned().collect();
+        mu.sort_by(|x, y| (x.norm(), x.im).partial_cmp(&(y.norm(), y.im)).unwrap());
+        for v in mu.iter_mut() {
+            if v.norm() < 1e-12 * scale {
+                *v = C::new(0.0, 0.0);
+            }
+        }
+        let mut vmat = DMatrix::<C>::zeros(m2, m2);
+        for (i, &m) in mu.iter().enumerate() {
+            let shift = m + C::new(1.0, 0.7) * (1e-9 * (1.0 + m.norm()));
+            let mut q = DMatrix::<C>::zeros(n, n);
+            for r in 0..n {
+                for s in 0..n {
+                    q[(r, s)] = shift * C::new(sys.damp[r * n + s], 0.0);
+                }
+                q[(r, r)] += shift * shift + C::new(sys.omega2[r], 0.0);
+            }
+            let lu = q.lu();
+            let mut x = nalgebra::DVector::<C>::from_fn(n, |r, _| {
+                C::new(
+                    1.0 + 0.13 * r as f64 + 0.71 * i as f64,
+                    0.3 * ((r * 7 + i * 3) % 5) as f64,
+                )
+            });
+            for _ in 0..3 {
+                x = lu.solve(&x)?;
+                let nr = x.norm();
+                if !nr.is_finite() || nr == 0.0 {
+                    return None;
+                }
+                x /= C::new(nr, 0.0);
+            }
+            let mut y = nalgebra::DVector::<C>::zeros(m2);
+            for r in 0..n {
+                y[r] = x[r];
+                y[n + r] = m * x[r];
+            }
+            // Orthogonalize against eigenvectors of (numerically) the same eigenvalue.
+            for k in 0..i {
+                if (mu[k] - m).norm() <= 1e-7 * (1.0 + m.norm()) {
+                    let vk = vmat.column(k).clone_owned();
+                    let proj = vk.dotc(&y);
+                    y -= vk * proj;
+                }
+            }
+            let ny = y.norm();
+            if !(ny > 0.0) {
+                return None;
+            }
+            y /= C::new(ny, 0.0);
+            // Residual check.
+            let ac = a.map(|v| C::new(v, 0.0));
+            let res = (&ac * &y - &y * m).norm();
+            if res > 1e-7 * scale {
+                return None;
+            }
+            vmat.set_column(i, &y);
+        }
+        let u = vmat.clone().try_inverse()?;
+        let cond = vmat.norm() * u.norm();
+        if !(cond < 1e8) {
+            return None;
+        }
+        let mut p = vec![C::new(0.0, 0.0); m2 * n];
+        for i in 0..m2 {
+            for r in 0..n {
+                p[i * n + r] = u[(i, n + r)];
+            }
+        }
+        let mut vbl = vec![C::new(0.0, 0.0); n * m2];
+        for r in 0..n {
+            for i in 0..m2 {
+                vbl[r * m2 + i] = vmat[(n + r, i)] * mu[i];
+            }
+        }
+        let row = |phi: &[f64], block: usize, times_mu: bool| -> Vec<C> {
+            (0..m2)
+                .map(|i| {
+                    let mut acc = C::new(0.0, 0.0);
+                    for r in 0..n {
+                        acc += vmat[(block * n + r, i)] * phi[r];
+                    }
+                    if times_mu {
+                        acc * mu[i]
+                    } else {
+                        acc
+                    }
+                })
+                .collect()
+        };
+        let (pm, p0, pl) = (&sys.phi_mid, &sys.ends[0].phi, &sys.ends[1].phi);
+        let rows = [
+            row(pm, 0, false),
+            row(pm, 1, false),
+            row(pm, 1, true),
+            row(p0, 0, false),
+            row(p0, 1, false),
+            row(p0, 1, true),
+            row(pl, 0, false),
+            row(pl, 1, false),
+            row(pl, 1, true),
+        ];
+        let proj = |phi: &[f64]| -> Vec<C> {
+            (0..m2)
+                .map(|i| (0..n).map(|r| p[i * n + r] * phi[r]).sum())
+                .collect()
+        };
+        let psi_end = [proj(p0), proj(pl)];
+        let dot = System::dot;
+        let dots = [
+            dot(pm, p0),
+            dot(pm, pl),
+            dot(p0, p0),
+            dot(p0, pl),
+            dot(pl, pl),
+        ];
+        let v = (0..m2 * m2).map(|k| vmat[(k / m2, k % m2)]).collect();
+        Some(FastSystem {
+            n,
+            m2,
+            mu,
+            p,
+            vbl,
+            rows,
+            psi_end,
+            dots,
+            v,
+        })
+    }
+
+    fn entry(&self, sys: &System, x: f64, convective: bool, buf: &mut [f64]) -> PosEntry {
+        let n = self.n;
+        let m2 = self.m2;
+        let phi = &mut buf[..n];
+        sys.basis.shapes_at(x, phi);
+        let phi = phi.to_vec();
+        let psi = (0..m2)
+            .map(|i| (0..n).map(|r| self.p[i * n + r] * phi[r]).sum())
+            .collect();
+        let xi = (0..m2)
+            .map(|i| (0..n).map(|r| self.vbl[r * m2 + i] * phi[r]).sum())
+            .collect();
+        let dot = System::dot;
+        let (mut xi1, mut xi2) = (Vec::new(), Vec::new());
+        if convective {
+            let mut d1 = vec![0.0; n];
+            let mut d2 = vec![0.0; n];
+            sys.basis.derivatives_at(x, 1, &mut d1);
+            sys.basis.derivatives_at(x, 2, &mut d2);
+            // rows of q̇ and q in eigen coordinates: V_bot and V_top (recovered from vbl/μ is unstable at μ = 0, so use rows of V directly)
+            xi1 = (0..m2)
+                .map(|i| (0..n).map(|r| self.v_bot(r, i) * d1[r]).sum())
+                .collect();
+            xi2 = (0..m2)
+                .map(|i| (0..n).map(|r| self.v_top(r, i) * d2[r]).sum())
+                .collect();
+        }
+        PosEntry {
+            psi,
+            xi,
+            phi2: dot(&phi, &phi),
+            dot0: dot(&phi, &sys.ends[0].phi),
+            dotl: dot(&phi, &sys.ends[1].phi),
+            dotmid: dot(&phi, &sys.phi_mid),
+            xi1,
+            xi2,
+        }
+    }
+
+    fn v_top(&self, r: usize, i: usize) -> C {
+        self.v[r * self.m2 + i]
+    }
+    fn v_bot(&self, r: usize, i: usize) -> C {
+        self.v[(self.n + r) * self.m2 + i]
+    }
+}
+
+/// Exact weights of one step of length h evaluated at a fraction θ of it.
+#[derive(Debug, Clone)]
+struct SubWeights {
+    /// e^{μ θh}.
+    e: Vec<C>,
+    /// w[j][i] = ∫₀^{θh} e^{μ_i(θh−τ)} ℓ_j(τ/h) dτ.
+    w: [Vec<C>; 3],
+    /// wg[r][j][i]: as w with the harmonic factor g(t_r + τ), one set per residue r.
+    wg: Vec<[Vec<C>; 3]>,
+}
+
+/// Weights of a step of length `hs` at the fractions `thetas`, with harmonic phases at the step starts `t0s`.
+fn step_weights(
+    mu: &[C],
+    hs: f64,
+    load: &PedestrianLoad,
+    t0s: &[f64],
+    thetas: &[f64],
+) -> Vec<SubWeights> {
+    let lc = lagrange_coefficients();
+    let fact = [1.0, 1.0, 2.0];
+    let m2 = mu.len();
+    let nh = load.harmonics;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    thetas
+        .iter()
+        .map(|&th| {
+            // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ)
+            let poly = |z: C, pre: C| -> [C; 3] {
+                let ph = phi123(z * th);
+                let mut out = [C::new(0.0, 0.0); 3];
+                for (j, o) in out.iter_mut().enumerate() {
+                    let mut acc = C::new(0.0, 0.0);
+                    let mut tp = th;
+                    for p in 0..3 {
+                        acc += ph[p] * (lc[j][p] * fact[p] * tp);
+                        tp *= th;
+                    }
+                    *o = acc * pre;
+                }
+                out
+            };
+            let e: Vec<C> = mu.iter().map(|m| (m * (hs * th)).exp()).collect();
+            let mut w: [Vec<C>; 3] = std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]);
+            let zero3 = || -> [Vec<C>; 3] { std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]) };
+            let mut hp: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
+            let mut hm: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
+            for (i, &m) in mu.iter().enumerate() {
+                let base = poly(m * hs, C::new(hs, 0.0));
+                for j in 0..3 {
+                    w[j][i] = base[j];
+                }
+                for k in 0..nh {
+                    let ip = C::new(0.0, two_pi * (k + 1) as f64 * load.fp_hz);
+                    let a = poly((m - ip) * hs, (ip * (hs * th)).exp() * hs);
+                    let b = poly((m + ip) * hs, (-ip * (hs * th)).exp() * hs);
+                    for j in 0..3 {
+                        hp[k][j][i] = a[j];
+                        hm[k][j][i] = b[j];
+                    }
+                }
+            }
+            let wg = t0s
+                .iter()
+                .map(|&t0| {
+                    let mut out = w.clone();
+                    for k in 0..nh {
+                        let om = two_pi * (k + 1) as f64 * load.fp_hz;
+                        let ph =
+                            C::new(0.0, om * t0 + load.phase_rad[k]).exp() * (0.5 * load.eta[k]);
+                        let phc = ph.conj();
+                        for j in 0..3 {
+                            for i in 0..m2 {
+                                out[j][i] += ph * hp[k][j][i] + phc * hm[k][j][i];
+                            }
+                        }
+                    }
+                    out
+                })
+                .collect();
+            SubWeights { e, w, wg }
+        })
+        .collect()
+}
+
+/// The unknown scalar forcings at one time: moving-mass reaction p = −m_p·a, support remainders s0, sL.
+#[derive(Debug, Clone, Copy, Default)]
+struct Unknowns {
+    t: f64,
+    p: f64,
+    s0: f64,
+    sl: f64,
+}
+
+/// Quadratic Lagrange extrapolation of the last three unknowns to time `t`.
+fn interp(h: &[Unknowns], t: f64) -> Unknowns {
+    let k = h.len();
+    let pts = &h[k.saturating_sub(3)..];
+    let mut out = Unknowns {
+        t,
+        ..Default::default()
+    };
+    for (a, pa) in pts.iter().enumerate() {
+        let mut c = 1.0;
+        for (b, pb) in pts.iter().enumerate() {
+            if a != b {
+                c *= (t - pb.t) / (pa.t - pb.t);
+            }
+        }
+        out.p += c * pa.p;
+        out.s0 += c * pa.s0;
+        out.sl += c * pa.sl;
+    }
+    out
+}
+
+/// Solves a 3×3 system by Cramer's rule (well conditioned here: near the identity).
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&a);
+    let mut x = [0.0; 3];
+    for (c, xc) in x.iter_mut().enumerate() {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        *xc = det(&m) / d;
+    }
+    x
+}
+
+/// Sub-step fractions where states are formed: the three Gauss nodes and the step end.
+const THETAS: [f64; 4] = [NODES[0], NODES[1], NODES[2], 1.0];
+
+/// Integrates one run with the fast scheme; `steps_per_period` sets h = T_p / M.
+pub(crate) fn integrate(
+    fs: &FastSystem,
+    sys: &System,
+    load: &PedestrianLoad,
+    load_model: LoadModel,
+    steps_per_period: usize,
+    table: Option<&ShapeTable>,
+) -> (Status, Responses, Option<String>) {
+    let m2 = fs.m2;
+    let n = fs.n;
+    let tp = 1.0 / load.fp_hz;
+    let mm = steps_per_period.max((tp / 0.1).ceil() as usize);
+    let h = tp / mm as f64;
+    let t_cross = load.t_cross_s;
+    let n_cross = ((t_cross / h) * (1.0 + 1e-12)).floor() as usize;
+    let h_last = t_cross - n_cross as f64 * h;
+    let tail = load.t_end_s - t_cross;
+    let n_tail = if tail > 0.0 {
+        (tail / h).ceil().max(1.0) as usize
+    } else {
+        0
+    };
+    let h_tail = if n_tail > 0 {
+        tail / n_tail as f64
+    } else {
+        0.0
+    };
+    let t0s: Vec<f64> = (0..mm).map(|r| r as f64 * h).collect();
+    let full = step_weights(&fs.mu, h, load, &t0s, &THETAS);
+    let last = (h_last > 1e-9 * h)
+        .then(|| step_weights(&fs.mu, h_last, load, &[n_cross as f64 * h], &THETAS));
+    let tailw = (n_tail > 0).then(|| step_weights(&fs.mu, h_tail, load, &[], &THETAS));
+    let mass = load_model != LoadModel::Force;
+    let convective = load_model == LoadModel::MassConvective;
+    let nonlinear = sys.ends.iter().any(|e| e.active && !e.is_linear());
+    let mp = load.mass_kg;
+    let v = load.speed_m_per_s;
+    let w_n = load.weight_n;
+    let mut buf = vec![0.0; n];
+    let [ref e0, ref e1] = sys.ends;
+    let rem0 = |u: f64| if e0.active { e0.remainder(u) } else { 0.0 };
+    let reml = |u: f64| if e1.active { e1.remainder(u) } else { 0.0 };
+    let re = |row: &[C], z: &[C]| -> f64 { row.iter().zip(z).map(|(a, b)| (a * b).re).sum() };
+
+    // Unknowns and the tracker sample at time t for state z; `k_load` is G(t).
+    let eval = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> (Unknowns, Sample) {
+        let u0 = re(&fs.rows[3], z);
+        let ul = re(&fs.rows[6], z);
+        let s0 = rem0(u0);
+        let sl = reml(ul);
+        let mut p = 0.0;
+        let (mut fm, mut f0, mut fl) = (0.0, 0.0, 0.0);
+        if let Some(en) = ent {
+            if mass {
+                let mut num = re(&en.xi, z) + en.phi2 * k_load - en.dot0 * s0 - en.dotl * sl;
+                if convective {
+                    num += 2.0 * v * re(&en.xi1, z) + v * v * re(&en.xi2, z);
+                }
+                p = -mp * num / (1.0 + mp * en.phi2);
+            }
+            fm = en.dotmid * (k_load + p);
+            f0 = en.dot0 * (k_load + p);
+            fl = en.dotl * (k_load + p);
+        }
+        let d = fs.dots;
+        let ddw = re(&fs.rows[2], z) + fm - d[0] * s0 - d[1] * sl;
+        let dd0 = re(&fs.rows[5], z) + f0 - d[2] * s0 - d[3] * sl;
+        let ddl = re(&fs.rows[8], z) + fl - d[3] * s0 - d[4] * sl;
+        let w = [re(&fs.rows[0], z), re(&fs.rows[1], z), ddw];
+        let du0 = re(&fs.rows[4], z);
+        let dul = re(&fs.rows[7], z);
+        let flex = [
+            w[0] - 0.5 * (u0 + ul),
+            w[1] - 0.5 * (du0 + dul),
+            w[2] - 0.5 * (dd0 + ddl),
+        ];
+        let force = [e0.force(u0, du0), e1.force(ul, dul)];
+        (
+            Unknowns { t, p, s0, sl },
+            Sample {
+                t_s: t,
+                w,
+                flex,
+                u: [u0, ul],
+                force,
+            },
+        )
+    };
+
+    // The state at fraction θ of a step from z, for node entries (None: no load) and node unknowns.
+    let advance = |z: &[C],
+                   out: &mut [C],
+                   sw: &SubWeights,
+                   r: usize,
+                   ents: Option<&[&PosEntry; 3]>,
+                   kn: &[f64; 3],
+                   un: &[Unknowns; 3]| {
+        for i in 0..m2 {
+            let mut acc = sw.e[i] * z[i];
+            let mut s0 = C::new(0.0, 0.0);
+            let mut sl = C::new(0.0, 0.0);
+            for j in 0..3 {
+                let wj = sw.w[j][i];
+                if let Some(en) = ents {
+                    acc += en[j].psi[i] * (sw.wg[r][j][i] * kn[j] + wj * un[j].p);
+                }
+                s0 += wj * un[j].s0;
+                sl += wj * un[j].sl;
+            }
+            acc -= fs.psi_end[0][i] * s0 + fs.psi_end[1][i] * sl;
+            out[i] = acc;
+        }
+    };
+
+    let g_tab: Vec<f64> = (0..mm)
+        .flat_map(|r| THETAS.map(|th| load.harmonic_factor((r as f64 + th) * h)))
+        .collect();
+    let mut tracker = Tracker::new(t_cross);
+    let mut z = vec![C::new(0.0, 0.0); m2];
+    let mut zn = z.clone();
+    let mut znode: [Vec<C>; 3] = std::array::from_fn(|_| z.clone());
+    let mut hist: Vec<Unknowns> = Vec::with_capacity(4);
+    let ent0 = fs.entry(sys, 0.0, convective, &mut buf);
+    let (u_start, s_start) = eval(&z, 0.0, Some(&ent0), load.force_n(0.0));
+    hist.push(u_start);
+    tracker.push(s_start);
+    let limit = 10.0 * sys.length_m;
+    let mut status = Status::Ok;
+    let mut error = None;
+    let total = n_cross + usize::from(last.is_some()) + n_tail;
+    let mut t = 0.0;
+    for step in 0..total {
+        let (sw, r, hs, on) = if step < n_cross {
+            (&full, step % mm, h, true)
+        } else if step == n_cross && last.is_some() {
+            (last.as_ref().unwrap(), 0, h_last, true)
+        } else {
+            (tailw.as_ref().unwrap(), 0, h_tail, false)
+        };
+        let t_next = if step + 1 == n_cross && last.is_none() {
+            t_cross
+        } else {
+            t + hs
+        };
+        let pos = |th: f64| (v * (t + th * hs)).min(sys.length_m);
+        let tab = table.filter(|tb| {
+            step < n_cross && !convective && (tb.delta_m - v * h).abs() <= 1e-12 * tb.delta_m
+        });
+        let mut scratch: Vec<PosEntry> = Vec::new();
+        if on && tab.is_none() {
+            for th in THETAS {
+                scratch.push(fs.entry(sys, pos(th), convective, &mut buf));
+            }
+        }
+        let entry_at = |slot: usize| -> &PosEntry {
+            match tab {
+                Some(tb) => tb.get(step, slot).expect("table covers the crossing"),
+                None => &scratch[slot],
+            }
+        };
+        let ents: Option<[&PosEntry; 3]> = on.then(|| std::array::from_fn(entry_at));
+        let kn: [f64; 3] = std::array::from_fn(|j| {
+            if on {
+                w_n * load.ramp(t + NODES[j] * hs)
+            } else {
+                0.0
+            }
+        });
+        // g(t) repeats every M full steps: tabulated per residue.
+        let g_at = |slot: usize| -> f64 {
+            if step < n_cross {
+                g_tab[r * 4 + slot]
+            } else {
+                load.harmonic_factor(t + THETAS[slot] * hs)
+            }
+        };
+        let g_node = |j: usize| if on { kn[j] * g_at(j) } else { 0.0 };
+        let ent_end = on.then(|| entry_at(3));
+        let k_end = if on {
+            w_n * load.ramp(t_next) * g_at(3)
+        } else {
+            0.0
+        };
+        let fix = |mut u: Unknowns| {
+            if !on {
+                u.p = 0.0;
+            }
+            u
+        };
+        let implicit = mass && on || nonlinear;
+        let mut un: [Unknowns; 3] = std::array::from_fn(|j| fix(interp(&hist, t + NODES[j] * hs)));
+        let mut node_samples: Option<[Sample; 3]> = None;
+        if implicit {
+            // Predictor → states at the Gauss nodes → unknowns there. The moving-mass
+            // reaction is linear in the node values, so it is solved for exactly (3×3).
+            let coupled = mass && on;
+            if coupled {
+                for u in un.iter_mut() {
+                    u.p = 0.0;
+                }
+            }
+            for j in 0..3 {
+                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
+            }
+            let mut corrected = un;
+            for j in 0..3 {
+                let (u, _) = eval(
+                    &znode[j],
+                    t + NODES[j] * hs,
+                    ents.as_ref().map(|e| e[j]),
+                    g_node(j),
+                );
+                corrected[j] = fix(u);
+            }
+            if coupled {
+                let en = *ents.as_ref().unwrap();
+                // p_j = p0_j + Σ_k S_jk p_k
+                let mut a = [[0.0f64; 3]; 3];
+                let mut b = [0.0f64; 3];
+                for j in 0..3 {
+                    let f = -mp / (1.0 + mp * en[j].phi2);
+                    for k in 0..3 {
+                        let mut acc = 0.0;
+                        for i in 0..m2 {
+                            let dz = en[k].psi[i] * sw[j].w[k][i];
+                            let mut row = en[j].xi[i];
+                            if convective {
+                                row += en[j].xi1[i] * (2.0 * v) + en[j].xi2[i] * (v * v);
+                            }
+                            acc += (row * dz).re;
+                        }
+                        a[j][k] = if j == k { 1.0 } else { 0.0 } - f * acc;
+                    }
+                    b[j] = corrected[j].p;
+                }
+                let pj = solve3(a, b);
+                for j in 0..3 {
+                    corrected[j].p = pj[j];
+                }
+                for j in 0..3 {
+                    for i in 0..m2 {
+                        let mut dz = C::new(0.0, 0.0);
+                        for k in 0..3 {
+                            dz += en[k].psi[i] * sw[j].w[k][i] * pj[k];
+                        }
+                        znode[j][i] += dz;
+                    }
+                }
+            }
+            let mut samples = [Sample::default(); 3];
+            for j in 0..3 {
+                samples[j] = eval(
+                    &znode[j],
+                    t + NODES[j] * hs,
+                    ents.as_ref().map(|e| e[j]),
+                    g_node(j),
+                )
+                .1;
+            }
+            un = corrected;
+            node_samples = Some(samples);
+        }
+        advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
+        std::mem::swap(&mut z, &mut zn);
+        let (_, sample) = eval(&z, t_next, ent_end, k_end);
+        for u in un {
+            hist.push(u);
+        }
+        if hist.len() > 3 {
+            hist.drain(..hist.len() - 3);
+        }
+        let finite =
+            sample.w.iter().all(|x| x.is_finite()) && sample.force.iter().all(|x| x.is_finite());
+        if !finite || sample.w[0].abs() > limit {
+            status = Status::Diverged;
+            error = Some(format!("non-finite or runaway state at t = {t_next:.6} s"));
+            break;
+        }
+        // Peaks are located on the Gauss-node samples too wherever one may lie in this step.
+        if tracker.candidate(&sample) {
+            let samples = match node_samples {
+                Some(s) => s,
+                None => std::array::from_fn(|j| {
+                    advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
+                    eval(
+                        &znode[j],
+                        t + NODES[j] * hs,
+                        ents.as_ref().map(|e| e[j]),
+                        g_node(j),
+                    )
+                    .1
+                }),
+            };
+            for smp in samples {
+                tracker.push(smp);
+            }
+        } else if let Some(s) = node_samples {
+            tracker.observe(&s);
+        }
+        tracker.push(sample);
+        t = t_next;
+        let mut stop = None;
+        for (e, end) in sys.ends.iter().enumerate() {
+            if end.exceeded(sample.u[e]) {
+                let side = if e == 0 { "left" } else { "right" };
+                let lim = if sample.u[e] > 0.0 {
+                    end.stroke_down
+                } else {
+                    end.stroke_up
+                };
+                stop = Some(format!(
+                    "{side} support travel {:.6} m reached its stroke limit {:.6} m at t = {:.6} s",
+                    sample.u[e], lim, t
+                ));
+            }
+        }
+        if let Some(msg) = stop {
+            status = Status::StrokeExceeded;
+            error = Some(msg);
+            break;
+        }
+    }
+    (status, tracker.responses(), error)
+}
