@@ -21,7 +21,12 @@ fn run(m: &Model, integ: Integrator, rtol: f64) -> qzs_solver::RunResult {
 /// free vibration after the force leaves. Returns max |w(L/2, t)| over [0, t_end].
 fn closed_form_peak(m: &Model, n: usize, v: f64, t_end: f64) -> f64 {
     let b = &m.bridge;
-    let (l, mu, ei, xi) = (b.length_m, b.mass_per_length_kg_per_m, b.bending_stiffness_n_m2, b.damping_ratio);
+    let (l, mu, ei, xi) = (
+        b.length_m,
+        b.mass_per_length_kg_per_m,
+        b.bending_stiffness_n_m2,
+        b.damping_ratio,
+    );
     let p = m.pedestrian.mass_kg * b.gravity_m_per_s2;
     let t_c = l / v;
     let w_at = |t: f64| -> f64 {
@@ -41,7 +46,9 @@ fn closed_form_peak(m: &Model, n: usize, v: f64, t_end: f64) -> f64 {
             let c2 = (xi * om * c1 - a * big) / wd;
             let q_of = |t: f64| -> (f64, f64) {
                 let e = (-xi * om * t).exp();
-                let q = a * (big * t).sin() + c * (big * t).cos() + e * (c1 * (wd * t).cos() + c2 * (wd * t).sin());
+                let q = a * (big * t).sin()
+                    + c * (big * t).cos()
+                    + e * (c1 * (wd * t).cos() + c2 * (wd * t).sin());
                 let dq = a * big * (big * t).cos() - c * big * (big * t).sin()
                     + e * (-xi * om * (c1 * (wd * t).cos() + c2 * (wd * t).sin())
                         + wd * (-c1 * (wd * t).sin() + c2 * (wd * t).cos()));
@@ -108,7 +115,11 @@ fn quasi_static_limit_gives_static_deflection_line() {
     let v = 0.25;
     for (name, mut m, exact) in [
         // Simply supported: P L³ / (48 EI), with 20 modes the truncation is below 1e-5.
-        ("rigid", constant_force(rigid(), v), 724.4835 * 50f64.powi(3) / (48.0 * 5.1e9)),
+        (
+            "rigid",
+            constant_force(rigid(), v),
+            724.4835 * 50f64.powi(3) / (48.0 * 5.1e9),
+        ),
         // Linear springs add the rigid-body sag P/(2k).
         (
             "linear",
@@ -122,7 +133,11 @@ fn quasi_static_limit_gives_static_deflection_line() {
         m.solver.modes = 12;
         let r = run(&m, Integrator::Fast, 1e-8);
         assert_relative_eq!(r.responses.max_defl_m, exact, max_relative = 2e-4);
-        assert!((r.responses.t_at_max_s - 25.0 / v).abs() < 5.0, "{name}: peak at {}", r.responses.t_at_max_s);
+        assert!(
+            (r.responses.t_at_max_s - 25.0 / v).abs() < 5.0,
+            "{name}: peak at {}",
+            r.responses.t_at_max_s
+        );
     }
 }
 
@@ -133,8 +148,14 @@ fn four_modes_against_twenty_within_one_percent_on_default_cases() {
         let mut m20 = m.clone();
         m20.solver.modes = 20;
         let r20 = run(&m20, Integrator::Fast, 1e-8);
-        let rel = (r4.responses.max_defl_m - r20.responses.max_defl_m).abs() / r20.responses.max_defl_m;
-        assert!(rel < 0.01, "{name}: N=4 {} vs N=20 {} ({rel})", r4.responses.max_defl_m, r20.responses.max_defl_m);
+        let rel =
+            (r4.responses.max_defl_m - r20.responses.max_defl_m).abs() / r20.responses.max_defl_m;
+        assert!(
+            rel < 0.01,
+            "{name}: N=4 {} vs N=20 {} ({rel})",
+            r4.responses.max_defl_m,
+            r20.responses.max_defl_m
+        );
     }
 }
 
@@ -151,7 +172,10 @@ fn moving_mass_against_moving_force_within_one_percent() {
         let mut mc = m.clone();
         mc.pedestrian.load_model = LoadModel::MassConvective;
         let rc = run(&mc, Integrator::Fast, 1e-8);
-        for (a, b) in [(rm.responses.max_defl_m, rf.responses.max_defl_m), (rc.responses.max_defl_m, rf.responses.max_defl_m)] {
+        for (a, b) in [
+            (rm.responses.max_defl_m, rf.responses.max_defl_m),
+            (rc.responses.max_defl_m, rf.responses.max_defl_m),
+        ] {
             assert!((a - b).abs() / b < 0.01, "{name}: {a} vs {b}");
         }
         // the inertia of the walker is not nothing: the runs differ
@@ -178,10 +202,15 @@ fn peak_is_converged_and_matches_the_reference_integrator() {
         let d = Design::new(&m).unwrap();
         let base = d.run(&m.pedestrian);
         let tight = d.run_with(&m.pedestrian, Integrator::Fast, m.solver.rtol / 100.0);
-        let rel = (base.responses.max_defl_m - tight.responses.max_defl_m).abs() / tight.responses.max_defl_m;
-        assert!(rel < 1e-6, "{name}: tolerance/100 moved max_defl by {rel:e}");
+        let rel = (base.responses.max_defl_m - tight.responses.max_defl_m).abs()
+            / tight.responses.max_defl_m;
+        assert!(
+            rel < 1e-6,
+            "{name}: tolerance/100 moved max_defl by {rel:e}"
+        );
         let reference = d.run_with(&m.pedestrian, Integrator::Reference, TIGHT);
-        let rel = (base.responses.max_defl_m - reference.responses.max_defl_m).abs() / reference.responses.max_defl_m;
+        let rel = (base.responses.max_defl_m - reference.responses.max_defl_m).abs()
+            / reference.responses.max_defl_m;
         assert!(rel < 1e-6, "{name}: fast vs reference {rel:e}");
     }
 }
@@ -192,7 +221,11 @@ fn ideal_qzs_sags_under_the_walkers_weight() {
     // deck by tens of millimetres (hardening cubic spring).
     let m = default_qzs();
     let r = run(&m, Integrator::Fast, 1e-8);
-    assert!(r.responses.max_defl_m > 0.01 && r.responses.max_defl_m < 0.2, "{}", r.responses.max_defl_m);
+    assert!(
+        r.responses.max_defl_m > 0.01 && r.responses.max_defl_m < 0.2,
+        "{}",
+        r.responses.max_defl_m
+    );
     assert!(r.responses.max_stroke_left_m > 0.01);
     assert!(r.responses.max_flex_m < r.responses.max_defl_m);
 }
