@@ -53,6 +53,10 @@ pub trait Backend: Sync {
     fn calibrate_runs_per_s(&self, design_id: u64) -> Option<f64>;
     /// Estimated bytes on disk per run (chunk file; the final tables take about as much again).
     fn bytes_per_run(&self) -> f64;
+    /// Estimated fixed bytes on disk per chunk file (footer, metadata, its summary file).
+    fn bytes_per_chunk(&self) -> f64 {
+        0.0
+    }
     /// Computes designs `designs` as chunk `chunk` and commits it atomically at `path`.
     /// Must be deterministic: the content depends on the job and the chunk only.
     fn compute_chunk(

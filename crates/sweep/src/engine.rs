@@ -317,8 +317,12 @@ fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
                 continue;
             }
             let mine = all || chunk_index_of_name(&name).is_some_and(|c| shard.owns(c));
-            if mine && e.file_type().map(|t| t.is_file()).unwrap_or(false) {
+            let is_dir = e.file_type().map(|t| t.is_dir()).unwrap_or(false);
+            if mine && !is_dir {
                 remove_if_exists(&e.path())?;
+                removed += 1;
+            } else if all && is_dir && name.starts_with(".reduce.tmp") {
+                fs::remove_dir_all(e.path()).map_err(|err| SweepError::io(e.path(), err))?;
                 removed += 1;
             }
         }
@@ -398,15 +402,19 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     }
     let shard_runs = plan.shard_runs(shard);
     // Committed chunks of this shard, from the folder listing (bounded by what is on disk).
-    let committed_runs: u64 = committed_chunks(dir, plan.chunk_count)
+    let committed_mine: Vec<u64> = committed_chunks(dir, plan.chunk_count)
         .into_iter()
         .filter(|&c| shard.owns(c))
-        .map(|c| plan.runs_in(c))
-        .sum();
+        .collect();
+    let committed_runs: u64 = committed_mine.iter().map(|&c| plan.runs_in(c)).sum();
     let missing_runs = shard_runs.saturating_sub(committed_runs);
+    let missing_mine = shard
+        .chunk_count_in(plan.chunk_count)
+        .saturating_sub(committed_mine.len() as u64);
     let reduced = reduce_marker(dir).exists();
     let bpr = backend.bytes_per_run();
     let need = missing_runs as f64 * bpr
+        + missing_mine as f64 * backend.bytes_per_chunk()
         + if reduced {
             0.0
         } else {

@@ -23,6 +23,9 @@ const VALIDATE_ALL_DESIGNS_MAX: u64 = 1_000_000;
 /// Estimated bytes per run on disk (zstd Parquet, chunk files; the final tables about as much again).
 const BYTES_PER_RUN: f64 = 200.0;
 
+/// Estimated fixed bytes per chunk file (Parquet footer, job text and defaults in the metadata, summary file).
+const BYTES_PER_CHUNK: f64 = 24.0 * 1024.0;
+
 /// The sweep backend of a qzs job.
 pub struct QzsBackend {
     job: Job,
@@ -39,6 +42,11 @@ fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
     } else {
         "unknown panic payload".to_string()
     }
+}
+
+/// Runs `f`, turning a panic into its message.
+pub fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(panic_text)
 }
 
 fn table_err(path: &Path, e: impl std::fmt::Display) -> SweepError {
@@ -130,7 +138,7 @@ impl QzsBackend {
                 return self.all_failed(design_id, axis_values, None, format!("design model: {e}"))
             }
         };
-        let design = match catch_unwind(AssertUnwindSafe(|| Design::new(&model))) {
+        let design = match guarded(|| Design::new(&model)) {
             Ok(Ok(d)) => d,
             Ok(Err(e)) => {
                 return self.all_failed(
@@ -141,7 +149,7 @@ impl QzsBackend {
                 )
             }
             Err(p) => {
-                let msg = format!("panicked preparing the design: {}", panic_text(p));
+                let msg = format!("panicked preparing the design: {p}");
                 return self.all_failed(design_id, axis_values, Some(&model), msg);
             }
         };
@@ -345,6 +353,10 @@ impl Backend for QzsBackend {
         BYTES_PER_RUN
     }
 
+    fn bytes_per_chunk(&self) -> f64 {
+        BYTES_PER_CHUNK
+    }
+
     fn compute_chunk(
         &self,
         chunk: u64,
@@ -392,5 +404,69 @@ impl Backend for QzsBackend {
             s.chunks,
             if partial { " (partial)" } else { "" }
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const JOB: &str = r#"[pedestrian]
+load_model = "force"
+[solver]
+modes = 2
+[grid]
+"support.theta0_deg" = [30.0, 45.0]
+"pedestrian.fp_hz" = [1.8, 2.2, 2.6]
+"support.beta_s" = [0.8, 0.9]
+"#;
+
+    #[test]
+    fn panics_become_messages() {
+        assert_eq!(guarded(|| 3), Ok(3));
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let e = guarded(|| -> u32 { panic!("boom {}", 7) });
+        std::panic::set_hook(prev);
+        assert_eq!(e, Err("boom 7".to_string()));
+    }
+
+    #[test]
+    fn designs_chunks_and_failed_rows() {
+        let b = QzsBackend::new(Job::parse(JOB, &[]).unwrap());
+        b.validate().unwrap();
+        assert_eq!((b.design_count(), b.fp_count()), (4, 3));
+        // f_p is declared in the middle: run ids interleave (theta0, fp, beta_s).
+        let d = b.compute_design(1);
+        let ids: Vec<u64> = d.runs.iter().map(|r| r.run_id).collect();
+        assert_eq!(ids, vec![1, 3, 5]);
+        assert_eq!(
+            d.runs.iter().map(|r| r.fp_hz).collect::<Vec<_>>(),
+            vec![1.8, 2.2, 2.6]
+        );
+        assert_eq!(d, b.compute_design(1), "deterministic");
+
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("chunk-000000.parquet");
+        let s = b.compute_chunk(0, 0..2, &p).unwrap();
+        assert_eq!(s.runs, 6);
+        assert!(b.chunk_is_valid(&p));
+        assert_eq!(b.summarize_chunk(0, &p).unwrap(), s);
+
+        let model = b.job().design_model(2).unwrap();
+        let f = b.all_failed(
+            2,
+            b.compute_design(2).axis_values,
+            Some(&model),
+            "design: no modes".into(),
+        );
+        assert_eq!(f.statics.status, Status::Diverged);
+        assert!(f.runs.iter().all(|r| r.result.status == Status::Diverged
+            && r.result.error.as_deref() == Some("design: no modes")
+            && r.result.speed_m_per_s > 0.0));
+        let p2 = dir.path().join("chunk-000001.parquet");
+        qzs_table::write_chunk(&p2, &b.layout, &[f], &b.meta).unwrap();
+        let s2 = b.summarize_chunk(1, &p2).unwrap();
+        assert_eq!((s2.failed, s2.by_status.get("diverged")), (3, Some(&3)));
     }
 }
