@@ -16,7 +16,7 @@
 
 use crate::dynamics::System;
 use crate::load::PedestrianLoad;
-use crate::model::{LoadModel, Speed};
+use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::track::{Sample, Tracker};
 use nalgebra::{Complex, DMatrix};
@@ -516,48 +516,62 @@ pub(crate) fn integrate(
     let re = |row: &[C], z: &[C]| -> f64 { row.iter().zip(z).map(|(a, b)| (a * b).re).sum() };
 
     // Unknowns and the tracker sample at time t for state z; `k_load` is G(t).
-    let eval = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> (Unknowns, Sample) {
+    // The unknowns at time t for state z: support remainders and the moving-mass reaction (Sherman–Morrison).
+    let unknowns_at = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> Unknowns {
         let u0 = re(&fs.rows[3], z);
         let ul = re(&fs.rows[6], z);
         let s0 = rem0(u0);
         let sl = reml(ul);
         let mut p = 0.0;
-        let (mut fm, mut f0, mut fl) = (0.0, 0.0, 0.0);
-        if let Some(en) = ent {
-            if mass {
-                let mut num = re(&en.xi, z) + en.phi2 * k_load - en.dot0 * s0 - en.dotl * sl;
-                if convective {
-                    num += 2.0 * v * re(&en.xi1, z) + v * v * re(&en.xi2, z);
-                }
-                p = -mp * num / (1.0 + mp * en.phi2);
+        if let (Some(en), true) = (ent, mass) {
+            let mut num = re(&en.xi, z) + en.phi2 * k_load - en.dot0 * s0 - en.dotl * sl;
+            if convective {
+                num += 2.0 * v * re(&en.xi1, z) + v * v * re(&en.xi2, z);
             }
-            fm = en.dotmid * (k_load + p);
-            f0 = en.dot0 * (k_load + p);
-            fl = en.dotl * (k_load + p);
+            p = -mp * num / (1.0 + mp * en.phi2);
         }
-        let d = fs.dots;
-        let ddw = re(&fs.rows[2], z) + fm - d[0] * s0 - d[1] * sl;
-        let dd0 = re(&fs.rows[5], z) + f0 - d[2] * s0 - d[3] * sl;
-        let ddl = re(&fs.rows[8], z) + fl - d[3] * s0 - d[4] * sl;
-        let w = [re(&fs.rows[0], z), re(&fs.rows[1], z), ddw];
-        let du0 = re(&fs.rows[4], z);
-        let dul = re(&fs.rows[7], z);
-        let flex = [
-            w[0] - 0.5 * (u0 + ul),
-            w[1] - 0.5 * (du0 + dul),
-            w[2] - 0.5 * (dd0 + ddl),
-        ];
-        let force = [e0.force(u0, du0), e1.force(ul, dul)];
-        (
-            Unknowns { t, p, s0, sl },
+        Unknowns { t, p, s0, sl }
+    };
+    let d = fs.dots;
+    // Mid-span acceleration for state z with the forcing of `u`.
+    let acc_at = |z: &[C], ent: Option<&PosEntry>, k_load: f64, u: &Unknowns| -> f64 {
+        let fm = ent.map_or(0.0, |en| en.dotmid * (k_load + u.p));
+        re(&fs.rows[2], z) + fm - d[0] * u.s0 - d[1] * u.sl
+    };
+    // The tracker sample at time t for state z with the forcing of `u`.
+    let sample_at =
+        |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64, u: &Unknowns| -> Sample {
+            let (f0, fl) = ent.map_or((0.0, 0.0), |en| {
+                (en.dot0 * (k_load + u.p), en.dotl * (k_load + u.p))
+            });
+            let u0 = re(&fs.rows[3], z);
+            let ul = re(&fs.rows[6], z);
+            let dd0 = re(&fs.rows[5], z) + f0 - d[2] * u.s0 - d[3] * u.sl;
+            let ddl = re(&fs.rows[8], z) + fl - d[3] * u.s0 - d[4] * u.sl;
+            let w = [
+                re(&fs.rows[0], z),
+                re(&fs.rows[1], z),
+                acc_at(z, ent, k_load, u),
+            ];
+            let du0 = re(&fs.rows[4], z);
+            let dul = re(&fs.rows[7], z);
+            let flex = [
+                w[0] - 0.5 * (u0 + ul),
+                w[1] - 0.5 * (du0 + dul),
+                w[2] - 0.5 * (dd0 + ddl),
+            ];
+            let force = [e0.force(u0, du0), e1.force(ul, dul)];
             Sample {
                 t_s: t,
                 w,
                 flex,
                 u: [u0, ul],
                 force,
-            },
-        )
+            }
+        };
+    let eval = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> (Unknowns, Sample) {
+        let u = unknowns_at(z, t, ent, k_load);
+        (u, sample_at(z, t, ent, k_load, &u))
     };
 
     // The state at fraction θ of a step from z, for node entries (None: no load) and node unknowns.
@@ -662,7 +676,6 @@ pub(crate) fn integrate(
         };
         let implicit = mass && on || nonlinear;
         let mut un: [Unknowns; 3] = std::array::from_fn(|j| fix(interp(&hist, t + NODES[j] * hs)));
-        let mut node_samples: Option<[Sample; 3]> = None;
         if implicit {
             // Predictor → states at the Gauss nodes → unknowns there. The moving-mass
             // reaction is linear in the node values, so it is solved for exactly (3×3).
@@ -677,7 +690,7 @@ pub(crate) fn integrate(
             }
             let mut corrected = un;
             for j in 0..3 {
-                let (u, _) = eval(
+                let u = unknowns_at(
                     &znode[j],
                     t + NODES[j] * hs,
                     ents.as_ref().map(|e| e[j]),
@@ -720,18 +733,7 @@ pub(crate) fn integrate(
                     }
                 }
             }
-            let mut samples = [Sample::default(); 3];
-            for j in 0..3 {
-                samples[j] = eval(
-                    &znode[j],
-                    t + NODES[j] * hs,
-                    ents.as_ref().map(|e| e[j]),
-                    g_node(j),
-                )
-                .1;
-            }
             un = corrected;
-            node_samples = Some(samples);
         }
         advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
         std::mem::swap(&mut z, &mut zn);
@@ -751,24 +753,28 @@ pub(crate) fn integrate(
         }
         // Peaks are located on the Gauss-node samples too wherever one may lie in this step.
         if tracker.candidate(&sample) {
-            let samples = match node_samples {
-                Some(s) => s,
-                None => std::array::from_fn(|j| {
+            for j in 0..3 {
+                if !implicit {
                     advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                    eval(
-                        &znode[j],
-                        t + NODES[j] * hs,
-                        ents.as_ref().map(|e| e[j]),
-                        g_node(j),
-                    )
-                    .1
-                }),
-            };
-            for smp in samples {
+                }
+                let smp = sample_at(
+                    &znode[j],
+                    t + NODES[j] * hs,
+                    ents.as_ref().map(|e| e[j]),
+                    g_node(j),
+                    &un[j],
+                );
                 tracker.push(smp);
             }
-        } else if let Some(s) = node_samples {
-            tracker.observe(&s);
+        } else if implicit {
+            for j in 0..3 {
+                tracker.observe_acc(acc_at(
+                    &znode[j],
+                    ents.as_ref().map(|e| e[j]),
+                    g_node(j),
+                    &un[j],
+                ));
+            }
         }
         tracker.push(sample);
         t = t_next;

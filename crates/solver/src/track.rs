@@ -150,15 +150,9 @@ impl Tracker {
             || p.w[2].abs().max(next.w[2].abs()) > 0.7 * self.max_acc
     }
 
-    /// Takes the maxima (not the integrals) of samples that are not part of the interpolation chain.
-    pub fn observe(&mut self, samples: &[Sample]) {
-        for s in samples {
-            self.max_acc = self.max_acc.max(s.w[2].abs());
-            for e in 0..2 {
-                self.max_u[e] = self.max_u[e].max(s.u[e].abs());
-                self.max_force[e] = self.max_force[e].max(s.force[e].abs());
-            }
-        }
+    /// Takes an acceleration sample that is not part of the interpolation chain into the maximum.
+    pub fn observe_acc(&mut self, acc_m_s2: f64) {
+        self.max_acc = self.max_acc.max(acc_m_s2.abs());
     }
 
     /// Adds the next sample (times must increase; a sample at exactly t_cross should be pushed).
