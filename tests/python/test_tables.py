@@ -144,13 +144,13 @@ def test_worst_case_is_the_max_over_runs(sweep):
             f"""
             with agg as (
               select design_id, max({r}) as m from read_parquet('{out}/runs.parquet') group by design_id),
-            at as (
+            argmax as (
               select r.design_id, min(r.fp_hz) as fp from read_parquet('{out}/runs.parquet') r
               join agg using (design_id) where r.{r} = agg.m group by r.design_id)
-            select d.design_id, d.worst_{r}, agg.m, d.fp_at_worst_{stem}_hz, at.fp
+            select d.design_id, d.worst_{r}, agg.m, d.fp_at_worst_{stem}_hz, argmax.fp
             from read_parquet('{out}/designs.parquet') d
-            join agg using (design_id) left join at using (design_id)
-            where d.worst_{r} is distinct from agg.m or d.fp_at_worst_{stem}_hz is distinct from at.fp
+            join agg using (design_id) left join argmax using (design_id)
+            where d.worst_{r} is distinct from agg.m or d.fp_at_worst_{stem}_hz is distinct from argmax.fp
             """
         ).fetchall()
         assert bad == [], f"worst_{r} differs from the max over runs: {bad}"
