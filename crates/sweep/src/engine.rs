@@ -344,7 +344,7 @@ fn read_summary<B: Backend>(
         }
     }
     let s = backend.summarize_chunk(chunk, &chunk_path(dir, chunk))?;
-    let _ = write_atomic(
+    let _ = fsutil::write_replace(
         &sp,
         serde_json::to_string(&s)
             .expect("summary serializes")
@@ -547,7 +547,7 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
                 remove_if_exists(&summary_path(dir, c))?;
                 let s = backend.compute_chunk(c, plan.designs(c), &chunk_path(dir, c))?;
                 trace(&format!("computed {c}"));
-                write_atomic(
+                fsutil::write_replace(
                     &summary_path(dir, c),
                     serde_json::to_string(&s)
                         .expect("summary serializes")

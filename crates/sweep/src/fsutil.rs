@@ -31,6 +31,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
     res.map_err(|e| SweepError::io(path, e))
 }
 
+/// Writes `bytes` to `path` by temporary file and rename, without fsync: for files that are
+/// caches or reports (chunk summaries, progress), where a lost write after a power cut is harmless
+/// (a missing or unreadable summary is rebuilt from its chunk).
+pub fn write_replace(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let res = fs::write(&tmp, bytes).and_then(|()| fs::rename(&tmp, path));
+    if res.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    res.map_err(|e| SweepError::io(path, e))
+}
+
 /// Whether a file name is a temporary file left by an atomic write (ours or the table crate's).
 pub fn is_temp_name(name: &str) -> bool {
     name.contains(".tmp")

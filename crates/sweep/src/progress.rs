@@ -3,7 +3,7 @@
 //! shard, so several processes never write the same file).
 
 use crate::error::SweepError;
-use crate::fsutil::{now_unix_s, write_atomic};
+use crate::fsutil::{now_unix_s, write_replace};
 use crate::shard::Shard;
 use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
@@ -125,7 +125,7 @@ impl Fixed {
     fn write(&self, c: &Counters, state: &str) -> Result<(), SweepError> {
         let p = self.snapshot(c, state);
         let text = serde_json::to_string_pretty(&p).expect("progress serializes");
-        write_atomic(&progress_path(&self.dir, self.shard), text.as_bytes())
+        write_replace(&progress_path(&self.dir, self.shard), text.as_bytes())
     }
 }
 
