@@ -52,6 +52,9 @@ stop_cluster() {
     exit "$rc"
 }
 trap stop_cluster EXIT
+# A signal must reach stop_cluster as a failure (bash would run the EXIT trap with $? = 0).
+trap 'exit 130' INT
+trap 'exit 143' TERM
 
 "${as_root[@]}" "$repo/scripts/slurm/local-cluster.sh" start "$state"
 export SLURM_CONF=$state/slurm.conf

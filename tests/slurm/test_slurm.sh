@@ -76,6 +76,9 @@ cleanup() {
     exit "$rc"
 }
 trap cleanup EXIT
+# A signal must reach cleanup as a failure (bash would run the EXIT trap with $? = 0).
+trap 'exit 130' INT
+trap 'exit 143' TERM
 
 # scontrol's field KEY of job ID ("" if unknown).
 field() {
