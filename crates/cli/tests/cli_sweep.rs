@@ -33,6 +33,11 @@ modes = 2
 "pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 20 }
 "#;
 
+/// LONG with twice the θ0 values: 8000 runs, 200 chunks, for the kill test.
+fn kill_job() -> String {
+    LONG.replace("to = 50.0, count = 20", "to = 50.0, count = 40")
+}
+
 fn write_job(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     fs::write(&p, text).unwrap();
@@ -127,7 +132,7 @@ impl Rng {
 #[test]
 fn killed_three_times_then_resumed_equals_uninterrupted() {
     let d = tempfile::tempdir().unwrap();
-    let job = write_job(d.path(), "long.toml", LONG);
+    let job = write_job(d.path(), "kill.toml", &kill_job());
     let reference = d.path().join("ref");
     ok(&sweep(&job, &reference, &["--threads", "2", "--chunk-runs", "40"], &[]));
 
@@ -148,7 +153,7 @@ fn killed_three_times_then_resumed_equals_uninterrupted() {
     }
     assert_eq!(kills, 3);
     let partial = status_json(&out);
-    assert!(partial["chunks_done"].as_u64().unwrap() < 100);
+    assert!(partial["chunks_done"].as_u64().unwrap() < 200);
     assert_eq!(partial["running"], false);
 
     // The same command again resumes and finishes.
@@ -160,9 +165,9 @@ fn killed_three_times_then_resumed_equals_uninterrupted() {
     let twice: Vec<_> = counts.iter().filter(|(_, &n)| n > 1).collect();
     assert!(twice.is_empty(), "chunks computed twice after being committed: {twice:?}");
     // A kill between a chunk's commit and its trace line loses at most that line.
-    assert!(counts.len() >= 100 - kills, "{} chunks traced", counts.len());
+    assert!(counts.len() >= 200 - kills, "{} chunks traced", counts.len());
     let st = status_json(&out);
-    assert_eq!((st["chunks_done"].as_u64(), st["runs_done"].as_u64()), (Some(100), Some(4000)));
+    assert_eq!((st["chunks_done"].as_u64(), st["runs_done"].as_u64()), (Some(200), Some(8000)));
     assert_eq!((st["complete"].as_bool(), st["reduced"].as_bool()), (Some(true), Some(true)));
 }
 
