@@ -213,32 +213,72 @@ impl FastSystem {
             }
             vmat.set_column(i, &y);
         }
+        // Complex eigenvalues come in conjugate pairs: make each partner's eigenvector the
+        // conjugate of its representative, then keep one coordinate per pair (its outputs
+        // count twice through Re). Real eigenvalues keep their own coordinate.
+        let tol = 1e-9 * scale;
+        let mut paired = vec![false; m2];
+        let mut kappa = vec![1.0; m2];
+        let mut rep = vec![true; m2];
+        for i in 0..m2 {
+            if mu[i].im > tol && !paired[i] {
+                let target = mu[i].conj();
+                let k = (0..m2)
+                    .filter(|&k| k != i && !paired[k] && mu[k].im < -tol)
+                    .min_by(|&a, &b| {
+                        (mu[a] - target)
+                            .norm()
+                            .partial_cmp(&(mu[b] - target).norm())
+                            .unwrap()
+                    })?;
+                if (mu[k] - target).norm() > 1e-6 * (1.0 + target.norm()) {
+                    return None;
+                }
+                mu[k] = target;
+                let col = vmat.column(i).map(|c| c.conj());
+                vmat.set_column(k, &col);
+                paired[i] = true;
+                paired[k] = true;
+                kappa[i] = 2.0;
+                rep[k] = false;
+            } else if mu[i].im.abs() <= tol {
+                mu[i].im = 0.0;
+            }
+        }
+        if (0..m2).any(|i| mu[i].im.abs() > tol && !paired[i]) {
+            return None;
+        }
         let u = vmat.clone().try_inverse()?;
         let cond = vmat.norm() * u.norm();
         if !(cond < 1e8) {
             return None;
         }
-        let mut p = vec![C::new(0.0, 0.0); m2 * n];
-        for i in 0..m2 {
+        let reps: Vec<usize> = (0..m2).filter(|&i| rep[i]).collect();
+        let nr = reps.len();
+        let full_mu = mu;
+        let mu: Vec<C> = reps.iter().map(|&i| full_mu[i]).collect();
+        let mut p = vec![C::new(0.0, 0.0); nr * n];
+        for (a, &i) in reps.iter().enumerate() {
             for r in 0..n {
-                p[i * n + r] = u[(i, n + r)];
+                p[a * n + r] = u[(i, n + r)];
             }
         }
-        let mut vbl = vec![C::new(0.0, 0.0); n * m2];
+        let mut vbl = vec![C::new(0.0, 0.0); n * nr];
         for r in 0..n {
-            for i in 0..m2 {
-                vbl[r * m2 + i] = vmat[(n + r, i)] * mu[i];
+            for (a, &i) in reps.iter().enumerate() {
+                vbl[r * nr + a] = vmat[(n + r, i)] * full_mu[i] * kappa[i];
             }
         }
         let row = |phi: &[f64], block: usize, times_mu: bool| -> Vec<C> {
-            (0..m2)
-                .map(|i| {
+            reps.iter()
+                .map(|&i| {
                     let mut acc = C::new(0.0, 0.0);
                     for r in 0..n {
                         acc += vmat[(block * n + r, i)] * phi[r];
                     }
+                    let acc = acc * kappa[i];
                     if times_mu {
-                        acc * mu[i]
+                        acc * full_mu[i]
                     } else {
                         acc
                     }
@@ -258,7 +298,7 @@ impl FastSystem {
             row(pl, 1, true),
         ];
         let proj = |phi: &[f64]| -> Vec<C> {
-            (0..m2)
+            (0..nr)
                 .map(|i| (0..n).map(|r| p[i * n + r] * phi[r]).sum())
                 .collect()
         };
@@ -271,10 +311,12 @@ impl FastSystem {
             dot(p0, pl),
             dot(pl, pl),
         ];
-        let v = (0..m2 * m2).map(|k| vmat[(k / m2, k % m2)]).collect();
+        let v = (0..m2 * nr)
+            .map(|k| vmat[(k / nr, reps[k % nr])] * kappa[reps[k % nr]])
+            .collect();
         Some(FastSystem {
             n,
-            m2,
+            m2: nr,
             mu,
             p,
             vbl,
