@@ -13,6 +13,9 @@
 //! println!("max mid-span deflection {:.3} mm", run.responses.max_defl_m * 1e3);
 //! ```
 #![deny(missing_docs)]
+// Numerical kernels index several arrays with one loop variable, and `!(x < y)`
+// is the deliberate NaN-rejecting form of a range check.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod design;
 mod dynamics;

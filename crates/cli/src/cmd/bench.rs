@@ -63,7 +63,8 @@ pub fn run(args: Args) -> Result<()> {
     for (p, f) in peds.iter().zip(&fast).filter(|_| !args.skip_reference) {
         let r = design.run_with(p, Integrator::Reference, args.reference_rtol);
         let e = (f.responses.max_defl_m - r.responses.max_defl_m).abs() / r.responses.max_defl_m;
-        if !(e <= worst.0) {
+        // A NaN error (a failed run) counts as the worst.
+        if e.is_nan() || e > worst.0 {
             worst = (e, p.fp_hz);
         }
     }
@@ -87,10 +88,23 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
     } else {
-        println!("qzs bench: {} support, load model {}, {} modes, 51 pacing frequencies 1.5–3.0 Hz", model.left.kind.name(), model.pedestrian.load_model.name(), model.solver.modes);
-        println!("  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)", runs / secs, 1e6 * secs / runs, runs);
+        println!(
+            "qzs bench: {} support, load model {}, {} modes, 51 pacing frequencies 1.5–3.0 Hz",
+            model.left.kind.name(),
+            model.pedestrian.load_model.name(),
+            model.solver.modes
+        );
+        println!(
+            "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
+            runs / secs,
+            1e6 * secs / runs,
+            runs
+        );
         println!("  peak error   {:>10.2e} relative max_defl_m against the reference at rtol {:e} (worst at f_p = {:.2} Hz)", worst.0, args.reference_rtol, worst.1);
-        println!("  reference    {:>10.1} runs/s (adaptive Dormand–Prince 5(4))", peds.len() as f64 / ref_secs);
+        println!(
+            "  reference    {:>10.1} runs/s (adaptive Dormand–Prince 5(4))",
+            peds.len() as f64 / ref_secs
+        );
     }
     Ok(())
 }
