@@ -20,12 +20,20 @@ pub struct CliError {
 impl CliError {
     /// Bad input (exit 2).
     pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
-        CliError { code: BAD_INPUT, message: message.into() }.into()
+        CliError {
+            code: BAD_INPUT,
+            message: message.into(),
+        }
+        .into()
     }
     /// A refused operation (exit 3).
     #[allow(dead_code)]
     pub fn refused(message: impl Into<String>) -> anyhow::Error {
-        CliError { code: REFUSED, message: message.into() }.into()
+        CliError {
+            code: REFUSED,
+            message: message.into(),
+        }
+        .into()
     }
 }
 
@@ -46,7 +54,9 @@ pub fn code_of(e: &anyhow::Error) -> i32 {
         if cause.downcast_ref::<qzs_job::JobError>().is_some() {
             return BAD_INPUT;
         }
-        if let Some(qzs_solver::SolverError::InvalidInput { .. }) = cause.downcast_ref::<qzs_solver::SolverError>() {
+        if let Some(qzs_solver::SolverError::InvalidInput { .. }) =
+            cause.downcast_ref::<qzs_solver::SolverError>()
+        {
             return BAD_INPUT;
         }
     }

@@ -41,8 +41,14 @@ fn assert_bad_input(args: &[&str], key: &str) {
         let out = qzs(&all);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "qzs {all:?}: {stderr}");
-        assert!(stderr.contains(key), "qzs {all:?}: message does not name {key}: {stderr}");
-        assert!(out.stdout.is_empty(), "qzs {all:?} printed results on bad input");
+        assert!(
+            stderr.contains(key),
+            "qzs {all:?}: message does not name {key}: {stderr}"
+        );
+        assert!(
+            out.stdout.is_empty(),
+            "qzs {all:?} printed results on bad input"
+        );
         assert!(!out_path.exists(), "qzs {all:?} wrote --out on bad input");
     }
 }
@@ -50,20 +56,31 @@ fn assert_bad_input(args: &[&str], key: &str) {
 #[test]
 fn negative_stiffness_is_bad_input() {
     assert_bad_input(
-        &["--set", "support.kind=\"linear\"", "--set", "support.k_v_n_per_m=-5"],
+        &[
+            "--set",
+            "support.kind=\"linear\"",
+            "--set",
+            "support.k_v_n_per_m=-5",
+        ],
         "support.k_v_n_per_m = -5",
     );
 }
 
 #[test]
 fn theta0_outside_0_90_is_bad_input() {
-    assert_bad_input(&["--set", "support.theta0_deg=95"], "support.theta0_deg = 95");
+    assert_bad_input(
+        &["--set", "support.theta0_deg=95"],
+        "support.theta0_deg = 95",
+    );
     assert_bad_input(&["--set", "support.theta0_deg=0"], "support.theta0_deg = 0");
 }
 
 #[test]
 fn bar_length_zero_is_bad_input() {
-    assert_bad_input(&["--set", "support.bar_length_m=0"], "support.bar_length_m = 0");
+    assert_bad_input(
+        &["--set", "support.bar_length_m=0"],
+        "support.bar_length_m = 0",
+    );
 }
 
 #[test]
@@ -78,18 +95,29 @@ fn nan_is_bad_input() {
 
 #[test]
 fn unknown_key_is_bad_input_with_a_suggestion() {
-    assert_bad_input(&["--set", "bridge.lenght_m=50"], "did you mean bridge.length_m?");
+    assert_bad_input(
+        &["--set", "bridge.lenght_m=50"],
+        "did you mean bridge.length_m?",
+    );
 }
 
 #[test]
 fn unknown_support_kind_is_bad_input_naming_the_allowed_ones() {
-    assert_bad_input(&["--set", "support.kind=\"magic\""], "\"rigid\", \"linear\", \"qzs\"");
+    assert_bad_input(
+        &["--set", "support.kind=\"magic\""],
+        "\"rigid\", \"linear\", \"qzs\"",
+    );
 }
 
 #[test]
 fn both_alternatives_are_bad_input() {
     assert_bad_input(
-        &["--set", "support.beta_s=0.9", "--set", "support.k_h_n_per_m=4e5"],
+        &[
+            "--set",
+            "support.beta_s=0.9",
+            "--set",
+            "support.k_h_n_per_m=4e5",
+        ],
         "support.k_h_n_per_m",
     );
 }
@@ -100,7 +128,11 @@ fn wrong_type_in_a_job_file_is_bad_input() {
     let job = dir.path().join("bad.toml");
     std::fs::write(&job, "[bridge]\nlength_m = \"long\"\n").unwrap();
     assert_bad_input(&[job.to_str().unwrap()], "bridge.length_m = \"long\"");
-    std::fs::write(&job, "[pedestrian]\nstep_length_m = 0.7\nspeed_m_per_s = 1.2\n").unwrap();
+    std::fs::write(
+        &job,
+        "[pedestrian]\nstep_length_m = 0.7\nspeed_m_per_s = 1.2\n",
+    )
+    .unwrap();
     assert_bad_input(&[job.to_str().unwrap()], "pedestrian.speed_m_per_s");
     std::fs::write(&job, "[grid]\n\"support.theta0_deg\" = [30, 95]\n").unwrap();
     assert_bad_input(&[job.to_str().unwrap()], "support.theta0_deg");
@@ -149,8 +181,14 @@ fn modes_json_shape_and_reference_values() {
     assert_eq!(j["frequencies_hz"].as_array().unwrap().len(), 4);
     assert_eq!(j["status"], "ok");
     // Analytic design at 42.5°: k_v* = 363.02 kN/m, k_h = k_h,QZSS = 460.58 kN/m (MODEL.md §2).
-    assert!((j["k_v_n_per_m"].as_f64().unwrap() - 363_015.9).abs() < 1.0, "{j}");
-    assert!((j["k_h_n_per_m"].as_f64().unwrap() - 460_581.9).abs() < 1.0, "{j}");
+    assert!(
+        (j["k_v_n_per_m"].as_f64().unwrap() - 363_015.9).abs() < 1.0,
+        "{j}"
+    );
+    assert!(
+        (j["k_h_n_per_m"].as_f64().unwrap() - 460_581.9).abs() < 1.0,
+        "{j}"
+    );
     let j = json(&["modes", "--set", "solver.modes=6", "--json"]);
     assert_eq!(j["frequencies_hz"].as_array().unwrap().len(), 6);
     // Rigid: f1 = 2.006688 Hz; k_lin is infinite, written as null; beta_s not applicable: null.
@@ -211,7 +249,12 @@ fn simulate_json_has_every_response() {
 
 #[test]
 fn set_alternatives_replace_the_defaults() {
-    let j = json(&["simulate", "--set", "pedestrian.speed_m_per_s=1.2", "--json"]);
+    let j = json(&[
+        "simulate",
+        "--set",
+        "pedestrian.speed_m_per_s=1.2",
+        "--json",
+    ]);
     assert_eq!(j["speed_m_per_s"].as_f64(), Some(1.2));
     // k_h = 0.9·k_h,QZSS at θ0 = 42.5° (460 581.9 N/m).
     let j = json(&["modes", "--set", "support.k_h_n_per_m=414523.72", "--json"]);
@@ -221,7 +264,13 @@ fn set_alternatives_replace_the_defaults() {
     let dir = tempfile::tempdir().unwrap();
     let job = dir.path().join("job.toml");
     std::fs::write(&job, "[support]\nbeta_s = 0.8\n").unwrap();
-    let j = json(&["modes", job.to_str().unwrap(), "--set", "support.k_h_n_per_m=414523.72", "--json"]);
+    let j = json(&[
+        "modes",
+        job.to_str().unwrap(),
+        "--set",
+        "support.k_h_n_per_m=414523.72",
+        "--json",
+    ]);
     assert!((j["beta_s"].as_f64().unwrap() - 0.9).abs() < 1e-6);
 }
 
@@ -239,13 +288,31 @@ fn simulate_text_summary_has_units() {
 fn simulate_out_writes_a_parquet_history() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("th.parquet");
-    let out = qzs(&["simulate", "--out", p.to_str().unwrap(), "--sample-dt", "0.01"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = qzs(&[
+        "simulate",
+        "--out",
+        p.to_str().unwrap(),
+        "--sample-dt",
+        "0.01",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let bytes = std::fs::read(&p).unwrap();
     assert_eq!(&bytes[..4], b"PAR1");
     assert_eq!(&bytes[bytes.len() - 4..], b"PAR1");
     let text = String::from_utf8_lossy(&bytes);
-    for col in ["t_s", "w_mid_m", "acc_mid_m_s2", "u_left_m", "u_right_m", "x_p_m", "load_n"] {
+    for col in [
+        "t_s",
+        "w_mid_m",
+        "acc_mid_m_s2",
+        "u_left_m",
+        "u_right_m",
+        "x_p_m",
+        "load_n",
+    ] {
         assert!(text.contains(col), "history lacks column {col}");
     }
 }
@@ -253,8 +320,19 @@ fn simulate_out_writes_a_parquet_history() {
 #[test]
 fn shipped_jobs_parse_and_default_toml_is_the_default_job() {
     let default = json(&["modes", "--json"]);
-    let file = json(&["modes", jobs_dir().join("default.toml").to_str().unwrap(), "--json"]);
-    assert_eq!(default["job_hash"], file["job_hash"], "jobs/default.toml differs from the built-in default");
-    let small = json(&["modes", jobs_dir().join("small-sweep.toml").to_str().unwrap(), "--json"]);
+    let file = json(&[
+        "modes",
+        jobs_dir().join("default.toml").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        default["job_hash"], file["job_hash"],
+        "jobs/default.toml differs from the built-in default"
+    );
+    let small = json(&[
+        "modes",
+        jobs_dir().join("small-sweep.toml").to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(small["status"], "ok");
 }

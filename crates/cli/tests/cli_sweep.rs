@@ -46,7 +46,12 @@ fn write_job(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 fn sweep(job: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output {
     let mut c = qzs();
-    c.arg("sweep").arg(job).arg("--out").arg(out).args(["--progress", "quiet"]).args(extra);
+    c.arg("sweep")
+        .arg(job)
+        .arg("--out")
+        .arg(out)
+        .args(["--progress", "quiet"])
+        .args(extra);
     for (k, v) in env {
         c.env(k, v);
     }
@@ -55,15 +60,28 @@ fn sweep(job: &Path, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> Output
 
 fn spawn_sweep(job: &Path, out: &Path, extra: &[&str], trace: Option<&Path>) -> Child {
     let mut c = qzs();
-    c.arg("sweep").arg(job).arg("--out").arg(out).args(["--progress", "quiet"]).args(extra);
+    c.arg("sweep")
+        .arg(job)
+        .arg("--out")
+        .arg(out)
+        .args(["--progress", "quiet"])
+        .args(extra);
     if let Some(t) = trace {
         c.env("QZS_TRACE_CHUNKS", t);
     }
-    c.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+    c.stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 fn ok(o: &Output) {
-    assert!(o.status.success(), "exit {:?}\n{}", o.status.code(), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 fn stderr(o: &Output) -> String {
@@ -71,14 +89,27 @@ fn stderr(o: &Output) -> String {
 }
 
 fn tables(out: &Path) -> (Vec<u8>, Vec<u8>) {
-    (fs::read(out.join("runs.parquet")).unwrap(), fs::read(out.join("designs.parquet")).unwrap())
+    (
+        fs::read(out.join("runs.parquet")).unwrap(),
+        fs::read(out.join("designs.parquet")).unwrap(),
+    )
 }
 
 fn assert_same_tables(a: &Path, b: &Path) {
     let (ra, da) = tables(a);
     let (rb, db) = tables(b);
-    assert!(ra == rb, "runs.parquet of {} and {} differ", a.display(), b.display());
-    assert!(da == db, "designs.parquet of {} and {} differ", a.display(), b.display());
+    assert!(
+        ra == rb,
+        "runs.parquet of {} and {} differ",
+        a.display(),
+        b.display()
+    );
+    assert!(
+        da == db,
+        "designs.parquet of {} and {} differ",
+        a.display(),
+        b.display()
+    );
 }
 
 fn status_json(out: &Path) -> serde_json::Value {
@@ -134,7 +165,12 @@ fn killed_three_times_then_resumed_equals_uninterrupted() {
     let d = tempfile::tempdir().unwrap();
     let job = write_job(d.path(), "kill.toml", &kill_job());
     let reference = d.path().join("ref");
-    ok(&sweep(&job, &reference, &["--threads", "2", "--chunk-runs", "40"], &[]));
+    ok(&sweep(
+        &job,
+        &reference,
+        &["--threads", "2", "--chunk-runs", "40"],
+        &[],
+    ));
 
     let out = d.path().join("killed");
     let trace = d.path().join("trace.txt");
@@ -142,13 +178,23 @@ fn killed_three_times_then_resumed_equals_uninterrupted() {
     let mut kills = 0;
     for _ in 0..3 {
         let before = chunk_files(&out);
-        let mut child = spawn_sweep(&job, &out, &["--threads", "1", "--chunk-runs", "40"], Some(&trace));
+        let mut child = spawn_sweep(
+            &job,
+            &out,
+            &["--threads", "1", "--chunk-runs", "40"],
+            Some(&trace),
+        );
         // Let it commit at least one new chunk, then kill it at a random moment.
-        wait_for(Duration::from_secs(60), "a new chunk", || chunk_files(&out) > before);
+        wait_for(Duration::from_secs(60), "a new chunk", || {
+            chunk_files(&out) > before
+        });
         std::thread::sleep(Duration::from_secs_f64(0.05 + 0.4 * rng.next_f64()));
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
-        assert!(!out.join("runs.parquet").exists(), "the sweep finished before kill {kills}: make the job longer");
+        assert!(
+            !out.join("runs.parquet").exists(),
+            "the sweep finished before kill {kills}: make the job longer"
+        );
         kills += 1;
     }
     assert_eq!(kills, 3);
@@ -157,18 +203,36 @@ fn killed_three_times_then_resumed_equals_uninterrupted() {
     assert_eq!(partial["running"], false);
 
     // The same command again resumes and finishes.
-    let o = sweep(&job, &out, &["--threads", "2", "--chunk-runs", "40"], &[("QZS_TRACE_CHUNKS", trace.to_str().unwrap())]);
+    let o = sweep(
+        &job,
+        &out,
+        &["--threads", "2", "--chunk-runs", "40"],
+        &[("QZS_TRACE_CHUNKS", trace.to_str().unwrap())],
+    );
     ok(&o);
     assert_same_tables(&reference, &out);
 
     let counts = trace_counts(&trace);
     let twice: Vec<_> = counts.iter().filter(|(_, &n)| n > 1).collect();
-    assert!(twice.is_empty(), "chunks computed twice after being committed: {twice:?}");
+    assert!(
+        twice.is_empty(),
+        "chunks computed twice after being committed: {twice:?}"
+    );
     // A kill between a chunk's commit and its trace line loses at most that line.
-    assert!(counts.len() >= 200 - kills, "{} chunks traced", counts.len());
+    assert!(
+        counts.len() >= 200 - kills,
+        "{} chunks traced",
+        counts.len()
+    );
     let st = status_json(&out);
-    assert_eq!((st["chunks_done"].as_u64(), st["runs_done"].as_u64()), (Some(200), Some(8000)));
-    assert_eq!((st["complete"].as_bool(), st["reduced"].as_bool()), (Some(true), Some(true)));
+    assert_eq!(
+        (st["chunks_done"].as_u64(), st["runs_done"].as_u64()),
+        (Some(200), Some(8000))
+    );
+    assert_eq!(
+        (st["complete"].as_bool(), st["reduced"].as_bool()),
+        (Some(true), Some(true))
+    );
 }
 
 #[test]
@@ -177,15 +241,30 @@ fn threads_and_shards_give_identical_tables() {
     let job = write_job(d.path(), "small.toml", SMALL);
     let one = d.path().join("t1");
     let two = d.path().join("t2");
-    ok(&sweep(&job, &one, &["--threads", "1", "--chunk-runs", "4"], &[]));
-    ok(&sweep(&job, &two, &["--threads", "2", "--chunk-runs", "4"], &[]));
+    ok(&sweep(
+        &job,
+        &one,
+        &["--threads", "1", "--chunk-runs", "4"],
+        &[],
+    ));
+    ok(&sweep(
+        &job,
+        &two,
+        &["--threads", "2", "--chunk-runs", "4"],
+        &[],
+    ));
     assert_same_tables(&one, &two);
 
     let sharded = d.path().join("sharded");
     for i in 1..=3 {
         assert!(!sharded.join("runs.parquet").exists());
         let shard = format!("{i}/3");
-        ok(&sweep(&job, &sharded, &["--shard", &shard, "--chunk-runs", "4"], &[]));
+        ok(&sweep(
+            &job,
+            &sharded,
+            &["--shard", &shard, "--chunk-runs", "4"],
+            &[],
+        ));
         if i < 3 {
             // An incomplete folder cannot be reduced; the message names the missing shard.
             let r = qzs().arg("reduce").arg(&sharded).output().unwrap();
@@ -203,8 +282,17 @@ fn threads_and_shards_give_identical_tables() {
     // Slurm array via --shard auto (task ids 5..=7: shard = ID − MIN + 1).
     let slurm = d.path().join("slurm");
     for id in ["5", "6", "7"] {
-        let env = [("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_COUNT", "3"), ("SLURM_ARRAY_TASK_MIN", "5")];
-        ok(&sweep(&job, &slurm, &["--shard", "auto", "--chunk-runs", "4"], &env));
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", id),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "5"),
+        ];
+        ok(&sweep(
+            &job,
+            &slurm,
+            &["--shard", "auto", "--chunk-runs", "4"],
+            &env,
+        ));
     }
     assert_same_tables(&one, &slurm);
 }
@@ -220,8 +308,17 @@ fn bad_shards_are_bad_input() {
         assert!(stderr(&o).contains("--shard"), "{}", stderr(&o));
     }
     let mut c = qzs();
-    c.arg("sweep").arg(&job).arg("--out").arg(&out).args(["--shard", "auto"]);
-    for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "JOB_COMPLETION_INDEX"] {
+    c.arg("sweep")
+        .arg(&job)
+        .arg("--out")
+        .arg(&out)
+        .args(["--shard", "auto"]);
+    for k in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "JOB_COMPLETION_INDEX",
+    ] {
         c.env_remove(k);
     }
     let o = c.output().unwrap();
@@ -236,7 +333,11 @@ fn changed_job_refused_naming_the_key_and_resume_uses_stored_job() {
     let job = write_job(d.path(), "small.toml", SMALL);
     let out = d.path().join("o");
     ok(&sweep(&job, &out, &["--chunk-runs", "4"], &[]));
-    let changed = write_job(d.path(), "changed.toml", &SMALL.replace("modes = 2", "modes = 3"));
+    let changed = write_job(
+        d.path(),
+        "changed.toml",
+        &SMALL.replace("modes = 2", "modes = 3"),
+    );
     let o = sweep(&changed, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("solver.modes: 2 → 3"), "{}", stderr(&o));
@@ -244,11 +345,17 @@ fn changed_job_refused_naming_the_key_and_resume_uses_stored_job() {
     assert_eq!(o.status.code(), Some(3));
     assert!(stderr(&o).contains("bridge.length_m"), "{}", stderr(&o));
     // resume continues the stored job (here: a finished one).
-    let r = qzs().arg("resume").arg(&out).args(["--progress", "quiet"]).output().unwrap();
+    let r = qzs()
+        .arg("resume")
+        .arg(&out)
+        .args(["--progress", "quiet"])
+        .output()
+        .unwrap();
     ok(&r);
     // The override is recorded in the manifest.
     ok(&sweep(&changed, &out, &["--force-job-change"], &[]));
-    let m: serde_json::Value = serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["overrides"][0]["flag"], "--force-job-change");
     assert_eq!(m["overrides"][0]["differences"][0], "solver.modes: 2 → 3");
 }
@@ -266,9 +373,18 @@ fn truncated_chunk_is_recomputed() {
     fs::write(&victim, &bytes[..bytes.len() / 2]).unwrap();
     fs::write(out.join("chunks/.chunk-000007.parquet.tmp"), b"left over").unwrap();
     let trace = d.path().join("trace.txt");
-    let o = sweep(&job, &out, &[], &[("QZS_TRACE_CHUNKS", trace.to_str().unwrap())]);
+    let o = sweep(
+        &job,
+        &out,
+        &[],
+        &[("QZS_TRACE_CHUNKS", trace.to_str().unwrap())],
+    );
     ok(&o);
-    assert!(stderr(&o).contains("corrupt or truncated"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("corrupt or truncated"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(fs::read_to_string(&trace).unwrap(), "computed 4\n");
     assert!(!out.join("chunks/.chunk-000007.parquet.tmp").exists());
     assert_same_tables(&reference, &out);
@@ -280,12 +396,18 @@ fn same_shard_twice_refused_and_stale_lock_does_not_block() {
     let job = write_job(d.path(), "long.toml", LONG);
     let out = d.path().join("o");
     let mut first = spawn_sweep(&job, &out, &["--threads", "1", "--chunk-runs", "40"], None);
-    wait_for(Duration::from_secs(60), "the first chunk", || chunk_files(&out) > 0);
+    wait_for(Duration::from_secs(60), "the first chunk", || {
+        chunk_files(&out) > 0
+    });
 
     // While it runs: a second process on the same shard is refused and names the holder.
     let o = sweep(&job, &out, &["--threads", "1"], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains(&format!("pid {}", first.id())), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("pid {}", first.id())),
+        "{}",
+        stderr(&o)
+    );
 
     // status works while running.
     let st = status_json(&out);
@@ -300,8 +422,19 @@ fn same_shard_twice_refused_and_stale_lock_does_not_block() {
     let o = sweep(&job, &out, &["--threads", "2"], &[]);
     ok(&o);
     let st = status_json(&out);
-    assert_eq!((st["complete"].as_bool(), st["running"].as_bool()), (Some(true), Some(false)));
-    assert_eq!(st["runs_by_status"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum::<u64>(), 4000);
+    assert_eq!(
+        (st["complete"].as_bool(), st["running"].as_bool()),
+        (Some(true), Some(false))
+    );
+    assert_eq!(
+        st["runs_by_status"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_u64().unwrap())
+            .sum::<u64>(),
+        4000
+    );
 }
 
 #[test]
@@ -310,17 +443,31 @@ fn sigterm_stops_cleanly_and_resume_finishes() {
     let job = write_job(d.path(), "long.toml", LONG);
     let out = d.path().join("o");
     let child = spawn_sweep(&job, &out, &["--threads", "1", "--chunk-runs", "40"], None);
-    wait_for(Duration::from_secs(60), "the first chunk", || chunk_files(&out) > 0);
-    let k = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    wait_for(Duration::from_secs(60), "the first chunk", || {
+        chunk_files(&out) > 0
+    });
+    let k = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(k.success());
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
     let p: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(out.join("progress-shard-1-of-1.json")).unwrap()).unwrap();
+        serde_json::from_str(&fs::read_to_string(out.join("progress-shard-1-of-1.json")).unwrap())
+            .unwrap();
     assert_eq!(p["state"], "interrupted");
-    assert!(fs::read_dir(out.join("chunks")).unwrap().flatten().all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
-    let r = qzs().arg("resume").arg(&out).args(["--progress", "quiet"]).output().unwrap();
+    assert!(fs::read_dir(out.join("chunks"))
+        .unwrap()
+        .flatten()
+        .all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
+    let r = qzs()
+        .arg("resume")
+        .arg(&out)
+        .args(["--progress", "quiet"])
+        .output()
+        .unwrap();
     ok(&r);
     assert!(out.join("runs.parquet").exists());
 }
@@ -335,14 +482,37 @@ fn unstable_grid_points_are_rows_not_a_crash_and_partial_reduce() {
     ok(&o);
     let r = qzs().arg("reduce").arg(&out).output().unwrap();
     assert_eq!(r.status.code(), Some(3));
-    assert!(stderr(&r).contains("4 of 9 chunks are missing"), "{}", stderr(&r));
-    ok(&qzs().arg("reduce").arg(&out).arg("--partial").output().unwrap());
+    assert!(
+        stderr(&r).contains("4 of 9 chunks are missing"),
+        "{}",
+        stderr(&r)
+    );
+    ok(&qzs()
+        .arg("reduce")
+        .arg(&out)
+        .arg("--partial")
+        .output()
+        .unwrap());
     ok(&sweep(&job, &out, &["--shard", "2/2"], &[]));
     let st = status_json(&out);
     let by: &serde_json::Map<String, serde_json::Value> = st["runs_by_status"].as_object().unwrap();
-    assert_eq!(by.values().map(|v| v.as_u64().unwrap()).sum::<u64>(), 36, "{st}");
+    assert_eq!(
+        by.values().map(|v| v.as_u64().unwrap()).sum::<u64>(),
+        36,
+        "{st}"
+    );
     for k in by.keys() {
-        assert!(["ok", "unstable", "no_equilibrium", "stroke_exceeded", "diverged"].contains(&k.as_str()), "{k}");
+        assert!(
+            [
+                "ok",
+                "unstable",
+                "no_equilibrium",
+                "stroke_exceeded",
+                "diverged"
+            ]
+            .contains(&k.as_str()),
+            "{k}"
+        );
     }
     assert_eq!(st["reduced"], true);
     let text = qzs().arg("status").arg(&out).output().unwrap();

@@ -6,7 +6,9 @@ use crate::cmd::modes::JobArgs;
 use crate::exit::CliError;
 use qzs_job::Job;
 use qzs_sweep::progress::Display;
-use qzs_sweep::{folder_status, reduce_dir, run_sweep, Manifest, QzsBackend, Shard, SweepError, SweepOptions};
+use qzs_sweep::{
+    folder_status, reduce_dir, run_sweep, Manifest, QzsBackend, Shard, SweepError, SweepOptions,
+};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -94,7 +96,11 @@ fn cli_error(e: SweepError) -> anyhow::Error {
         SweepError::Interrupted { .. } => INTERRUPTED,
         _ => 1,
     };
-    CliError { code, message: e.to_string() }.into()
+    CliError {
+        code,
+        message: e.to_string(),
+    }
+    .into()
 }
 
 fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
@@ -108,7 +114,11 @@ fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
         "auto" => Display::Auto,
         "lines" => Display::Lines,
         "quiet" => Display::Quiet,
-        other => return Err(CliError::bad_input(format!("--progress {other}: expected auto, lines or quiet"))),
+        other => {
+            return Err(CliError::bad_input(format!(
+                "--progress {other}: expected auto, lines or quiet"
+            )))
+        }
     };
     if !(run.progress_interval_s.is_finite() && run.progress_interval_s > 0.0) {
         return Err(CliError::bad_input(format!(
@@ -126,7 +136,10 @@ fn go(job: Job, opts: SweepOptions, report_memory: bool) -> anyhow::Result<()> {
     let res = run_sweep(&backend, &opts);
     if report_memory {
         if let Some(b) = qzs_sweep::fsutil::peak_rss_bytes() {
-            eprintln!("peak memory (VmHWM): {:.1} MiB", b as f64 / (1024.0 * 1024.0));
+            eprintln!(
+                "peak memory (VmHWM): {:.1} MiB",
+                b as f64 / (1024.0 * 1024.0)
+            );
         }
     }
     let out = res.map_err(cli_error)?;
@@ -148,10 +161,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 fn stored_job(dir: &Path) -> anyhow::Result<Job> {
     let m = Manifest::load(dir).map_err(cli_error)?.ok_or_else(|| {
-        CliError::bad_input(format!("{}: no manifest.json; not a sweep folder", dir.display()))
+        CliError::bad_input(format!(
+            "{}: no manifest.json; not a sweep folder",
+            dir.display()
+        ))
     })?;
-    let job = Job::parse(&m.job_text, &[])
-        .map_err(|e| CliError::bad_input(format!("{}: the stored job does not parse: {e}", dir.display())))?;
+    let job = Job::parse(&m.job_text, &[]).map_err(|e| {
+        CliError::bad_input(format!(
+            "{}: the stored job does not parse: {e}",
+            dir.display()
+        ))
+    })?;
     Ok(job)
 }
 
