@@ -22,7 +22,7 @@ submit=$repo/scripts/slurm/submit
 job=$repo/tests/slurm/job.toml
 qzs=${1:-${QZS:-$repo/target/release/qzs}}
 # Options of `qzs sweep` for both runs: small chunks so that each shard has several.
-sweep_opts=(--chunk-runs 200)
+sweep_opts=(--chunk-runs 400)
 tasks=4
 timeout_s=${QZS_SLURM_TEST_TIMEOUT_S:-300}
 
@@ -174,6 +174,10 @@ say "requeueing ${array}_2 at $done_before/$total chunks of shard 3/$tasks"
 scontrol requeue "${array}_2"
 # Slurm delays a requeued job by ~2 minutes; let it start as soon as a CPU is free.
 wait_for "${array}_2 to be pending again" state_is "${array}_2" PENDING
+# Not within the second of the requeue: slurmd revoked the old credential with a
+# 1 s resolution and kills a relaunch in that second ("Job credential revoked"),
+# which would leave the element FAILED.
+sleep 2
 scontrol update jobid="${array}_2" StartTime=now
 
 # 5. Everything ends; check each job.
