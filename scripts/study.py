@@ -686,7 +686,11 @@ def conclusions(v, res, res20, resf, study, wide_worst, mass_ratio, d20, d20acc,
         "for 55 and 90 kg).", dev < 0.1,
         "qzs ratios of total deflection to the 73.85 kg value: " + ", ".join(
             f"{rid} {m:g} kg {rq:.3f} (study {rs:.3f})" for (rid, m), (rs, rq, _rf) in mass_ratio.items() if m != 73.85)
-        + f"; largest relative difference from the study's ratio {100 * dev:.1f} %.", partly=dev < 0.25)
+        + f"; largest relative difference from the study's ratio {100 * dev:.1f} %. The bending-only deflection "
+        "scales with the mass for every row ("
+        + ", ".join(f"{rf:.3f}" for (rid, m), (_rs, _rq, rf) in mass_ratio.items() if m != 73.85)
+        + "); the total of the near-QZS case 5.4 grows less than in proportion, because its hardening "
+        "support stiffens as the walker's weight pushes it down.", partly=dev < 0.25)
     add("A moving force gives practically the same response as the moving mass (Fig. 13).", max(dforce) < 2.0,
         f"largest difference over the cases (walking band, total or bending-only): {max(dforce):.2f} %.",
         partly=max(dforce) < 10.0)
@@ -709,7 +713,12 @@ def conclusions(v, res, res20, resf, study, wide_worst, mass_ratio, d20, d20acc,
         f"qzs's search (same objective, bounds and budget{' — reduced under --quick' if v['args'].quick else ''}) "
         f"ends at θ0 = {v['best']['variables']['theta0_deg']:.2f}°, β_s = {v['best']['derived']['beta_s']:.3f}, "
         f"λ = {v['best']['variables']['lambda_n_s_per_m']:.0f} N·s/m with a worst total of {bw['defl'] * 1e3:.2f} mm "
-        f"(the study's optimized cases give {best_study:.2f} mm and more in qzs).",
+        f"(the study's optimized cases give {best_study:.2f} mm and more in qzs)"
+        + (f"; the optimum sits at the stiff end of the window (β_s = {v['best']['derived']['beta_s']:.3f}, "
+           "the least quasi-zero-stiff admissible support)" if v["best"]["derived"]["beta_s"] < 0.71 else "")
+        + (f", with λ at {100 * v['best']['variables']['lambda_n_s_per_m'] / 5e4:.0f} % of its upper bound"
+           if v["best"]["variables"]["lambda_n_s_per_m"] > 0.9 * 5e4 else "")
+        + f", and it still deflects more than the vertical springs of case 8.1 ({T('8.1'):.2f} mm).",
         partly=bw["defl"] * 1e3 <= best_study)
     return out
 
