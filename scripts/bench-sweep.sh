@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Sweep throughput and memory (see docs/readme/sweep.md):
-#  1. a fixed grid (4000 runs) with --threads 1 and --threads 2: runs/s of each and the ratio
+# Sweep throughput and memory (see README.md, Sweeps):
+#  1. a fixed grid (20000 runs, long enough that start-up and the last chunk do not dominate) with --threads 1 and --threads 2: runs/s of each and the ratio
 #     (target >= 1.8x on 2 cores), next to the solver's single-thread throughput (`qzs bench`);
 #  2. peak memory of a 10-million-run grid run as a slice (--shard 1/2000), target < 200 MiB.
 # Usage: scripts/bench-sweep.sh [path/to/qzs]   (default: builds target/release/qzs)
@@ -19,8 +19,8 @@ cat > "$TMP/fixed.toml" <<'TOML'
 load_model = "force"
 [grid]
 "support.theta0_deg" = { from = 30.0, to = 50.0, count = 20 }
-"support.beta_s" = { from = 0.7, to = 1.0, count = 10 }
-"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 20 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = 20 }
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 50 }
 TOML
 
 rate() { # runs/s of the compute phase, from the finished progress file
@@ -33,7 +33,7 @@ for t in 1 2; do
   "$QZS" sweep "$TMP/fixed.toml" --out "$TMP/t$t" --threads "$t" --progress quiet 2>/dev/null
   end=$(date +%s.%N)
   R[$t]=$(rate "$TMP/t$t")
-  printf 'sweep --threads %s: %8s runs/s (compute), %.2f s wall for 4000 runs\n' "$t" "${R[$t]}" "$(echo "$end - $start" | bc -l)"
+  printf 'sweep --threads %s: %8s runs/s (compute), %.2f s wall for 20000 runs\n' "$t" "${R[$t]}" "$(echo "$end - $start" | bc -l)"
 done
 cmp -s "$TMP/t1/runs.parquet" "$TMP/t2/runs.parquet" && echo "tables identical for --threads 1 and 2" || echo "WARNING: tables differ"
 printf 'speed-up 2 threads / 1 thread: %.2fx (target >= 1.8x on 2 idle cores)\n' "$(echo "${R[2]} / ${R[1]}" | bc -l)"
