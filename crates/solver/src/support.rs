@@ -143,9 +143,20 @@ fn resolve_qzs(support: &Support, static_load_n: f64) -> (f64, f64, f64) {
 ///
 /// ## References
 /// - R. P. Brent, "Algorithms for Minimization without Derivatives", 1973, ch. 4.
-pub(crate) fn brent_root(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -> f64 {
-    let mut fa = f(a);
-    let mut fb = f(b);
+pub(crate) fn brent_root(f: impl Fn(f64) -> f64, a: f64, b: f64, xtol: f64) -> f64 {
+    let (fa, fb) = (f(a), f(b));
+    brent(f, a, b, fa, fb, xtol)
+}
+
+/// Brent's method with the end values f(a), f(b) already known; `xtol` 0 means machine precision.
+pub(crate) fn brent(
+    f: impl Fn(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut fa: f64,
+    mut fb: f64,
+    xtol: f64,
+) -> f64 {
     if fa == 0.0 {
         return a;
     }
@@ -170,7 +181,7 @@ pub(crate) fn brent_root(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f
             fb = fc;
             fc = fa;
         }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol;
+        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol + 1e-300;
         let m = 0.5 * (c - b);
         if m.abs() <= tol || fb == 0.0 {
             return b;
