@@ -188,5 +188,48 @@ def test_chunks_are_queryable_with_duckdb(sweep):
     assert same == designs * fps
 
 
+def test_chunks_are_queryable_while_the_sweep_runs(tmp_path):
+    """An analyst can query the committed chunks of a sweep that is still going."""
+    import signal
+    import time
+
+    if not QZS.exists():
+        _need(f"the qzs binary ({QZS})", "build it with `cargo build --release -p qzs-cli` or set QZS")
+    job = tmp_path / "long.toml"
+    job.write_text(
+        """
+[pedestrian]
+load_model = "force"
+[grid]
+"support.theta0_deg" = { from = 20.0, to = 60.0, count = 40 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = 10 }
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 20 }
+"""
+    )
+    out = tmp_path / "live"
+    proc = subprocess.Popen(
+        [str(QZS), "sweep", str(job), "--out", str(out), "--threads", "1", "--chunk-runs", "20", "--progress", "quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        deadline = time.time() + 60
+        while len(list((out / "chunks").glob("*.parquet"))) < 3:
+            assert proc.poll() is None, "the sweep ended before three chunks were committed"
+            assert time.time() < deadline, "no chunk committed within 60 s"
+            time.sleep(0.02)
+        n, d, bad = duckdb.sql(
+            f"""select count(*), count(distinct design_id), count(*) filter (where status is null)
+                from read_parquet('{out}/chunks/*.parquet')"""
+        ).fetchall()[0]
+        still_running = proc.poll() is None
+        assert n >= 60 and n % 20 == 0 and d == n // 20 and bad == 0, (n, d, bad)
+        assert still_running, "the query must have run while the sweep was going"
+        assert not (out / "runs.parquet").exists()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+
+
 if __name__ == "__main__":
     sys.exit(pytest.main([__file__, "-v"]))
