@@ -1,10 +1,9 @@
 //! On the footbridge with a reduced budget, the search's best is feasible and
 //! at least as good as the best feasible point of a coarse grid over the same bounds.
 //!
-//! With only 120 DE evaluations the greedier current-to-best/1/bin is used:
-//! the optimum sits on three active limits (λ and k_h at their upper bounds,
-//! β_s at 0.7), and with this budget DE/rand/1/bin plus the local step ends
-//! about 2 % above the grid's best corner.
+//! The budget is the (population 12, 10 generations) with the default
+//! DE/rand/1/bin; the optimum sits on three active limits (λ and k_h at their
+//! upper bounds, β_s at 0.7), which the bounded local step has to reach.
 
 use qzs_job::Job;
 use qzs_optimize::bridge::BridgeProblem;
@@ -22,7 +21,7 @@ modes = 4
 population = 12
 generations = 10
 seed = 1
-strategy = "current-to-best/1/bin"
+strategy = "rand/1/bin"
 fp_hz = { from = 1.5, to = 3.0, count = 4 }
 local_max_evaluations = 200
 [optimize.variables]

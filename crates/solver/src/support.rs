@@ -287,12 +287,16 @@ fn qzs_statics(support: &Support, static_load_n: f64) -> SupportStatics {
     let admissible = beta_s >= lo && beta_s <= hi;
     let (_, z_max) = law.z_range_m();
     let g = |z: f64| law.force_n(z) - static_load_n;
-    // Load quasi-statically from z = 0: the first sign change of P − S on a fine grid.
-    let mut root = None;
+    // The analytic design (k_v = k_v*) puts the bars horizontal at equilibrium for
+    // every k_h (MODEL.md §2): P(L_bar·sin θ0) = S exactly, and the stability is judged
+    // there (k_lin = k_v*·(1 − β_s), negative for β_s > 1). Any other k_v: load
+    // quasi-statically from z = 0 and take the first sign change of P − S on a fine grid.
+    let analytic = support.k_v == VerticalStiffness::Analytic;
+    let mut root = analytic.then(|| law.s_m(0.0));
     let dz = z_max / BRACKET_CELLS as f64;
     let mut z_prev = 0.0;
     let mut g_prev = g(0.0);
-    for i in 1..BRACKET_CELLS {
+    for i in (1..BRACKET_CELLS).filter(|_| !analytic) {
         let z = dz * i as f64;
         let gz = g(z);
         if gz >= 0.0 && g_prev < 0.0 {
@@ -543,11 +547,30 @@ mod tests {
     }
 
     #[test]
-    fn beta_above_one_stops_before_the_horizontal_with_snap_through_risk() {
-        // MODEL.md: first root met when loaded from z = 0. For β_s > 1 that root lies
-        // before the bars are horizontal (analytically cos φ = c / (1 − (1 − c)/β)).
+    fn analytic_design_above_beta_one_is_unstable_at_the_horizontal() {
+        // MODEL.md §2: with k_v = k_v* the bars are horizontal at equilibrium for every
+        // k_h, and the linearized stiffness there is k_v*·(1 − β_s) < 0 for β_s > 1.
         let (deg, beta) = (42.5f64, 1.2);
         let st = support_statics(&qzs(deg, HorizontalStiffness::BetaS(beta)), S);
+        assert_relative_eq!(st.z_s_m, 0.5 * deg.to_radians().sin(), max_relative = 1e-12);
+        assert!(st.equilibrium_found && !st.stable);
+        assert_relative_eq!(
+            st.k_lin_n_per_m,
+            -0.2 * k_v_star(S, 0.5, deg.to_radians()),
+            max_relative = 1e-9
+        );
+        assert!(st.negative_stiffness_in_stroke && !st.admissible);
+    }
+
+    #[test]
+    fn general_k_v_takes_the_first_root_met_from_zero() {
+        // The same mechanism with k_v given as a number: loading from z = 0 stops at the
+        // first root, before the bars are horizontal (cos φ = c / (1 − (1 − c)/β)), where
+        // P' > 0, with negative stiffness further down the stroke (snap-through risk).
+        let (deg, beta) = (42.5f64, 1.2);
+        let mut sup = qzs(deg, HorizontalStiffness::BetaS(beta));
+        sup.k_v = VerticalStiffness::Value(k_v_star(S, 0.5, deg.to_radians()));
+        let st = support_statics(&sup, S);
         let c = deg.to_radians().cos();
         let sigma = (1.0 - (c / (1.0 - (1.0 - c) / beta)).powi(2)).sqrt();
         assert_relative_eq!(
@@ -558,6 +581,13 @@ mod tests {
         assert!(st.stable && st.k_lin_n_per_m > 0.0);
         assert!(st.negative_stiffness_in_stroke);
         assert!(!st.admissible);
+        // Below β_s = 1 the two rules agree: the horizontal position is the only root.
+        let mut sub = qzs(deg, HorizontalStiffness::BetaS(0.9));
+        let a = support_statics(&sub, S);
+        sub.k_v = VerticalStiffness::Value(k_v_star(S, 0.5, deg.to_radians()));
+        let b = support_statics(&sub, S);
+        assert_relative_eq!(a.z_s_m, b.z_s_m, max_relative = 1e-9);
+        assert_relative_eq!(a.k_lin_n_per_m, b.k_lin_n_per_m, max_relative = 1e-6);
     }
 
     #[test]
