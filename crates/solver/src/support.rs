@@ -286,7 +286,8 @@ fn qzs_statics(support: &Support, static_load_n: f64) -> SupportStatics {
     let [lo, hi] = support.admissible_beta_s;
     let admissible = beta_s >= lo && beta_s <= hi;
     let (_, z_max) = law.z_range_m();
-    let g = |z: f64| law.force_n(z) - static_load_n;
+    let fast = law.prepared();
+    let g = |z: f64| fast.force_n(z) - static_load_n;
     // The analytic design (k_v = k_v*) puts the bars horizontal at equilibrium for
     // every k_h (MODEL.md §2): P(L_bar·sin θ0) = S exactly, and the stability is judged
     // there (k_lin = k_v*·(1 − β_s), negative for β_s > 1). Any other k_v: load
