@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run the footbridge study's cases with qzs and write docs/study-comparison.md.
 
-Every case of /work/shared/STUDY.md has a job in jobs/study/. This script
+Every case of ../shared/STUDY.md has a job in jobs/study/. This script
 sweeps each one over the walking band (1.5-3.0 Hz, step 0.03) and over the
 study's figure band (1.5-12 Hz), runs the mass sensitivity (Table 7), the
 4-vs-20-mode and force-vs-mass checks, the study's design search with its
