@@ -28,17 +28,33 @@ pub const KEYS: [&str; 15] = [
 ];
 
 /// Responses that can be the objective or a constraint (MODEL.md §6, all but `t_at_max_s`).
-pub const RESPONSES: [&str; 9] = [
-    "max_defl_m",
-    "max_flex_m",
-    "max_acc_m_s2",
-    "rms_defl_m",
-    "rms_acc_m_s2",
-    "max_stroke_left_m",
-    "max_stroke_right_m",
-    "max_support_force_left_n",
-    "max_support_force_right_n",
-];
+pub const RESPONSES: [&str; 9] = {
+    const fn same(a: &str, b: &str) -> bool {
+        let (a, b) = (a.as_bytes(), b.as_bytes());
+        if a.len() != b.len() {
+            return false;
+        }
+        let mut i = 0;
+        while i < a.len() {
+            if a[i] != b[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+    let all = qzs_solver::Responses::NAMES;
+    let mut out = [""; 9];
+    let (mut i, mut k) = (0, 0);
+    while i < all.len() {
+        if !same(all[i], "t_at_max_s") {
+            out[k] = all[i];
+            k += 1;
+        }
+        i += 1;
+    }
+    out
+};
 
 /// One design variable: a scalar job key by its dotted name, and its bounds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -136,20 +136,35 @@ impl Responses {
         max_support_force_right_n: f64::NAN,
     };
 
-    /// (name, value) of every response, in the documented order.
+    /// The names of the responses (MODEL.md §6), in the documented order.
+    pub const NAMES: [&'static str; 10] = [
+        "max_defl_m",
+        "t_at_max_s",
+        "max_flex_m",
+        "max_acc_m_s2",
+        "rms_defl_m",
+        "rms_acc_m_s2",
+        "max_stroke_left_m",
+        "max_stroke_right_m",
+        "max_support_force_left_n",
+        "max_support_force_right_n",
+    ];
+
+    /// (name, value) of every response, in the order of [`Responses::NAMES`].
     pub fn named(&self) -> [(&'static str, f64); 10] {
-        [
-            ("max_defl_m", self.max_defl_m),
-            ("t_at_max_s", self.t_at_max_s),
-            ("max_flex_m", self.max_flex_m),
-            ("max_acc_m_s2", self.max_acc_m_s2),
-            ("rms_defl_m", self.rms_defl_m),
-            ("rms_acc_m_s2", self.rms_acc_m_s2),
-            ("max_stroke_left_m", self.max_stroke_left_m),
-            ("max_stroke_right_m", self.max_stroke_right_m),
-            ("max_support_force_left_n", self.max_support_force_left_n),
-            ("max_support_force_right_n", self.max_support_force_right_n),
-        ]
+        let v = [
+            self.max_defl_m,
+            self.t_at_max_s,
+            self.max_flex_m,
+            self.max_acc_m_s2,
+            self.rms_defl_m,
+            self.rms_acc_m_s2,
+            self.max_stroke_left_m,
+            self.max_stroke_right_m,
+            self.max_support_force_left_n,
+            self.max_support_force_right_n,
+        ];
+        std::array::from_fn(|i| (Self::NAMES[i], v[i]))
     }
 }
 

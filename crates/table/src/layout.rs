@@ -6,18 +6,7 @@ use std::collections::HashSet;
 use std::sync::Arc;
 
 /// The responses of MODEL.md §6, in column order (all f64, null where not computed).
-pub const RESPONSES: [&str; 10] = [
-    "max_defl_m",
-    "t_at_max_s",
-    "max_flex_m",
-    "max_acc_m_s2",
-    "rms_defl_m",
-    "rms_acc_m_s2",
-    "max_stroke_left_m",
-    "max_stroke_right_m",
-    "max_support_force_left_n",
-    "max_support_force_right_n",
-];
+pub const RESPONSES: [&str; 10] = qzs_solver::Responses::NAMES;
 
 /// The responses whose worst case over f_p is in `designs.parquet`:
 /// (response column, stem of the `fp_at_worst_<stem>_hz` column).
