@@ -2,7 +2,7 @@
 //! `runs.parquet` / `designs.parquet` tables, their key-value metadata, and the
 //! streaming reducer from chunks to tables (ENGINE.md "Outputs").
 //!
-//! The schema is documented for analysts in `docs/readme/schema.md`; any change
+//! The schema is documented for analysts in `README.md` ("Output tables"); any change
 //! of it bumps [`SCHEMA_VERSION`].
 //!
 //! ```
