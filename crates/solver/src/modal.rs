@@ -150,22 +150,12 @@ struct Mode {
 }
 
 impl Mode {
-    /// Writes φ, φ', …, up to the `up_to`-th derivative at x into `out`.
+    /// The four basis functions of `repr` at x (for `Poly`: 1 and x).
     #[inline]
-    fn eval_orders(&self, x_m: f64, length_m: f64, out: &mut [f64; 4], up_to: usize) {
+    fn basis(&self, x_m: f64, length_m: f64) -> [f64; 4] {
         match self.repr {
-            Repr::Poly => {
-                for (n, o) in out.iter_mut().enumerate().take(up_to + 1) {
-                    *o = self.coef[n][0] + self.coef[n][1] * x_m;
-                }
-            }
-            Repr::Krylov => {
-                let b = krylov(self.beta_per_m * x_m);
-                for (n, o) in out.iter_mut().enumerate().take(up_to + 1) {
-                    let c = &self.coef[n];
-                    *o = c[0] * b[0] + c[1] * b[1] + c[2] * b[2] + c[3] * b[3];
-                }
-            }
+            Repr::Poly => [1.0, x_m, 0.0, 0.0],
+            Repr::Krylov => krylov(self.beta_per_m * x_m),
             Repr::Exp => {
                 let u = self.beta_per_m * x_m;
                 let (sn, cs) = u.sin_cos();
@@ -175,36 +165,27 @@ impl Mode {
                 } else {
                     (-(self.beta_per_m * (length_m - x_m))).exp()
                 };
-                for (n, o) in out.iter_mut().enumerate().take(up_to + 1) {
-                    let c = &self.coef[n];
-                    *o = c[0] * cs + c[1] * sn + c[2] * e1 + c[3] * e2;
-                }
+                [cs, sn, e1, e2]
             }
+        }
+    }
+
+    /// Writes φ, φ', …, up to the `up_to`-th derivative at x into `out`.
+    #[inline]
+    fn eval_orders(&self, x_m: f64, length_m: f64, out: &mut [f64; 4], up_to: usize) {
+        let b = self.basis(x_m, length_m);
+        for (n, o) in out.iter_mut().enumerate().take(up_to + 1) {
+            let c = &self.coef[n];
+            *o = c[0] * b[0] + c[1] * b[1] + c[2] * b[2] + c[3] * b[3];
         }
     }
 
     /// The `order`-th x-derivative at x.
     #[inline]
     fn eval(&self, x_m: f64, length_m: f64, order: usize) -> f64 {
+        let b = self.basis(x_m, length_m);
         let c = &self.coef[order];
-        match self.repr {
-            Repr::Poly => c[0] + c[1] * x_m,
-            Repr::Krylov => {
-                let b = krylov(self.beta_per_m * x_m);
-                c[0] * b[0] + c[1] * b[1] + c[2] * b[2] + c[3] * b[3]
-            }
-            Repr::Exp => {
-                let u = self.beta_per_m * x_m;
-                let (sn, cs) = u.sin_cos();
-                let e1 = (-u).exp();
-                let e2 = if e1 > 1e-290 {
-                    self.exp_neg_lambda / e1
-                } else {
-                    (-(self.beta_per_m * (length_m - x_m))).exp()
-                };
-                c[0] * cs + c[1] * sn + c[2] * e1 + c[3] * e2
-            }
-        }
+        c[0] * b[0] + c[1] * b[1] + c[2] * b[2] + c[3] * b[3]
     }
 }
 
