@@ -114,16 +114,20 @@ impl BridgeProblem {
         Ok(self.job.model_with(&self.assignment(x))?)
     }
 
-    /// Runs a design at each pacing frequency (in parallel, results in order).
+    /// Runs a design at each pacing frequency (blocks of frequencies in parallel, each
+    /// block integrated in lockstep by the solver; results in order).
     pub fn runs(design: &Design, fp_hz: &[f64]) -> Vec<RunResult> {
         let base = &design.model().pedestrian;
-        fp_hz
-            .par_iter()
+        let peds: Vec<_> = fp_hz
+            .iter()
             .map(|fp| {
                 let mut ped = base.clone();
                 ped.fp_hz = *fp;
-                design.run(&ped)
+                ped
             })
+            .collect();
+        peds.par_chunks(qzs_solver::LOCKSTEP_LANES)
+            .flat_map_iter(|block| design.run_many(block))
             .collect()
     }
 

@@ -6,7 +6,8 @@ use crate::error::SolverError;
 use crate::load::PedestrianLoad;
 use crate::modal::ModalBasis;
 use crate::model::{
-    HorizontalStiffness, Model, Pedestrian, Speed, Support, SupportKind, VerticalStiffness,
+    HorizontalStiffness, LoadModel, Model, Pedestrian, Speed, Support, SupportKind,
+    VerticalStiffness,
 };
 use crate::results::{History, Responses, RunResult, Statics, Status};
 use crate::support::support_statics;
@@ -28,6 +29,8 @@ pub struct Design {
     system: Option<System>,
     fast: Option<crate::fast::FastSystem>,
     table: Option<crate::fast::ShapeTable>,
+    /// The crossing's shape data for the lockstep kernel (step-length speed only).
+    steps: Option<crate::fast::lockstep::StepData>,
     basis_error: Option<String>,
 }
 
@@ -72,23 +75,35 @@ impl Design {
             }
         }
         let fast = system.as_ref().and_then(crate::fast::FastSystem::new);
-        // Load positions coincide for every pacing frequency when v = step length × f_p.
-        let table = match (&fast, &system, model.pedestrian.speed) {
-            (Some(fs), Some(sys), Speed::StepLength(l)) => Some(crate::fast::ShapeTable::new(
-                fs,
-                sys,
-                l / steps_per_period(model.solver.rtol) as f64,
-            )),
-            _ => None,
-        };
-        Ok(Design {
+        let mut design = Design {
             model: model.clone(),
             statics,
             system,
             fast,
-            table,
+            table: None,
+            steps: None,
             basis_error,
-        })
+        };
+        design.tabulate();
+        Ok(design)
+    }
+
+    /// Tabulates the mode shapes at the load positions of the fast scheme's steps: they
+    /// coincide for every pacing frequency when v = step length × f_p.
+    fn tabulate(&mut self) {
+        let model = &self.model;
+        let (Some(fs), Some(sys), Speed::StepLength(l)) =
+            (&self.fast, &self.system, model.pedestrian.speed)
+        else {
+            self.table = None;
+            self.steps = None;
+            return;
+        };
+        let table =
+            crate::fast::ShapeTable::new(fs, sys, l / steps_per_period(model.solver.rtol) as f64);
+        let mass = model.pedestrian.load_model == LoadModel::Mass;
+        self.steps = Some(crate::fast::lockstep::StepData::new(fs, sys, &table, mass));
+        self.table = Some(table);
     }
 
     /// The model the design was built from.
@@ -109,7 +124,56 @@ impl Design {
 
     /// Runs the pedestrian across the bridge; a non-integrable design gives a status-only result.
     pub fn run(&self, pedestrian: &Pedestrian) -> RunResult {
-        self.run_inner(pedestrian, Integrator::Fast, None).0
+        self.run_many(std::slice::from_ref(pedestrian))
+            .pop()
+            .expect("one result per pedestrian")
+    }
+
+    /// Runs several pedestrians (typically the pacing frequencies of a sweep) across the
+    /// bridge, results in order. Runs that walk at step length × f_p are integrated
+    /// together, several pacing frequencies per step (MODEL.md §6a); each result is
+    /// bit-identical to [`Design::run`] of the same pedestrian.
+    pub fn run_many(&self, pedestrians: &[Pedestrian]) -> Vec<RunResult> {
+        let mut out: Vec<Option<RunResult>> = vec![None; pedestrians.len()];
+        if let (Some(fs), Some(sys), Some(sd)) = (&self.fast, &self.system, &self.steps) {
+            let m = steps_per_period(self.model.solver.rtol);
+            for model in [LoadModel::Force, LoadModel::Mass] {
+                let mut idx = Vec::new();
+                let mut loads = Vec::new();
+                for (i, p) in pedestrians.iter().enumerate() {
+                    if p.load_model != model || validate_pedestrian(p, "pedestrian").is_err() {
+                        continue;
+                    }
+                    let load = PedestrianLoad::new(
+                        p,
+                        self.model.bridge.length_m,
+                        self.model.bridge.gravity_m_per_s2,
+                    );
+                    if sd.accepts(&load, model, m) {
+                        idx.push(i);
+                        loads.push(load);
+                    }
+                }
+                if loads.is_empty() {
+                    continue;
+                }
+                let results = crate::fast::lockstep::integrate(fs, sys, sd, &loads, model, m);
+                for ((i, load), (status, responses, error)) in
+                    idx.into_iter().zip(&loads).zip(results)
+                {
+                    out[i] = Some(RunResult {
+                        status,
+                        speed_m_per_s: load.speed_m_per_s,
+                        responses,
+                        error,
+                    });
+                }
+            }
+        }
+        out.into_iter()
+            .zip(pedestrians)
+            .map(|(r, p)| r.unwrap_or_else(|| self.run_inner(p, Integrator::Fast, None).0))
+            .collect()
     }
 
     /// As [`Design::run`], also sampling the time history every `sample_dt_s` seconds.
@@ -122,6 +186,12 @@ impl Design {
         (r, h.unwrap_or_default())
     }
 
+    /// Runs with the per-run fast scheme (no lockstep): the cross-check of the lockstep kernel.
+    #[cfg(test)]
+    pub(crate) fn run_single_scheme(&self, pedestrian: &Pedestrian) -> RunResult {
+        self.run_inner(pedestrian, Integrator::Fast, None).0
+    }
+
     /// Runs with a chosen integrator and relative tolerance (validation and benchmarks).
     pub fn run_with(
         &self,
@@ -131,7 +201,15 @@ impl Design {
     ) -> RunResult {
         let mut d = self.clone();
         d.model.solver.rtol = rtol;
-        d.run_inner(pedestrian, integrator, None).0
+        match integrator {
+            Integrator::Fast => {
+                if steps_per_period(rtol) != steps_per_period(self.model.solver.rtol) {
+                    d.tabulate();
+                }
+                d.run(pedestrian)
+            }
+            Integrator::Reference => d.run_inner(pedestrian, integrator, None).0,
+        }
     }
 
     fn run_inner(

@@ -21,6 +21,8 @@ use crate::results::{Responses, Status};
 use crate::track::{Sample, Tracker};
 use nalgebra::{Complex, DMatrix};
 
+pub(crate) mod lockstep;
+
 type C = Complex<f64>;
 
 /// Gauss–Legendre nodes on [0, 1].
@@ -56,16 +58,15 @@ const INV_FACT: [f64; 23] = {
 /// φ_1, φ_2, φ_3 of a complex argument: φ_k(z) = Σ_n zⁿ/(n + k)!.
 fn phi123(z: C) -> [C; 3] {
     if z.norm() < 0.5 {
-        // 18 terms: the remainder is below 0.5¹⁸/18! ≈ 6e-22.
-        let mut out = [C::new(0.0, 0.0); 3];
-        for (k, o) in out.iter_mut().enumerate() {
-            let mut acc = C::new(0.0, 0.0);
-            for n in (0..18).rev() {
-                acc = acc * z + INV_FACT[n + k + 1];
-            }
-            *o = acc;
+        // φ3 by its series (16 terms: the remainder is below 0.5¹⁶/19! ≈ 1e-22), then the
+        // recurrences φ2 = z·φ3 + 1/2, φ1 = z·φ2 + 1, which are stable for small z.
+        let mut p3 = C::new(0.0, 0.0);
+        for n in (0..16).rev() {
+            p3 = p3 * z + INV_FACT[n + 3];
         }
-        out
+        let p2 = p3 * z + 0.5;
+        let p1 = p2 * z + 1.0;
+        [p1, p2, p3]
     } else {
         let p1 = (z.exp() - 1.0) / z;
         let p2 = (p1 - 1.0) / z;
@@ -383,9 +384,19 @@ struct SubWeights {
     w: [Vec<C>; 3],
     /// wg[r][j][i]: as w with the harmonic factor g(t_r + τ), one set per residue r.
     wg: Vec<[Vec<C>; 3]>,
+    /// hp[k][j][i], hm[k][j][i]: the weights of e^{±iω_k τ}·ℓ_j (harmonic k + 1), when loaded.
+    hp: Vec<[Vec<C>; 3]>,
+    hm: Vec<[Vec<C>; 3]>,
 }
 
-/// Weights of a step of length `hs` at the fractions `thetas`, with harmonic phases at the step starts `t0s`.
+/// ½·η_k·e^{i(ω_k·t0 + φ_k)}: the phase factor of harmonic k + 1 for a step starting at t0.
+fn harmonic_phase(load: &PedestrianLoad, k: usize, t0: f64) -> C {
+    let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
+    C::new(0.0, om * t0 + load.phase_rad[k]).exp() * (0.5 * load.eta[k])
+}
+
+/// Weights of a step of length `hs` at the fractions `thetas`, with harmonic phases at the
+/// step starts `t0s`; `loaded` false skips the harmonic weights (a step without load).
 fn step_weights(
     mu: &[C],
     hs: f64,
@@ -393,10 +404,22 @@ fn step_weights(
     t0s: &[f64],
     thetas: &[f64],
 ) -> Vec<SubWeights> {
+    step_weights_for(mu, hs, load, t0s, thetas, !t0s.is_empty())
+}
+
+/// As [`step_weights`], with the harmonic weights hp/hm kept when `loaded`.
+fn step_weights_for(
+    mu: &[C],
+    hs: f64,
+    load: &PedestrianLoad,
+    t0s: &[f64],
+    thetas: &[f64],
+    loaded: bool,
+) -> Vec<SubWeights> {
     let lc = lagrange_coefficients();
     let fact = [1.0, 1.0, 2.0];
     let m2 = mu.len();
-    let nh = load.harmonics;
+    let nh = if loaded { load.harmonics } else { 0 };
     let two_pi = 2.0 * std::f64::consts::PI;
     thetas
         .iter()
@@ -421,15 +444,20 @@ fn step_weights(
             let zero3 = || -> [Vec<C>; 3] { std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]) };
             let mut hp: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
             let mut hm: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
+            let ips: Vec<(C, C)> = (0..nh)
+                .map(|k| {
+                    let ip = C::new(0.0, two_pi * (k + 1) as f64 * load.fp_hz);
+                    (ip, (ip * (hs * th)).exp() * hs)
+                })
+                .collect();
             for (i, &m) in mu.iter().enumerate() {
                 let base = poly(m * hs, C::new(hs, 0.0));
                 for j in 0..3 {
                     w[j][i] = base[j];
                 }
-                for k in 0..nh {
-                    let ip = C::new(0.0, two_pi * (k + 1) as f64 * load.fp_hz);
-                    let a = poly((m - ip) * hs, (ip * (hs * th)).exp() * hs);
-                    let b = poly((m + ip) * hs, (-ip * (hs * th)).exp() * hs);
+                for (k, &(ip, pre)) in ips.iter().enumerate() {
+                    let a = poly((m - ip) * hs, pre);
+                    let b = poly((m + ip) * hs, pre.conj());
                     for j in 0..3 {
                         hp[k][j][i] = a[j];
                         hm[k][j][i] = b[j];
@@ -441,9 +469,7 @@ fn step_weights(
                 .map(|&t0| {
                     let mut out = w.clone();
                     for k in 0..nh {
-                        let om = two_pi * (k + 1) as f64 * load.fp_hz;
-                        let ph =
-                            C::new(0.0, om * t0 + load.phase_rad[k]).exp() * (0.5 * load.eta[k]);
+                        let ph = harmonic_phase(load, k, t0);
                         let phc = ph.conj();
                         for j in 0..3 {
                             for i in 0..m2 {
@@ -454,7 +480,7 @@ fn step_weights(
                     out
                 })
                 .collect();
-            SubWeights { e, w, wg }
+            SubWeights { e, w, wg, hp, hm }
         })
         .collect()
 }
@@ -842,4 +868,29 @@ pub(crate) fn integrate(
         }
     }
     (status, tracker.responses(), error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phi_functions_series_and_closed_form_agree() {
+        // Just inside the series' range, against the closed form (accurate there).
+        for &(re, im) in &[(0.49, 0.0), (-0.3, 0.39), (0.0, -0.499), (0.1, 0.2)] {
+            let z = C::new(re, im);
+            let s = phi123(z);
+            let p1 = (z.exp() - 1.0) / z;
+            let p2 = (p1 - 1.0) / z;
+            let p3 = (p2 - 0.5) / z;
+            for (a, b) in s.iter().zip([p1, p2, p3]) {
+                assert!((a - b).norm() < 1e-12 * b.norm(), "{z}: {a} vs {b}");
+            }
+        }
+        let z0 = phi123(C::new(0.0, 0.0));
+        assert_eq!(
+            z0,
+            [C::new(1.0, 0.0), C::new(0.5, 0.0), C::new(1.0 / 6.0, 0.0)]
+        );
+    }
 }

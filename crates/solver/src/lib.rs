@@ -32,6 +32,8 @@ pub mod test_models;
 mod track;
 
 pub use design::{validate, Design, Integrator};
+/// Pacing frequencies the fast scheme integrates together (see [`Design::run_many`]).
+pub const LOCKSTEP_LANES: usize = fast::lockstep::LANES;
 pub use error::SolverError;
 pub use modal::ModalBasis;
 pub use model::*;

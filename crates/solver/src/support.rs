@@ -105,6 +105,11 @@ pub struct PreparedQzs {
 }
 
 impl PreparedQzs {
+    /// (k_v, bars·k_h, L_bar, s at z = 0, cos θ0): the constants of [`PreparedQzs::force_n`].
+    pub(crate) fn coefficients(&self) -> [f64; 5] {
+        [self.k_v, self.nk_h, self.l, self.s0, self.c]
+    }
+
     /// P(z), N (NaN outside the geometric range).
     #[inline]
     pub fn force_n(&self, z_m: f64) -> f64 {

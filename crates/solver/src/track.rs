@@ -40,7 +40,7 @@ fn hermite5(a: &[f64; 3], b: &[f64; 3], h: f64, th: f64) -> f64 {
 
 /// Largest |p(θ)| on [0, 1] of the quintic Hermite interpolant, as (value, θ); only
 /// searched when a cheap bound says it can exceed `beat`.
-fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, f64)> {
+pub(crate) fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, f64)> {
     // |p| ≤ max|p_end| + h/2·max|p'| + h²/8·max|p''| bounds the interior excursion loosely
     // for a well-resolved interval; search whenever it is not clearly below `beat`.
     let bound = a[0].abs().max(b[0].abs())

@@ -153,24 +153,39 @@ impl QzsBackend {
                 return self.all_failed(design_id, axis_values, Some(&model), msg);
             }
         };
-        let runs = self
+        let peds: Vec<_> = self
             .fp_values_hz
             .iter()
-            .enumerate()
-            .map(|(i, &fp)| {
+            .map(|&fp| {
                 let mut ped = model.pedestrian.clone();
                 ped.fp_hz = fp;
-                let result = match catch_unwind(AssertUnwindSafe(|| design.run(&ped))) {
-                    Ok(r) => r,
-                    Err(p) => {
-                        failed_run(ped.speed_m_per_s(), format!("panicked: {}", panic_text(p)))
-                    }
-                };
-                RunOutput {
-                    run_id: run_ids(i),
-                    fp_hz: fp,
-                    result,
-                }
+                ped
+            })
+            .collect();
+        // All pacing frequencies at once (the solver integrates them in lockstep); if that
+        // panics, run them one by one so that only the failing runs are lost.
+        let results = match catch_unwind(AssertUnwindSafe(|| design.run_many(&peds))) {
+            Ok(r) => r,
+            Err(_) => peds
+                .iter()
+                .map(
+                    |ped| match catch_unwind(AssertUnwindSafe(|| design.run(ped))) {
+                        Ok(r) => r,
+                        Err(p) => {
+                            failed_run(ped.speed_m_per_s(), format!("panicked: {}", panic_text(p)))
+                        }
+                    },
+                )
+                .collect(),
+        };
+        let runs = results
+            .into_iter()
+            .zip(&self.fp_values_hz)
+            .enumerate()
+            .map(|(i, (result, &fp))| RunOutput {
+                run_id: run_ids(i),
+                fp_hz: fp,
+                result,
             })
             .collect();
         DesignOutput {
@@ -337,15 +352,18 @@ impl Backend for QzsBackend {
             .ok()?
             .ok()?;
         let setup_s = t0.elapsed().as_secs_f64();
-        let k = self.fp_values_hz.len().min(2);
+        let peds: Vec<_> = self
+            .fp_values_hz
+            .iter()
+            .map(|&fp| {
+                let mut p = model.pedestrian.clone();
+                p.fp_hz = fp;
+                p
+            })
+            .collect();
         let t1 = Instant::now();
-        for &fp in &self.fp_values_hz[..k] {
-            let mut p = model.pedestrian.clone();
-            p.fp_hz = fp;
-            catch_unwind(AssertUnwindSafe(|| design.run(&p))).ok()?;
-        }
-        let run_s = t1.elapsed().as_secs_f64() / k.max(1) as f64;
-        let per_design_s = setup_s + run_s * self.fp_values_hz.len() as f64;
+        catch_unwind(AssertUnwindSafe(|| design.run_many(&peds))).ok()?;
+        let per_design_s = setup_s + t1.elapsed().as_secs_f64();
         (per_design_s > 0.0).then(|| self.fp_values_hz.len() as f64 / per_design_s)
     }
 

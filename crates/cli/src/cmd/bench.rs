@@ -46,13 +46,13 @@ pub fn run(args: Args) -> Result<()> {
         .collect();
     let design = Design::new(&model).context("building the design")?;
     // Warm up, then time whole sweeps on this thread only.
-    let fast: Vec<_> = peds.iter().map(|p| design.run(p)).collect();
+    let fast = design.run_many(&peds);
     let start = Instant::now();
     let mut sink = 0.0;
     for _ in 0..args.repeat.max(1) {
         let d = Design::new(&model)?; // the per-design setup is part of the cost
-        for p in &peds {
-            sink += d.run(p).responses.max_defl_m;
+        for r in d.run_many(&peds) {
+            sink += r.responses.max_defl_m;
         }
     }
     let secs = start.elapsed().as_secs_f64();

@@ -1,0 +1,1375 @@
+//! The fast scheme run for up to [`LANES`] pacing frequencies of one design at
+//! once (MODEL.md §6a). With the walking speed tied to the pacing frequency
+//! (v = step length · f_p) and h = T_p / M, every lane sits at the same load
+//! positions at the same step index, so the mode-shape data of a step is
+//! shared; only the step weights (which depend on h) differ per lane. The lanes
+//! are laid out as arrays of [`LANES`] numbers, so the arithmetic of a step is
+//! vectorized across pacing frequencies. No operation mixes lanes: a lane's
+//! result does not depend on its neighbours, and a single run gives the same
+//! bits as the same run inside a batch.
+//!
+//! The mathematics is that of [`super::integrate`]: exact exponential
+//! propagation in the eigenbasis, the load integrated against a quadratic
+//! interpolant of the mode shapes at three Gauss nodes, the support remainders
+//! from a predictor and one correction at the nodes, and the moving-mass
+//! reaction solved exactly (3×3) at the nodes. Each step also forms the full
+//! samples at its three Gauss nodes, so peaks are searched on intervals of
+//! about a quarter step, and the RMS integrals use the Gauss rule of the step.
+
+use super::{
+    harmonic_phase, step_weights, step_weights_for, FastSystem, PosEntry, ShapeTable, SubWeights,
+    NODES, THETAS,
+};
+use crate::dynamics::{End, System};
+use crate::load::PedestrianLoad;
+use crate::model::LoadModel;
+use crate::results::{Responses, Status};
+use crate::support::SupportLaw;
+use crate::track::interval_peak;
+
+/// Pacing frequencies integrated together.
+pub(crate) const LANES: usize = 8;
+type V = [f64; LANES];
+const ZERO: V = [0.0; LANES];
+
+/// Gauss–Legendre weights on [0, 1] of [`NODES`].
+const GAUSS_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+
+/// Mode-shape data of every step of the crossing, shared by all lanes.
+#[derive(Debug, Clone)]
+pub(crate) struct StepData {
+    m: usize,
+    /// Load travel per step, m.
+    delta_m: f64,
+    /// Full steps of the crossing.
+    n_cross: usize,
+    /// A last, shorter step ends the crossing.
+    has_last: bool,
+    /// ψ = V⁻¹Bφ(x) at [(step·4 + slot)·m + i].
+    psi: [Vec<f64>; 2],
+    /// ξ = φ(x)ᵀV_botΛ at [(step·4 + slot)·m + i].
+    xi: [Vec<f64>; 2],
+    /// [φ·φ, φ·φ(0), φ·φ(L), φ·φ(L/2)] at [step·4 + slot].
+    sc: Vec<[f64; 4]>,
+    /// ξ_j ⊙ ψ_k at [((step·3 + j)·3 + k)·m + i] (moving mass only).
+    chi: [Vec<f64>; 2],
+    /// The entry at x = 0 (the first sample).
+    start: PosEntry,
+}
+
+impl StepData {
+    /// Tabulates the crossing from the design's shape table (steps of `table.delta_m`).
+    pub fn new(fs: &FastSystem, sys: &System, table: &ShapeTable, mass: bool) -> StepData {
+        let m = fs.m2;
+        let delta = table.delta_m;
+        let ratio = sys.length_m / delta;
+        let n_cross = (ratio * (1.0 + 1e-12)).floor() as usize;
+        let frac = ratio - n_cross as f64;
+        let has_last = frac > 1e-9;
+        let steps = n_cross + usize::from(has_last);
+        let mut buf = vec![0.0; fs.n];
+        let mut psi = [
+            Vec::with_capacity(steps * 4 * m),
+            Vec::with_capacity(steps * 4 * m),
+        ];
+        let mut xi = psi.clone();
+        let mut sc = Vec::with_capacity(steps * 4);
+        let mut chi = [Vec::new(), Vec::new()];
+        for n in 0..steps {
+            let owned: Vec<PosEntry>;
+            let ents: [&PosEntry; 4] = if n < n_cross {
+                std::array::from_fn(|s| table.get(n, s).expect("table covers the crossing"))
+            } else {
+                owned = THETAS
+                    .iter()
+                    .map(|th| {
+                        let x = ((n_cross as f64 + th * frac) * delta).min(sys.length_m);
+                        fs.entry(sys, x, false, &mut buf)
+                    })
+                    .collect();
+                std::array::from_fn(|s| &owned[s])
+            };
+            for e in ents {
+                for i in 0..m {
+                    psi[0].push(e.psi[i].re);
+                    psi[1].push(e.psi[i].im);
+                    xi[0].push(e.xi[i].re);
+                    xi[1].push(e.xi[i].im);
+                }
+                sc.push([e.phi2, e.dot0, e.dotl, e.dotmid]);
+            }
+            if mass {
+                for j in 0..3 {
+                    for k in 0..3 {
+                        for i in 0..m {
+                            let c = ents[j].xi[i] * ents[k].psi[i];
+                            chi[0].push(c.re);
+                            chi[1].push(c.im);
+                        }
+                    }
+                }
+            }
+        }
+        StepData {
+            m,
+            delta_m: delta,
+            n_cross,
+            has_last,
+            psi,
+            xi,
+            sc,
+            chi,
+            start: fs.entry(sys, 0.0, false, &mut buf),
+        }
+    }
+
+    /// True when `load` (integrated with `steps_per_period` steps per period) can run in lockstep.
+    pub fn accepts(
+        &self,
+        load: &PedestrianLoad,
+        model: LoadModel,
+        steps_per_period: usize,
+    ) -> bool {
+        let tp = 1.0 / load.fp_hz;
+        let mm = steps_per_period.max((tp / 0.1).ceil() as usize);
+        if model == LoadModel::MassConvective || mm != steps_per_period {
+            return false;
+        }
+        let h = tp / mm as f64;
+        let n_cross = ((load.t_cross_s / h) * (1.0 + 1e-12)).floor() as usize;
+        let h_last = load.t_cross_s - n_cross as f64 * h;
+        (self.delta_m - load.speed_m_per_s * h).abs() <= 1e-12 * self.delta_m
+            && n_cross == self.n_cross
+            && (h_last > 1e-9 * h) == self.has_last
+    }
+}
+
+/// The step weights of one kind of step (full, last or tail), lane by lane.
+struct KindW {
+    /// e^{μθh} at [θ·m + i].
+    e: [Vec<V>; 2],
+    /// Plain weights at [(θ·3 + k)·m + i].
+    w: [Vec<V>; 2],
+    /// Harmonic weights at [((r·4 + θ)·3 + k)·m + i].
+    wg: [Vec<V>; 2],
+    /// w ⊙ ψ(0) and w ⊙ ψ(L) at [(θ·3 + k)·m + i].
+    w0: [Vec<V>; 2],
+    wl: [Vec<V>; 2],
+}
+
+impl KindW {
+    /// Transposes the lanes' weights; `phases[r·nh + k]` (re, im per lane) are the phase
+    /// factors of harmonic k + 1 at residue r, from which the harmonic weights of the
+    /// `residues` step starts are combined lane-parallel.
+    fn new(fs: &FastSystem, subs: &[Vec<SubWeights>], residues: usize, phases: &[[V; 2]]) -> KindW {
+        let m = fs.m2;
+        let zeros = |len: usize| [vec![ZERO; len], vec![ZERO; len]];
+        let mut kw = KindW {
+            e: zeros(4 * m),
+            w: zeros(12 * m),
+            wg: zeros(residues * 12 * m),
+            w0: zeros(12 * m),
+            wl: zeros(12 * m),
+        };
+        let nh = subs.iter().map(|s| s[0].hp.len()).max().unwrap_or(0);
+        // hp/hm per (θ, k, j, i), lane-parallel.
+        let mut hp = zeros(4 * nh * 3 * m);
+        let mut hm = zeros(4 * nh * 3 * m);
+        for (l, sw) in subs.iter().enumerate() {
+            for (th, s) in sw.iter().enumerate() {
+                for i in 0..m {
+                    kw.e[0][th * m + i][l] = s.e[i].re;
+                    kw.e[1][th * m + i][l] = s.e[i].im;
+                    for j in 0..3 {
+                        let idx = (th * 3 + j) * m + i;
+                        let w = s.w[j][i];
+                        kw.w[0][idx][l] = w.re;
+                        kw.w[1][idx][l] = w.im;
+                        let w0 = w * fs.psi_end[0][i];
+                        let wl = w * fs.psi_end[1][i];
+                        kw.w0[0][idx][l] = w0.re;
+                        kw.w0[1][idx][l] = w0.im;
+                        kw.wl[0][idx][l] = wl.re;
+                        kw.wl[1][idx][l] = wl.im;
+                        for k in 0..nh.min(s.hp.len()) {
+                            let hidx = ((th * nh + k) * 3 + j) * m + i;
+                            hp[0][hidx][l] = s.hp[k][j][i].re;
+                            hp[1][hidx][l] = s.hp[k][j][i].im;
+                            hm[0][hidx][l] = s.hm[k][j][i].re;
+                            hm[1][hidx][l] = s.hm[k][j][i].im;
+                        }
+                    }
+                }
+            }
+        }
+        // wg[r] = w + Σ_k (ph_k(r)·hp_k + conj(ph_k(r))·hm_k).
+        for r in 0..residues {
+            for th in 0..4 {
+                for j in 0..3 {
+                    for i in 0..m {
+                        let idx = (th * 3 + j) * m + i;
+                        let mut gr = kw.w[0][idx];
+                        let mut gi = kw.w[1][idx];
+                        for k in 0..nh {
+                            let [pr, pi] = &phases[r * nh + k];
+                            let hidx = ((th * nh + k) * 3 + j) * m + i;
+                            let (ar, ai) = (&hp[0][hidx], &hp[1][hidx]);
+                            let (br, bi) = (&hm[0][hidx], &hm[1][hidx]);
+                            for l in 0..LANES {
+                                // ph·a + conj(ph)·b
+                                gr[l] += pr[l] * (ar[l] + br[l]) - pi[l] * (ai[l] - bi[l]);
+                                gi[l] += pr[l] * (ai[l] + bi[l]) + pi[l] * (ar[l] - br[l]);
+                            }
+                        }
+                        kw.wg[0][r * 12 * m + idx] = gr;
+                        kw.wg[1][r * 12 * m + idx] = gi;
+                    }
+                }
+            }
+        }
+        kw
+    }
+}
+
+/// One end's law, lane-parallel.
+#[derive(Clone, Copy)]
+struct EndLaw {
+    active: bool,
+    /// Some for a QZS end: (k_v, bars·k_h, L_bar, s at z = 0, cos θ0), z_s, S.
+    qzs: Option<([f64; 5], f64, f64)>,
+    k_linear: f64,
+    k_lin: f64,
+    lambda: f64,
+    stroke_down: f64,
+    stroke_up: f64,
+}
+
+impl EndLaw {
+    fn new(e: &End) -> EndLaw {
+        let (qzs, k_linear) = match e.law {
+            SupportLaw::Qzs {
+                fast,
+                z_s_m,
+                static_load_n,
+                ..
+            } => (Some((fast.coefficients(), z_s_m, static_load_n)), 0.0),
+            SupportLaw::Linear { k_n_per_m } => (None, k_n_per_m),
+            SupportLaw::Rigid => (None, 0.0),
+        };
+        EndLaw {
+            active: e.active,
+            qzs,
+            k_linear,
+            k_lin: e.k_lin,
+            lambda: e.lambda,
+            stroke_down: e.stroke_down,
+            stroke_up: e.stroke_up,
+        }
+    }
+
+    /// f(u) (without the dashpot), N.
+    #[inline(always)]
+    fn spring(&self, u: &V) -> V {
+        let mut f = ZERO;
+        match self.qzs {
+            Some(([k_v, nk_h, l, s0, c], z_s, s_load)) => {
+                for k in 0..LANES {
+                    let z = z_s + u[k];
+                    let s = s0 - z;
+                    let b2 = l * l - s * s;
+                    let b = b2.sqrt();
+                    let p = k_v * z + nk_h * (b - l * c) * s / b;
+                    f[k] = if b2 > 0.0 { p } else { f64::NAN } - s_load;
+                }
+            }
+            None => {
+                for k in 0..LANES {
+                    f[k] = self.k_linear * u[k];
+                }
+            }
+        }
+        f
+    }
+
+    /// Nonlinear remainder f(u) − k_lin·u, N.
+    #[inline(always)]
+    fn remainder(&self, u: &V) -> V {
+        if !self.active || self.qzs.is_none() {
+            return ZERO;
+        }
+        let mut f = self.spring(u);
+        for k in 0..LANES {
+            f[k] -= self.k_lin * u[k];
+        }
+        f
+    }
+
+    /// f(u) + λ·u̇, N.
+    #[inline(always)]
+    fn force(&self, u: &V, du: &V) -> V {
+        if !self.active {
+            return ZERO;
+        }
+        let mut f = self.spring(u);
+        for k in 0..LANES {
+            f[k] += self.lambda * du[k];
+        }
+        f
+    }
+
+    fn exceeded(&self, u: f64) -> bool {
+        self.active && (u >= self.stroke_down || -u >= self.stroke_up)
+    }
+}
+
+/// Scalar forcings at the three nodes of a step: p (moving mass), s0, sL (support remainders).
+#[derive(Clone, Copy)]
+struct Unk {
+    p: [V; 3],
+    s0: [V; 3],
+    sl: [V; 3],
+}
+
+/// Lane-parallel samples (as [`crate::track::Sample`]).
+#[derive(Clone, Copy)]
+struct SampleV {
+    t: V,
+    w: [V; 3],
+    flex: [V; 3],
+    u: [V; 2],
+    force: [V; 2],
+}
+
+/// Lane-parallel running maxima and integrals (as [`crate::track::Tracker`]).
+struct TrackV {
+    prev: SampleV,
+    max_defl: V,
+    t_at_max: V,
+    max_flex: V,
+    max_acc: V,
+    int_w2: V,
+    int_a2: V,
+    max_u: [V; 2],
+    max_force: [V; 2],
+    t_last: V,
+}
+
+impl TrackV {
+    fn new(start: &SampleV, live: &[bool; LANES]) -> TrackV {
+        let mut t = TrackV {
+            prev: *start,
+            max_defl: ZERO,
+            t_at_max: ZERO,
+            max_flex: ZERO,
+            max_acc: ZERO,
+            int_w2: ZERO,
+            int_a2: ZERO,
+            max_u: [ZERO; 2],
+            max_force: [ZERO; 2],
+            t_last: ZERO,
+        };
+        t.take_maxima(start, live);
+        t
+    }
+
+    /// Maxima at the samples themselves.
+    #[inline(always)]
+    fn take_maxima(&mut self, s: &SampleV, live: &[bool; LANES]) {
+        for k in 0..LANES {
+            if !live[k] {
+                continue;
+            }
+            let a = s.w[0][k].abs();
+            if a > self.max_defl[k] {
+                self.max_defl[k] = a;
+                self.t_at_max[k] = s.t[k];
+            }
+            self.max_flex[k] = self.max_flex[k].max(s.flex[0][k].abs());
+            self.max_acc[k] = self.max_acc[k].max(s.w[2][k].abs());
+            for e in 0..2 {
+                self.max_u[e][k] = self.max_u[e][k].max(s.u[e][k].abs());
+                self.max_force[e][k] = self.max_force[e][k].max(s.force[e][k].abs());
+            }
+            self.t_last[k] = s.t[k];
+        }
+    }
+
+    /// Takes sample `s` after the previous one: its maxima, then the peaks between the two.
+    #[inline(always)]
+    fn push(&mut self, s: &SampleV, live: &[bool; LANES]) {
+        self.take_maxima(s, live);
+        let p = self.prev;
+        for k in 0..LANES {
+            if !live[k] {
+                continue;
+            }
+            let h = s.t[k] - p.t[k];
+            if !(h > 0.0) {
+                continue;
+            }
+            let a = [p.w[0][k], p.w[1][k], p.w[2][k]];
+            let b = [s.w[0][k], s.w[1][k], s.w[2][k]];
+            if may_peak(&a, &b, h, self.max_defl[k]) {
+                if let Some((v, th)) = interval_peak(&a, &b, h, self.max_defl[k]) {
+                    if v > self.max_defl[k] {
+                        self.max_defl[k] = v;
+                        self.t_at_max[k] = p.t[k] + th * h;
+                    }
+                }
+            }
+            let a = [p.flex[0][k], p.flex[1][k], p.flex[2][k]];
+            let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
+            if may_peak(&a, &b, h, self.max_flex[k]) {
+                if let Some((v, _)) = interval_peak(&a, &b, h, self.max_flex[k]) {
+                    self.max_flex[k] = self.max_flex[k].max(v);
+                }
+            }
+        }
+        self.prev = *s;
+    }
+
+    fn responses(&self, k: usize, t_cross_s: f64) -> Responses {
+        let span = t_cross_s.min(self.t_last[k]).max(f64::MIN_POSITIVE);
+        Responses {
+            max_defl_m: self.max_defl[k],
+            t_at_max_s: self.t_at_max[k],
+            max_flex_m: self.max_flex[k],
+            max_acc_m_s2: self.max_acc[k],
+            rms_defl_m: (self.int_w2[k] / span).sqrt(),
+            rms_acc_m_s2: (self.int_a2[k] / span).sqrt(),
+            max_stroke_left_m: self.max_u[0][k],
+            max_stroke_right_m: self.max_u[1][k],
+            max_support_force_left_n: self.max_force[0][k],
+            max_support_force_right_n: self.max_force[1][k],
+        }
+    }
+}
+
+/// False when |p| cannot exceed `beat` inside [a, b] (length h): either the loose
+/// bound of [`interval_peak`] is below it, or p is monotone there (same slope sign
+/// at both ends and too little curvature for the slope to change sign in between),
+/// so its extremes are the end samples, already counted.
+#[inline(always)]
+fn may_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> bool {
+    let curv = a[2].abs().max(b[2].abs());
+    let bound =
+        a[0].abs().max(b[0].abs()) + 0.5 * h * a[1].abs().max(b[1].abs()) + 0.25 * h * h * curv;
+    if bound <= beat {
+        return false;
+    }
+    let monotone = a[1] * b[1] > 0.0 && 1.5 * curv * h < a[1].abs() + b[1].abs();
+    !monotone
+}
+
+/// Re(row · z) for a shared complex row and lane-parallel z.
+#[inline(always)]
+fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, m: usize) -> V {
+    let mut acc = ZERO;
+    for i in 0..m {
+        let (rr, ri) = (row[0][i], row[1][i]);
+        let (zr, zi) = (&z[0][off + i], &z[1][off + i]);
+        for k in 0..LANES {
+            acc[k] += rr * zr[k] - ri * zi[k];
+        }
+    }
+    acc
+}
+
+/// Re(row · z) for a row given as two slices.
+#[inline(always)]
+fn re_dot_s(rr: &[f64], ri: &[f64], z: &[Vec<V>; 2], off: usize) -> V {
+    let mut acc = ZERO;
+    for i in 0..rr.len() {
+        let (zr, zi) = (&z[0][off + i], &z[1][off + i]);
+        for k in 0..LANES {
+            acc[k] += rr[i] * zr[k] - ri[i] * zi[k];
+        }
+    }
+    acc
+}
+
+/// Everything a block of lanes needs from the design.
+struct Ctx<'a> {
+    fs: &'a FastSystem,
+    sd: &'a StepData,
+    ends: [EndLaw; 2],
+    /// Output rows (as FastSystem::rows), split into re and im.
+    rows: [[Vec<f64>; 2]; 9],
+    mass: bool,
+    nonlinear: bool,
+    length_m: f64,
+}
+
+/// Per-step mode-shape data of a loaded step (shared by the lanes).
+#[derive(Clone, Copy)]
+struct StepRef<'a> {
+    psi: [&'a [f64]; 2],
+    xi: [&'a [f64]; 2],
+    sc: &'a [[f64; 4]],
+    chi: [&'a [f64]; 2],
+}
+
+impl<'a> StepRef<'a> {
+    fn new(sd: &'a StepData, n: usize) -> StepRef<'a> {
+        let m = sd.m;
+        let r = |v: &'a Vec<f64>, len: usize| -> &'a [f64] {
+            if v.is_empty() {
+                &[]
+            } else {
+                &v[n * len..(n + 1) * len]
+            }
+        };
+        StepRef {
+            psi: [r(&sd.psi[0], 4 * m), r(&sd.psi[1], 4 * m)],
+            xi: [r(&sd.xi[0], 4 * m), r(&sd.xi[1], 4 * m)],
+            sc: &sd.sc[n * 4..(n + 1) * 4],
+            chi: [r(&sd.chi[0], 9 * m), r(&sd.chi[1], 9 * m)],
+        }
+    }
+}
+
+/// The load of one lane that the kernel uses.
+struct LaneLoad {
+    h: f64,
+    h_last: f64,
+    n_tail: usize,
+    h_tail: f64,
+    t_cross: f64,
+}
+
+/// Integrates up to [`LANES`] runs of one design in lockstep; every load must pass
+/// [`StepData::accepts`]. Returns (status, responses, error) per load, in order.
+pub(crate) fn integrate(
+    fs: &FastSystem,
+    sys: &System,
+    sd: &StepData,
+    loads: &[PedestrianLoad],
+    load_model: LoadModel,
+    steps_per_period: usize,
+) -> Vec<(Status, Responses, Option<String>)> {
+    let m = fs.m2;
+    let split = |row: &[nalgebra::Complex<f64>]| -> [Vec<f64>; 2] {
+        [
+            row.iter().map(|c| c.re).collect(),
+            row.iter().map(|c| c.im).collect(),
+        ]
+    };
+    let ctx = Ctx {
+        fs,
+        sd,
+        ends: [EndLaw::new(&sys.ends[0]), EndLaw::new(&sys.ends[1])],
+        rows: std::array::from_fn(|r| split(&fs.rows[r])),
+        mass: load_model != LoadModel::Force,
+        nonlinear: sys.ends.iter().any(|e| e.active && !e.is_linear()),
+        length_m: sys.length_m,
+    };
+    debug_assert_eq!(m, sd.m);
+    let mut out = Vec::with_capacity(loads.len());
+    for block in loads.chunks(LANES) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                out.extend(unsafe { block_avx512(&ctx, block, steps_per_period) });
+                continue;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: as above.
+                out.extend(unsafe { block_avx2(&ctx, block, steps_per_period) });
+                continue;
+            }
+        }
+        out.extend(run_block(&ctx, block, steps_per_period));
+    }
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn block_avx512(
+    ctx: &Ctx,
+    loads: &[PedestrianLoad],
+    mm: usize,
+) -> Vec<(Status, Responses, Option<String>)> {
+    run_block(ctx, loads, mm)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn block_avx2(
+    ctx: &Ctx,
+    loads: &[PedestrianLoad],
+    mm: usize,
+) -> Vec<(Status, Responses, Option<String>)> {
+    run_block(ctx, loads, mm)
+}
+
+/// Which kind of step the lanes take.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Kind {
+    Full,
+    Last,
+    Tail,
+}
+
+/// Quadratic extrapolation coefficients c[j][n] from the previous step's nodes
+/// (length `hp`) to this step's nodes (length `hc`), times relative to this step's start.
+fn extrapolation(hp: f64, hc: f64) -> [[f64; 3]; 3] {
+    let tau: [f64; 3] = std::array::from_fn(|n| (NODES[n] - 1.0) * hp);
+    std::array::from_fn(|j| {
+        let s = NODES[j] * hc;
+        std::array::from_fn(|n| {
+            let mut c = 1.0;
+            for q in 0..3 {
+                if q != n {
+                    c *= (s - tau[q]) / (tau[n] - tau[q]);
+                }
+            }
+            c
+        })
+    })
+}
+
+#[inline(always)]
+fn run_block(
+    ctx: &Ctx,
+    loads: &[PedestrianLoad],
+    mm: usize,
+) -> Vec<(Status, Responses, Option<String>)> {
+    let fs = ctx.fs;
+    let sd = ctx.sd;
+    let m = fs.m2;
+    let count = loads.len();
+    // Pad the block with copies of its first load (their results are dropped).
+    let ld = |k: usize| &loads[k.min(count - 1)];
+    let lanes: Vec<LaneLoad> = (0..LANES)
+        .map(|k| {
+            let load = ld(k);
+            let h = 1.0 / load.fp_hz / mm as f64;
+            let t_cross = load.t_cross_s;
+            let h_last = t_cross - sd.n_cross as f64 * h;
+            let tail = load.t_end_s - t_cross;
+            let n_tail = if tail > 0.0 {
+                (tail / h).ceil().max(1.0) as usize
+            } else {
+                0
+            };
+            LaneLoad {
+                h,
+                h_last,
+                n_tail,
+                h_tail: if n_tail > 0 {
+                    tail / n_tail as f64
+                } else {
+                    0.0
+                },
+                t_cross,
+            }
+        })
+        .collect();
+    let vec_of = |f: &dyn Fn(usize) -> f64| -> V { std::array::from_fn(f) };
+    let h_full = vec_of(&|k| lanes[k].h);
+    let h_last_v = vec_of(&|k| lanes[k].h_last);
+    let h_tail_v = vec_of(&|k| lanes[k].h_tail);
+    let t_cross_v = vec_of(&|k| lanes[k].t_cross);
+    // Step weights per kind (padding lanes copy the last real lane's).
+    let per_lane = |f: &dyn Fn(usize) -> Vec<SubWeights>| -> Vec<Vec<SubWeights>> {
+        let mut v: Vec<Vec<SubWeights>> = (0..count).map(f).collect();
+        while v.len() < LANES {
+            v.push(v[count - 1].clone());
+        }
+        v
+    };
+    let nh = (0..count).map(|k| ld(k).harmonics).max().unwrap_or(0);
+    // Phase factors per residue and harmonic, lane-parallel (zero for a lane's missing harmonics).
+    let phases = |t0: &dyn Fn(usize, usize) -> f64, residues: usize| -> Vec<[V; 2]> {
+        let mut out = vec![[ZERO; 2]; residues * nh];
+        for r in 0..residues {
+            for k in 0..nh {
+                for l in 0..LANES {
+                    if k < ld(l).harmonics {
+                        let ph = harmonic_phase(ld(l), k, t0(l, r));
+                        out[r * nh + k][0][l] = ph.re;
+                        out[r * nh + k][1][l] = ph.im;
+                    }
+                }
+            }
+        }
+        out
+    };
+    let full = KindW::new(
+        fs,
+        &per_lane(&|k| step_weights_for(&fs.mu, lanes[k].h, ld(k), &[], &THETAS, true)),
+        mm,
+        &phases(&|l, r| r as f64 * lanes[l].h, mm),
+    );
+    let last = sd.has_last.then(|| {
+        let subs =
+            per_lane(&|k| step_weights_for(&fs.mu, lanes[k].h_last, ld(k), &[], &THETAS, true));
+        KindW::new(
+            fs,
+            &subs,
+            1,
+            &phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1),
+        )
+    });
+    let max_tail = lanes.iter().map(|l| l.n_tail).max().unwrap_or(0);
+    let tailw = (max_tail > 0).then(|| {
+        let subs = per_lane(&|k| {
+            let h = lanes[k].h_tail.max(f64::MIN_POSITIVE);
+            step_weights(&fs.mu, h, ld(k), &[], &THETAS)
+        });
+        KindW::new(fs, &subs, 0, &[])
+    });
+    // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
+    let g_full: Vec<V> = (0..mm)
+        .flat_map(|r| {
+            THETAS.map(|th| vec_of(&|k| ld(k).harmonic_factor((r as f64 + th) * lanes[k].h)))
+        })
+        .collect();
+    let g_last: [V; 4] = std::array::from_fn(|s| {
+        vec_of(&|k| {
+            let t = sd.n_cross as f64 * lanes[k].h;
+            ld(k).harmonic_factor(t + THETAS[s] * lanes[k].h_last)
+        })
+    });
+    let wn = vec_of(&|k| ld(k).weight_n);
+    let mp = vec_of(&|k| ld(k).mass_kg);
+    let ramp_s = vec_of(&|k| ld(k).entry_ramp_s);
+    let ramp = |t: &V| -> V { ramp_v(&ramp_s, t) };
+    let [e0, e1] = ctx.ends;
+    let d = fs.dots;
+    let rows = &ctx.rows;
+    let mass = ctx.mass;
+    let nonlinear = ctx.nonlinear;
+    let limit = 10.0 * ctx.length_m;
+
+    let ev = Eval {
+        e0,
+        e1,
+        d,
+        rows,
+        mp,
+        m,
+        mass,
+    };
+
+    // State: z at [i], node states at [j·m + i].
+    let mut z: [Vec<V>; 2] = [vec![ZERO; m], vec![ZERO; m]];
+    let mut zn: [Vec<V>; 2] = [vec![ZERO; 3 * m], vec![ZERO; 3 * m]];
+    let mut zend: [Vec<V>; 2] = [vec![ZERO; m], vec![ZERO; m]];
+    let mut live = [false; LANES];
+    for (k, l) in live.iter_mut().enumerate() {
+        *l = k < count;
+    }
+    let mut status = [Status::Ok; LANES];
+    let mut error: [Option<String>; LANES] = std::array::from_fn(|_| None);
+
+    // The first sample, at t = 0 with the load at x = 0.
+    let st = &sd.start;
+    let start_sc = [st.phi2, st.dot0, st.dotl, st.dotmid];
+    let k0: V = vec_of(&|k| ld(k).force_n(0.0));
+    let xi0 = [
+        st.xi.iter().map(|c| c.re).collect::<Vec<_>>(),
+        st.xi.iter().map(|c| c.im).collect(),
+    ];
+    let u_start = ev.unknowns(&z, 0, Some((&xi0[0], &xi0[1], start_sc)), &k0, true);
+    let s_start = ev.sample(
+        &z,
+        0,
+        ZERO,
+        Some(start_sc),
+        &k0,
+        (&u_start.0, &u_start.1, &u_start.2),
+    );
+    let mut tr = TrackV::new(&s_start, &live);
+    let mut hist = Unk {
+        p: [u_start.0; 3],
+        s0: [u_start.1; 3],
+        sl: [u_start.2; 3],
+    };
+    let mut coef_key: Option<(Kind, Kind)> = None;
+    let mut coef: [[V; 3]; 3] = [[ZERO; 3]; 3];
+    let mut prev_kind = Kind::Full;
+
+    let total = sd.n_cross + usize::from(sd.has_last) + max_tail;
+    for step in 0..total {
+        let (kind, r, kw) = if step < sd.n_cross {
+            (Kind::Full, step % mm, &full)
+        } else if step == sd.n_cross && sd.has_last {
+            (Kind::Last, 0, last.as_ref().expect("last step weights"))
+        } else {
+            (Kind::Tail, 0, tailw.as_ref().expect("tail weights"))
+        };
+        let on = kind != Kind::Tail;
+        let tail_k = step - sd.n_cross - usize::from(sd.has_last && kind == Kind::Tail);
+        // Step start, length and end per lane.
+        let (hs, t, t_next): (V, V, V) = match kind {
+            Kind::Full => {
+                let (a, b) = (step as f64, (step + 1) as f64);
+                let t_next = if step + 1 == sd.n_cross && !sd.has_last {
+                    t_cross_v
+                } else {
+                    std::array::from_fn(|k| b * h_full[k])
+                };
+                (h_full, std::array::from_fn(|k| a * h_full[k]), t_next)
+            }
+            Kind::Last => {
+                let a = sd.n_cross as f64;
+                (h_last_v, std::array::from_fn(|k| a * h_full[k]), t_cross_v)
+            }
+            Kind::Tail => {
+                let (a, b) = (tail_k as f64, (tail_k + 1) as f64);
+                (
+                    h_tail_v,
+                    std::array::from_fn(|k| t_cross_v[k] + a * h_tail_v[k]),
+                    std::array::from_fn(|k| t_cross_v[k] + b * h_tail_v[k]),
+                )
+            }
+        };
+        if kind == Kind::Tail {
+            for k in 0..LANES {
+                if tail_k >= lanes[k].n_tail {
+                    live[k] = false;
+                }
+            }
+        }
+        if !live.iter().any(|&l| l) {
+            break;
+        }
+        // Extrapolation coefficients from the previous step's nodes.
+        let key = (if step == 0 { Kind::Full } else { prev_kind }, kind);
+        if coef_key != Some(key) {
+            let hprev = |k: usize| match key.0 {
+                Kind::Full => lanes[k].h,
+                Kind::Last => lanes[k].h_last,
+                Kind::Tail => lanes[k].h_tail,
+            };
+            let cs: Vec<[[f64; 3]; 3]> =
+                (0..LANES).map(|k| extrapolation(hprev(k), hs[k])).collect();
+            coef = std::array::from_fn(|j| std::array::from_fn(|n| vec_of(&|k| cs[k][j][n])));
+            coef_key = Some(key);
+        }
+        prev_kind = kind;
+        let sref = on.then(|| StepRef::new(sd, step));
+        let g = |slot: usize| -> V {
+            match kind {
+                Kind::Full => g_full[r * 4 + slot],
+                Kind::Last => g_last[slot],
+                Kind::Tail => ZERO,
+            }
+        };
+        // Load amplitudes K_j = W·ramp at the nodes, and the loads K_j·g_j.
+        let kn: [V; 3] = std::array::from_fn(|j| {
+            if on {
+                let tj: V = std::array::from_fn(|k| t[k] + NODES[j] * hs[k]);
+                let rj = ramp(&tj);
+                std::array::from_fn(|k| wn[k] * rj[k])
+            } else {
+                ZERO
+            }
+        });
+        let gk: [V; 3] = std::array::from_fn(|j| {
+            let gj = g(j);
+            std::array::from_fn(|k| kn[j][k] * gj[k])
+        });
+        let k_end: V = if on {
+            let re = ramp(&t_next);
+            let ge = g(3);
+            std::array::from_fn(|k| wn[k] * re[k] * ge[k])
+        } else {
+            ZERO
+        };
+        // Predicted node unknowns.
+        let coupled = mass && on;
+        let mut un = Unk {
+            p: [ZERO; 3],
+            s0: [ZERO; 3],
+            sl: [ZERO; 3],
+        };
+        if nonlinear {
+            for j in 0..3 {
+                for k in 0..LANES {
+                    let c = [coef[j][0][k], coef[j][1][k], coef[j][2][k]];
+                    un.s0[j][k] =
+                        c[0] * hist.s0[0][k] + c[1] * hist.s0[1][k] + c[2] * hist.s0[2][k];
+                    un.sl[j][k] =
+                        c[0] * hist.sl[0][k] + c[1] * hist.sl[1][k] + c[2] * hist.sl[2][k];
+                }
+            }
+        }
+        // Node states from the predicted unknowns (p = 0: it is solved for exactly below).
+        for th in 0..3 {
+            advance(
+                &mut zn,
+                th * m,
+                &z,
+                kw,
+                th,
+                r,
+                sref.as_ref(),
+                &kn,
+                &un,
+                false,
+                nonlinear,
+                m,
+            );
+        }
+        if nonlinear || coupled {
+            let mut cor = un;
+            for j in 0..3 {
+                let ent = sref.as_ref().map(|s| {
+                    (
+                        &s.xi[0][j * m..(j + 1) * m],
+                        &s.xi[1][j * m..(j + 1) * m],
+                        s.sc[j],
+                    )
+                });
+                let (p, s0, sl) = ev.unknowns(&zn, j * m, ent, &gk[j], on);
+                cor.p[j] = p;
+                cor.s0[j] = s0;
+                cor.sl[j] = sl;
+            }
+            if coupled {
+                let s = sref.as_ref().expect("loaded step");
+                // p_j = p0_j + Σ_k S_jk p_k, solved by Cramer's rule per lane.
+                let mut a = [[ZERO; 3]; 3];
+                for j in 0..3 {
+                    for kk in 0..3 {
+                        let off = (j * 3 + kk) * m;
+                        let mut acc = ZERO;
+                        for i in 0..m {
+                            let (cr, ci) = (s.chi[0][off + i], s.chi[1][off + i]);
+                            let idx = (j * 3 + kk) * m + i;
+                            let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
+                            for k in 0..LANES {
+                                acc[k] += cr * wr[k] - ci * wi[k];
+                            }
+                        }
+                        let phi2 = s.sc[j][0];
+                        for k in 0..LANES {
+                            let f = -mp[k] / (1.0 + mp[k] * phi2);
+                            a[j][kk][k] = if j == kk { 1.0 } else { 0.0 } - f * acc[k];
+                        }
+                    }
+                }
+                cor.p = solve3(&a, &cor.p);
+                // Node states with the solved reaction.
+                for j in 0..3 {
+                    for i in 0..m {
+                        let (mut ar, mut ai) = (ZERO, ZERO);
+                        for kk in 0..3 {
+                            let idx = (j * 3 + kk) * m + i;
+                            let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
+                            let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                            let p = &cor.p[kk];
+                            for k in 0..LANES {
+                                let (tr, ti) = (wr[k] * p[k], wi[k] * p[k]);
+                                ar[k] += pr * tr - pi * ti;
+                                ai[k] += pr * ti + pi * tr;
+                            }
+                        }
+                        let [zr_all, zi_all] = &mut zn;
+                        let (zr, zi) = (&mut zr_all[j * m + i], &mut zi_all[j * m + i]);
+                        for k in 0..LANES {
+                            zr[k] += ar[k];
+                            zi[k] += ai[k];
+                        }
+                    }
+                }
+            }
+            un = cor;
+        }
+        // The step end.
+        advance(
+            &mut zend,
+            0,
+            &z,
+            kw,
+            3,
+            r,
+            sref.as_ref(),
+            &kn,
+            &un,
+            coupled,
+            nonlinear,
+            m,
+        );
+        std::mem::swap(&mut z, &mut zend);
+        let ent_end = sref
+            .as_ref()
+            .map(|s| (&s.xi[0][3 * m..4 * m], &s.xi[1][3 * m..4 * m], s.sc[3]));
+        let ue = ev.unknowns(&z, 0, ent_end, &k_end, on);
+        let s_end = ev.sample(
+            &z,
+            0,
+            t_next,
+            sref.as_ref().map(|s| s.sc[3]),
+            &k_end,
+            (&ue.0, &ue.1, &ue.2),
+        );
+        // Divergence and stroke limits at the step end.
+        for k in 0..LANES {
+            if !live[k] {
+                continue;
+            }
+            let finite = s_end.w.iter().all(|x| x[k].is_finite())
+                && s_end.force.iter().all(|x| x[k].is_finite());
+            if !finite || s_end.w[0][k].abs() > limit {
+                status[k] = Status::Diverged;
+                error[k] = Some(format!(
+                    "non-finite or runaway state at t = {:.6} s",
+                    t_next[k]
+                ));
+                live[k] = false;
+            }
+        }
+        // Node samples, then the end sample.
+        let crossing = std::array::from_fn::<bool, LANES, _>(|k| {
+            t_next[k] <= lanes[k].t_cross * (1.0 + 1e-12)
+        });
+        let mut wsum = ZERO;
+        let mut asum = ZERO;
+        for j in 0..3 {
+            let tj: V = std::array::from_fn(|k| t[k] + NODES[j] * hs[k]);
+            let sc = sref.as_ref().map(|s| s.sc[j]);
+            let s = ev.sample(&zn, j * m, tj, sc, &gk[j], (&un.p[j], &un.s0[j], &un.sl[j]));
+            for k in 0..LANES {
+                wsum[k] += GAUSS_W[j] * s.w[0][k] * s.w[0][k];
+                asum[k] += GAUSS_W[j] * s.w[2][k] * s.w[2][k];
+            }
+            tr.push(&s, &live);
+        }
+        tr.push(&s_end, &live);
+        for k in 0..LANES {
+            if live[k] && crossing[k] {
+                tr.int_w2[k] += wsum[k] * hs[k];
+                tr.int_a2[k] += asum[k] * hs[k];
+            }
+        }
+        for k in 0..LANES {
+            if !live[k] {
+                continue;
+            }
+            for (e, end) in ctx.ends.iter().enumerate() {
+                let u = s_end.u[e][k];
+                if end.exceeded(u) {
+                    let side = if e == 0 { "left" } else { "right" };
+                    let lim = if u > 0.0 {
+                        end.stroke_down
+                    } else {
+                        end.stroke_up
+                    };
+                    status[k] = Status::StrokeExceeded;
+                    error[k] = Some(format!(
+                        "{side} support travel {u:.6} m reached its stroke limit {lim:.6} m at t = {:.6} s",
+                        t_next[k]
+                    ));
+                }
+            }
+            if status[k] != Status::Ok {
+                live[k] = false;
+            }
+        }
+        hist = un;
+    }
+    (0..count)
+        .map(|k| {
+            (
+                status[k],
+                tr.responses(k, lanes[k].t_cross),
+                error[k].take(),
+            )
+        })
+        .collect()
+}
+
+/// The entry ramp factor per lane (1 without a ramp).
+#[inline(always)]
+fn ramp_v(ramp_s: &V, t: &V) -> V {
+    let mut r = [1.0; LANES];
+    for k in 0..LANES {
+        if ramp_s[k] > 0.0 {
+            r[k] = (t[k] / ramp_s[k]).clamp(0.0, 1.0);
+        }
+    }
+    r
+}
+
+/// Evaluation of the unknowns and samples of a state (lane-parallel).
+struct Eval<'a> {
+    e0: EndLaw,
+    e1: EndLaw,
+    d: [f64; 5],
+    rows: &'a [[Vec<f64>; 2]; 9],
+    mp: V,
+    m: usize,
+    mass: bool,
+}
+
+impl Eval<'_> {
+    /// Unknowns (p, s0, sL) at a state, for a slot of a loaded step (None: no load).
+    #[inline(always)]
+    fn unknowns(
+        &self,
+        z: &[Vec<V>; 2],
+        off: usize,
+        ent: Option<(&[f64], &[f64], [f64; 4])>,
+        kload: &V,
+        on: bool,
+    ) -> (V, V, V) {
+        let (rows, m, mp) = (self.rows, self.m, &self.mp);
+        let u0 = re_dot(&rows[3], z, off, m);
+        let ul = re_dot(&rows[6], z, off, m);
+        let s0 = self.e0.remainder(&u0);
+        let sl = self.e1.remainder(&ul);
+        let mut p = ZERO;
+        if let (Some((xr, xi, sc)), true, true) = (ent, self.mass, on) {
+            let a = re_dot_s(xr, xi, z, off);
+            for k in 0..LANES {
+                let num = a[k] + sc[0] * kload[k] - sc[1] * s0[k] - sc[2] * sl[k];
+                p[k] = -mp[k] * num / (1.0 + mp[k] * sc[0]);
+            }
+        }
+        (p, s0, sl)
+    }
+
+    /// The sample of a state with forcings (p, s0, sL) and load `kload` at a slot's position.
+    #[inline(always)]
+    fn sample(
+        &self,
+        z: &[Vec<V>; 2],
+        off: usize,
+        t: V,
+        sc: Option<[f64; 4]>,
+        kload: &V,
+        u: (&V, &V, &V),
+    ) -> SampleV {
+        let (p, s0, sl) = u;
+        let (rows, m, d) = (self.rows, self.m, &self.d);
+        let r = |i: usize| re_dot(&rows[i], z, off, m);
+        let (w0, w1, w2h) = (r(0), r(1), r(2));
+        let (u0, du0, dd0h) = (r(3), r(4), r(5));
+        let (ul, dul, ddlh) = (r(6), r(7), r(8));
+        let mut s = SampleV {
+            t,
+            w: [w0, w1, ZERO],
+            flex: [ZERO; 3],
+            u: [u0, ul],
+            force: [self.e0.force(&u0, &du0), self.e1.force(&ul, &dul)],
+        };
+        let scv = sc.unwrap_or([0.0; 4]);
+        for k in 0..LANES {
+            let f = kload[k] + p[k];
+            let w2 = w2h[k] + scv[3] * f - d[0] * s0[k] - d[1] * sl[k];
+            let dd0 = dd0h[k] + scv[1] * f - d[2] * s0[k] - d[3] * sl[k];
+            let ddl = ddlh[k] + scv[2] * f - d[3] * s0[k] - d[4] * sl[k];
+            s.w[2][k] = w2;
+            s.flex[0][k] = w0[k] - 0.5 * (u0[k] + ul[k]);
+            s.flex[1][k] = w1[k] - 0.5 * (du0[k] + dul[k]);
+            s.flex[2][k] = w2 - 0.5 * (dd0 + ddl);
+        }
+        s
+    }
+}
+
+/// The state at fraction THETAS[th] of a step from z, written to out[off..off + m].
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn advance(
+    out: &mut [Vec<V>; 2],
+    off: usize,
+    z: &[Vec<V>; 2],
+    kw: &KindW,
+    th: usize,
+    r: usize,
+    sref: Option<&StepRef>,
+    kn: &[V; 3],
+    un: &Unk,
+    use_p: bool,
+    use_s: bool,
+    m: usize,
+) {
+    let rg = r * 12 * m;
+    for i in 0..m {
+        let e = th * m + i;
+        let (er, ei) = (&kw.e[0][e], &kw.e[1][e]);
+        let (zr, zi) = (&z[0][i], &z[1][i]);
+        let mut ar = ZERO;
+        let mut ai = ZERO;
+        for k in 0..LANES {
+            ar[k] = er[k] * zr[k] - ei[k] * zi[k];
+            ai[k] = er[k] * zi[k] + ei[k] * zr[k];
+        }
+        for kk in 0..3 {
+            let idx = (th * 3 + kk) * m + i;
+            if let Some(s) = sref {
+                let (gr, gi) = (&kw.wg[0][rg + idx], &kw.wg[1][rg + idx]);
+                let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                let kv = &kn[kk];
+                let mut tr = ZERO;
+                let mut ti = ZERO;
+                for k in 0..LANES {
+                    tr[k] = gr[k] * kv[k];
+                    ti[k] = gi[k] * kv[k];
+                }
+                if use_p {
+                    let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
+                    let p = &un.p[kk];
+                    for k in 0..LANES {
+                        tr[k] += wr[k] * p[k];
+                        ti[k] += wi[k] * p[k];
+                    }
+                }
+                for k in 0..LANES {
+                    ar[k] += pr * tr[k] - pi * ti[k];
+                    ai[k] += pr * ti[k] + pi * tr[k];
+                }
+            }
+            if use_s {
+                let (a0r, a0i) = (&kw.w0[0][idx], &kw.w0[1][idx]);
+                let (alr, ali) = (&kw.wl[0][idx], &kw.wl[1][idx]);
+                let (s0, sl) = (&un.s0[kk], &un.sl[kk]);
+                for k in 0..LANES {
+                    ar[k] -= a0r[k] * s0[k] + alr[k] * sl[k];
+                    ai[k] -= a0i[k] * s0[k] + ali[k] * sl[k];
+                }
+            }
+        }
+        out[0][off + i] = ar;
+        out[1][off + i] = ai;
+    }
+}
+
+/// Solves a·x = b (3×3, per lane) by Cramer's rule; a is close to the identity here.
+#[inline(always)]
+fn solve3(a: &[[V; 3]; 3], b: &[V; 3]) -> [V; 3] {
+    let mut x = [ZERO; 3];
+    for k in 0..LANES {
+        let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a[r][c][k]));
+        let det = |m: &[[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let dd = det(&m);
+        for c in 0..3 {
+            let mut mc = m;
+            for r in 0..3 {
+                mc[r][c] = b[r][k];
+            }
+            x[c][k] = det(&mc) / dd;
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::{LoadModel, Pedestrian};
+    use crate::test_models::{default_cases, default_qzs};
+    use crate::Design;
+
+    fn pedestrians(m: &crate::Model, fps: &[f64]) -> Vec<Pedestrian> {
+        fps.iter()
+            .map(|&f| Pedestrian {
+                fp_hz: f,
+                ..m.pedestrian.clone()
+            })
+            .collect()
+    }
+
+    /// 11 pacing frequencies: a full block of lanes and a padded one.
+    const FPS: [f64; 11] = [1.5, 1.65, 1.8, 1.95, 2.0, 2.1, 2.25, 2.4, 2.55, 2.7, 3.0];
+
+    #[test]
+    fn a_batch_gives_the_bits_of_single_runs() {
+        for (name, m) in default_cases() {
+            let d = Design::new(&m).unwrap();
+            let peds = pedestrians(&m, &FPS);
+            let batch = d.run_many(&peds);
+            // The same runs in another order and grouping.
+            let mut rev = peds.clone();
+            rev.reverse();
+            let batch_rev = d.run_many(&rev);
+            for (i, p) in peds.iter().enumerate() {
+                let single = d.run(p);
+                let other = &batch_rev[peds.len() - 1 - i];
+                for r in [&batch[i], other] {
+                    assert_eq!(r.status, single.status, "{name} {}", p.fp_hz);
+                    for ((k, a), (_, b)) in r
+                        .responses
+                        .named()
+                        .iter()
+                        .zip(single.responses.named().iter())
+                    {
+                        assert_eq!(
+                            a.to_bits(),
+                            b.to_bits(),
+                            "{name} f_p {} {k}: {a} vs {b}",
+                            p.fp_hz
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lockstep_matches_the_single_run_scheme() {
+        // The per-run fast integrator (same mathematics, peaks searched differently).
+        for (name, m) in default_cases() {
+            let d = Design::new(&m).unwrap();
+            for p in pedestrians(&m, &[1.5, 2.0, 2.07, 3.0]) {
+                let a = d.run(&p);
+                let b = d.run_single_scheme(&p);
+                assert_eq!(a.status, b.status);
+                let r = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-300);
+                let (x, y) = (&a.responses, &b.responses);
+                assert!(
+                    r(x.max_defl_m, y.max_defl_m) < 1e-8,
+                    "{name} {}: {} vs {}",
+                    p.fp_hz,
+                    x.max_defl_m,
+                    y.max_defl_m
+                );
+                assert!(r(x.max_flex_m, y.max_flex_m) < 1e-7, "{name} max_flex");
+                assert!(
+                    (x.t_at_max_s - y.t_at_max_s).abs() < 1e-3,
+                    "{name} t_at_max"
+                );
+                // Maxima of stroke and force are taken at the Gauss-node samples of every
+                // step here (only near peaks there), so they can only be larger.
+                let stroke = (x.max_stroke_left_m, y.max_stroke_left_m);
+                assert!(
+                    r(stroke.0, stroke.1) < 2e-3 && stroke.0 >= stroke.1 * (1.0 - 1e-9),
+                    "{name} stroke {stroke:?}"
+                );
+                let force = (x.max_support_force_left_n, y.max_support_force_left_n);
+                assert!(r(force.0, force.1) < 2e-3, "{name} force {force:?}");
+                // The RMS integrals use the Gauss rule of each step here, Hermite samples there.
+                assert!(r(x.rms_defl_m, y.rms_defl_m) < 1e-5, "{name} rms_defl");
+                assert!(r(x.rms_acc_m_s2, y.rms_acc_m_s2) < 1e-2, "{name} rms_acc");
+                assert!(r(x.max_acc_m_s2, y.max_acc_m_s2) < 1e-2, "{name} max_acc");
+            }
+        }
+    }
+
+    #[test]
+    fn mixed_load_models_and_a_stopped_lane_do_not_disturb_the_others() {
+        let m = default_qzs();
+        let d = Design::new(&m).unwrap();
+        let mut peds = pedestrians(&m, &[1.8, 2.0, 2.2, 2.4]);
+        peds[1].load_model = LoadModel::Force;
+        // A very heavy walker drives the ideal QZS support out of its geometric range.
+        peds[2].mass_kg = 40_000.0;
+        let batch = d.run_many(&peds);
+        assert_eq!(batch[2].status, crate::Status::Diverged, "{:?}", batch[2]);
+        for (i, p) in peds.iter().enumerate() {
+            let single = d.run(p);
+            assert_eq!(format!("{:?}", batch[i]), format!("{single:?}"));
+        }
+        assert_eq!(batch[0].status, crate::Status::Ok);
+        assert_ne!(batch[0].responses.max_defl_m, batch[1].responses.max_defl_m);
+    }
+}
