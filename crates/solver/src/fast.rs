@@ -56,8 +56,15 @@ const INV_FACT: [f64; 23] = {
 };
 
 /// φ_1, φ_2, φ_3 of a complex argument: φ_k(z) = Σ_n zⁿ/(n + k)!.
+#[cfg(test)]
 fn phi123(z: C) -> [C; 3] {
-    if z.norm() < 0.5 {
+    phi123_with_exp(z, || z.exp())
+}
+
+/// As [`phi123`], with e^z supplied (only evaluated when |z| ≥ 0.5).
+#[inline]
+fn phi123_with_exp(z: C, exp_z: impl FnOnce() -> C) -> [C; 3] {
+    if z.norm_sqr() < 0.25 {
         // φ3 by its series (16 terms: the remainder is below 0.5¹⁶/19! ≈ 1e-22), then the
         // recurrences φ2 = z·φ3 + 1/2, φ1 = z·φ2 + 1, which are stable for small z.
         let mut p3 = C::new(0.0, 0.0);
@@ -68,9 +75,10 @@ fn phi123(z: C) -> [C; 3] {
         let p1 = p2 * z + 1.0;
         [p1, p2, p3]
     } else {
-        let p1 = (z.exp() - 1.0) / z;
-        let p2 = (p1 - 1.0) / z;
-        let p3 = (p2 - 0.5) / z;
+        let inv = z.inv();
+        let p1 = (exp_z() - 1.0) * inv;
+        let p2 = (p1 - 1.0) * inv;
+        let p3 = (p2 - 0.5) * inv;
         [p1, p2, p3]
     }
 }
@@ -424,9 +432,9 @@ fn step_weights_for(
     thetas
         .iter()
         .map(|&th| {
-            // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ)
-            let poly = |z: C, pre: C| -> [C; 3] {
-                let ph = phi123(z * th);
+            // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ), with e^{zθ} supplied.
+            let poly = |z: C, exp_z: C, pre: C| -> [C; 3] {
+                let ph = phi123_with_exp(z * th, || exp_z);
                 let mut out = [C::new(0.0, 0.0); 3];
                 for (j, o) in out.iter_mut().enumerate() {
                     let mut acc = C::new(0.0, 0.0);
@@ -444,20 +452,22 @@ fn step_weights_for(
             let zero3 = || -> [Vec<C>; 3] { std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]) };
             let mut hp: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
             let mut hm: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
+            // (iω_k, e^{iω_k θh}) per harmonic.
             let ips: Vec<(C, C)> = (0..nh)
                 .map(|k| {
                     let ip = C::new(0.0, two_pi * (k + 1) as f64 * load.fp_hz);
-                    (ip, (ip * (hs * th)).exp() * hs)
+                    (ip, (ip * (hs * th)).exp())
                 })
                 .collect();
             for (i, &m) in mu.iter().enumerate() {
-                let base = poly(m * hs, C::new(hs, 0.0));
+                let base = poly(m * hs, e[i], C::new(hs, 0.0));
                 for j in 0..3 {
                     w[j][i] = base[j];
                 }
-                for (k, &(ip, pre)) in ips.iter().enumerate() {
-                    let a = poly((m - ip) * hs, pre);
-                    let b = poly((m + ip) * hs, pre.conj());
+                for (k, &(ip, rot)) in ips.iter().enumerate() {
+                    // e^{(μ ∓ iω)θh} = e^{μθh}·e^{∓iωθh}
+                    let a = poly((m - ip) * hs, e[i] * rot.conj(), rot * hs);
+                    let b = poly((m + ip) * hs, e[i] * rot, rot.conj() * hs);
                     for j in 0..3 {
                         hp[k][j][i] = a[j];
                         hm[k][j][i] = b[j];

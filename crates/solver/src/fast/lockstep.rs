@@ -376,21 +376,33 @@ impl TrackV {
     #[inline(always)]
     fn take_maxima(&mut self, s: &SampleV, live: &[bool; LANES]) {
         for k in 0..LANES {
-            if !live[k] {
-                continue;
-            }
             let a = s.w[0][k].abs();
-            if a > self.max_defl[k] {
-                self.max_defl[k] = a;
-                self.t_at_max[k] = s.t[k];
+            let up = live[k] & (a > self.max_defl[k]);
+            self.max_defl[k] = if up { a } else { self.max_defl[k] };
+            self.t_at_max[k] = if up { s.t[k] } else { self.t_at_max[k] };
+            let f = s.flex[0][k].abs();
+            self.max_flex[k] = if live[k] & (f > self.max_flex[k]) {
+                f
+            } else {
+                self.max_flex[k]
+            };
+            let c = s.w[2][k].abs();
+            self.max_acc[k] = if live[k] & (c > self.max_acc[k]) {
+                c
+            } else {
+                self.max_acc[k]
+            };
+            self.t_last[k] = if live[k] { s.t[k] } else { self.t_last[k] };
+        }
+        // NaN never raises a maximum (as f64::max).
+        for e in 0..2 {
+            for k in 0..LANES {
+                let u = s.u[e][k].abs();
+                let f = s.force[e][k].abs();
+                let (mu, mf) = (self.max_u[e][k], self.max_force[e][k]);
+                self.max_u[e][k] = if live[k] & (u > mu) { u } else { mu };
+                self.max_force[e][k] = if live[k] & (f > mf) { f } else { mf };
             }
-            self.max_flex[k] = self.max_flex[k].max(s.flex[0][k].abs());
-            self.max_acc[k] = self.max_acc[k].max(s.w[2][k].abs());
-            for e in 0..2 {
-                self.max_u[e][k] = self.max_u[e][k].max(s.u[e][k].abs());
-                self.max_force[e][k] = self.max_force[e][k].max(s.force[e][k].abs());
-            }
-            self.t_last[k] = s.t[k];
         }
     }
 
@@ -398,18 +410,36 @@ impl TrackV {
     #[inline(always)]
     fn push(&mut self, s: &SampleV, live: &[bool; LANES]) {
         self.take_maxima(s, live);
-        let p = self.prev;
+        let p = &self.prev;
+        // Which lanes may hold a new peak inside the interval (lane-parallel test).
+        let mut need_w = [false; LANES];
+        let mut need_f = [false; LANES];
         for k in 0..LANES {
-            if !live[k] {
+            let h = s.t[k] - p.t[k];
+            let ok = live[k] & (h > 0.0);
+            need_w[k] = ok
+                & may_peak(
+                    [p.w[0][k], p.w[1][k], p.w[2][k]],
+                    [s.w[0][k], s.w[1][k], s.w[2][k]],
+                    h,
+                    self.max_defl[k],
+                );
+            need_f[k] = ok
+                & may_peak(
+                    [p.flex[0][k], p.flex[1][k], p.flex[2][k]],
+                    [s.flex[0][k], s.flex[1][k], s.flex[2][k]],
+                    h,
+                    self.max_flex[k],
+                );
+        }
+        for k in 0..LANES {
+            if !(need_w[k] | need_f[k]) {
                 continue;
             }
             let h = s.t[k] - p.t[k];
-            if !(h > 0.0) {
-                continue;
-            }
-            let a = [p.w[0][k], p.w[1][k], p.w[2][k]];
-            let b = [s.w[0][k], s.w[1][k], s.w[2][k]];
-            if may_peak(&a, &b, h, self.max_defl[k]) {
+            if need_w[k] {
+                let a = [p.w[0][k], p.w[1][k], p.w[2][k]];
+                let b = [s.w[0][k], s.w[1][k], s.w[2][k]];
                 if let Some((v, th)) = interval_peak(&a, &b, h, self.max_defl[k]) {
                     if v > self.max_defl[k] {
                         self.max_defl[k] = v;
@@ -417,9 +447,9 @@ impl TrackV {
                     }
                 }
             }
-            let a = [p.flex[0][k], p.flex[1][k], p.flex[2][k]];
-            let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
-            if may_peak(&a, &b, h, self.max_flex[k]) {
+            if need_f[k] {
+                let a = [p.flex[0][k], p.flex[1][k], p.flex[2][k]];
+                let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
                 if let Some((v, _)) = interval_peak(&a, &b, h, self.max_flex[k]) {
                     self.max_flex[k] = self.max_flex[k].max(v);
                 }
@@ -450,15 +480,12 @@ impl TrackV {
 /// at both ends and too little curvature for the slope to change sign in between),
 /// so its extremes are the end samples, already counted.
 #[inline(always)]
-fn may_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> bool {
+fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
     let curv = a[2].abs().max(b[2].abs());
     let bound =
         a[0].abs().max(b[0].abs()) + 0.5 * h * a[1].abs().max(b[1].abs()) + 0.25 * h * h * curv;
-    if bound <= beat {
-        return false;
-    }
-    let monotone = a[1] * b[1] > 0.0 && 1.5 * curv * h < a[1].abs() + b[1].abs();
-    !monotone
+    let monotone = (a[1] * b[1] > 0.0) & (1.5 * curv * h < a[1].abs() + b[1].abs());
+    (bound > beat) & !monotone
 }
 
 /// Re(row · z) for a shared complex row and lane-parallel z.
@@ -697,11 +724,12 @@ fn run_block(
         }
         out
     };
+    let full_phases = phases(&|l, r| r as f64 * lanes[l].h, mm);
     let full = KindW::new(
         fs,
         &per_lane(&|k| step_weights_for(&fs.mu, lanes[k].h, ld(k), &[], &THETAS, true)),
         mm,
-        &phases(&|l, r| r as f64 * lanes[l].h, mm),
+        &full_phases,
     );
     let last = sd.has_last.then(|| {
         let subs =
@@ -722,9 +750,35 @@ fn run_block(
         KindW::new(fs, &subs, 0, &[])
     });
     // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
+    // g((r + θ)h) = 1 + Σ_k 2·Re(ph_k(r)·e^{iω_k θh}) from the phase factors of the weights.
+    let rot: Vec<[V; 2]> = (0..nh)
+        .flat_map(|k| {
+            THETAS.map(|th| {
+                let mut out = [ZERO; 2];
+                for l in 0..LANES {
+                    let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * ld(l).fp_hz;
+                    let (s, c) = (om * th * lanes[l].h).sin_cos();
+                    out[0][l] = c;
+                    out[1][l] = s;
+                }
+                out
+            })
+        })
+        .collect();
     let g_full: Vec<V> = (0..mm)
         .flat_map(|r| {
-            THETAS.map(|th| vec_of(&|k| ld(k).harmonic_factor((r as f64 + th) * lanes[k].h)))
+            let (rot, full_phases) = (&rot, &full_phases);
+            (0..4).map(move |slot| {
+                let mut g = [1.0; LANES];
+                for k in 0..nh {
+                    let [pr, pi] = &full_phases[r * nh + k];
+                    let [cr, ci] = &rot[k * 4 + slot];
+                    for l in 0..LANES {
+                        g[l] += 2.0 * (pr[l] * cr[l] - pi[l] * ci[l]);
+                    }
+                }
+                g
+            })
         })
         .collect();
     let g_last: [V; 4] = std::array::from_fn(|s| {
@@ -1246,20 +1300,23 @@ fn advance(
 fn solve3(a: &[[V; 3]; 3], b: &[V; 3]) -> [V; 3] {
     let mut x = [ZERO; 3];
     for k in 0..LANES {
-        let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|c| a[r][c][k]));
-        let det = |m: &[[f64; 3]; 3]| {
-            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-        };
-        let dd = det(&m);
-        for c in 0..3 {
-            let mut mc = m;
-            for r in 0..3 {
-                mc[r][c] = b[r][k];
-            }
-            x[c][k] = det(&mc) / dd;
-        }
+        let m = |r: usize, c: usize| a[r][c][k];
+        // Cofactors of the first row... by columns: det(a with column c replaced by b).
+        let c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1);
+        let c01 = m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0);
+        let c02 = m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0);
+        let det = m(0, 0) * c00 - m(0, 1) * c01 + m(0, 2) * c02;
+        let (b0, b1, b2) = (b[0][k], b[1][k], b[2][k]);
+        let d0 = b0 * c00 - m(0, 1) * (b1 * m(2, 2) - m(1, 2) * b2)
+            + m(0, 2) * (b1 * m(2, 1) - m(1, 1) * b2);
+        let d1 = m(0, 0) * (b1 * m(2, 2) - m(1, 2) * b2) - b0 * c01
+            + m(0, 2) * (m(1, 0) * b2 - b1 * m(2, 0));
+        let d2 = m(0, 0) * (m(1, 1) * b2 - b1 * m(2, 1)) - m(0, 1) * (m(1, 0) * b2 - b1 * m(2, 0))
+            + b0 * c02;
+        let inv = 1.0 / det;
+        x[0][k] = d0 * inv;
+        x[1][k] = d1 * inv;
+        x[2][k] = d2 * inv;
     }
     x
 }
@@ -1371,5 +1428,62 @@ mod tests {
         }
         assert_eq!(batch[0].status, crate::Status::Ok);
         assert_ne!(batch[0].responses.max_defl_m, batch[1].responses.max_defl_m);
+    }
+}
+#[cfg(test)]
+mod probe {
+    use crate::test_models::default_cases;
+    use crate::{Design, Integrator, Pedestrian};
+    #[test]
+    #[ignore]
+    fn probe_error_vs_m() {
+        for (name, mut m) in default_cases() {
+            if std::env::var_os("PROBE_FORCE").is_some() {
+                m.pedestrian.load_model = crate::LoadModel::Force;
+            }
+            if let Some(n) = std::env::var_os("PROBE_N") {
+                m.solver.modes = n.to_str().unwrap().parse().unwrap();
+            }
+            if let Some(h) = std::env::var_os("PROBE_H") {
+                m.pedestrian.harmonics = h.to_str().unwrap().parse().unwrap();
+            }
+            let d = Design::new(&m).unwrap();
+            let mut worst = vec![0.0f64; 5];
+            for f in [1.5, 1.71, 1.86, 2.0, 2.07, 2.31, 2.52, 2.79, 3.0] {
+                let p = Pedestrian {
+                    fp_hz: f,
+                    ..m.pedestrian.clone()
+                };
+                let r = if std::env::var_os("PROBE_SELF").is_some() {
+                    d.run_with(&p, Integrator::Fast, 1e-7 * (16.0f64 / 48.0).powi(4))
+                        .responses
+                        .max_defl_m
+                } else {
+                    d.run_with(&p, Integrator::Reference, 1e-11)
+                        .responses
+                        .max_defl_m
+                };
+                if std::env::var_os("PROBE_V").is_some() {
+                    let a = d
+                        .run_with(
+                            &p,
+                            Integrator::Fast,
+                            1e-7 * 16.0f64.powi(4) / 8.0f64.powi(4),
+                        )
+                        .responses
+                        .max_defl_m;
+                    eprintln!("  {name} f {f}: M8 err {:.1e}", (a - r).abs() / r);
+                }
+                for (i, mm) in [6.0f64, 8.0, 10.0, 12.0, 16.0].iter().enumerate() {
+                    let rtol = 1e-7 * (16.0 / mm).powi(4);
+                    let a = d.run_with(&p, Integrator::Fast, rtol).responses.max_defl_m;
+                    worst[i] = worst[i].max((a - r).abs() / r);
+                }
+            }
+            eprintln!(
+                "{name}: M=6,8,10,12,16 worst err {:?}",
+                worst.iter().map(|e| format!("{e:.1e}")).collect::<Vec<_>>()
+            );
+        }
     }
 }
