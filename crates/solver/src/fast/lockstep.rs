@@ -29,8 +29,84 @@ use crate::track::interval_peak;
 
 /// Pacing frequencies integrated together.
 pub(crate) const LANES: usize = 8;
-type V = [f64; LANES];
-const ZERO: V = [0.0; LANES];
+const ZERO: V = V([0.0; LANES]);
+
+/// One number per lane, aligned to a cache line; arithmetic is lane by lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct V([f64; LANES]);
+
+impl V {
+    #[inline(always)]
+    fn splat(x: f64) -> V {
+        V([x; LANES])
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> V {
+        V(std::array::from_fn(f))
+    }
+}
+
+impl std::ops::Index<usize> for V {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, k: usize) -> &f64 {
+        &self.0[k]
+    }
+}
+
+impl std::ops::IndexMut<usize> for V {
+    #[inline(always)]
+    fn index_mut(&mut self, k: usize) -> &mut f64 {
+        &mut self.0[k]
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt, $tra:ident, $fa:ident) => {
+        impl std::ops::$tr for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: V) -> V {
+                let mut r = self;
+                for k in 0..LANES {
+                    r.0[k] = self.0[k] $op o.0[k];
+                }
+                r
+            }
+        }
+        impl std::ops::$tr<f64> for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: f64) -> V {
+                let mut r = self;
+                for k in 0..LANES {
+                    r.0[k] = self.0[k] $op o;
+                }
+                r
+            }
+        }
+        impl std::ops::$tra for V {
+            #[inline(always)]
+            fn $fa(&mut self, o: V) {
+                for k in 0..LANES {
+                    self.0[k] = self.0[k] $op o.0[k];
+                }
+            }
+        }
+    };
+}
+lane_op!(Add, add, +, AddAssign, add_assign);
+lane_op!(Sub, sub, -, SubAssign, sub_assign);
+lane_op!(Mul, mul, *, MulAssign, mul_assign);
+lane_op!(Div, div, /, DivAssign, div_assign);
+
+impl V {
+    #[inline(always)]
+    fn sqrt(self) -> V {
+        V::from_fn(|k| self.0[k].sqrt())
+    }
+}
 
 /// Gauss–Legendre weights on [0, 1] of [`NODES`].
 const GAUSS_W: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
@@ -270,25 +346,17 @@ impl EndLaw {
     /// f(u) (without the dashpot), N.
     #[inline(always)]
     fn spring(&self, u: &V) -> V {
-        let mut f = ZERO;
         match self.qzs {
             Some(([k_v, nk_h, l, s0, c], z_s, s_load)) => {
-                for k in 0..LANES {
-                    let z = z_s + u[k];
-                    let s = s0 - z;
-                    let b2 = l * l - s * s;
-                    let b = b2.sqrt();
-                    let p = k_v * z + nk_h * (b - l * c) * s / b;
-                    f[k] = if b2 > 0.0 { p } else { f64::NAN } - s_load;
-                }
+                let z = *u + z_s;
+                let s = V::splat(s0) - z;
+                let b2 = V::splat(l * l) - s * s;
+                let b = b2.sqrt();
+                let p = z * k_v + (b - l * c) * s * nk_h / b;
+                V::from_fn(|k| if b2.0[k] > 0.0 { p.0[k] } else { f64::NAN }) - s_load
             }
-            None => {
-                for k in 0..LANES {
-                    f[k] = self.k_linear * u[k];
-                }
-            }
+            None => *u * self.k_linear,
         }
-        f
     }
 
     /// Nonlinear remainder f(u) − k_lin·u, N.
@@ -297,11 +365,7 @@ impl EndLaw {
         if !self.active || self.qzs.is_none() {
             return ZERO;
         }
-        let mut f = self.spring(u);
-        for k in 0..LANES {
-            f[k] -= self.k_lin * u[k];
-        }
-        f
+        self.spring(u) - *u * self.k_lin
     }
 
     /// f(u) + λ·u̇, N.
@@ -310,11 +374,7 @@ impl EndLaw {
         if !self.active {
             return ZERO;
         }
-        let mut f = self.spring(u);
-        for k in 0..LANES {
-            f[k] += self.lambda * du[k];
-        }
-        f
+        self.spring(u) + *du * self.lambda
     }
 
     fn exceeded(&self, u: f64) -> bool {
@@ -493,11 +553,7 @@ fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
 fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, m: usize) -> V {
     let mut acc = ZERO;
     for i in 0..m {
-        let (rr, ri) = (row[0][i], row[1][i]);
-        let (zr, zi) = (&z[0][off + i], &z[1][off + i]);
-        for k in 0..LANES {
-            acc[k] += rr * zr[k] - ri * zi[k];
-        }
+        acc += z[0][off + i] * row[0][i] - z[1][off + i] * row[1][i];
     }
     acc
 }
@@ -507,10 +563,7 @@ fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, m: usize) -> V {
 fn re_dot_s(rr: &[f64], ri: &[f64], z: &[Vec<V>; 2], off: usize) -> V {
     let mut acc = ZERO;
     for i in 0..rr.len() {
-        let (zr, zi) = (&z[0][off + i], &z[1][off + i]);
-        for k in 0..LANES {
-            acc[k] += rr[i] * zr[k] - ri[i] * zi[k];
-        }
+        acc += z[0][off + i] * rr[i] - z[1][off + i] * ri[i];
     }
     acc
 }
@@ -694,7 +747,7 @@ fn run_block(
             }
         })
         .collect();
-    let vec_of = |f: &dyn Fn(usize) -> f64| -> V { std::array::from_fn(f) };
+    let vec_of = |f: &dyn Fn(usize) -> f64| -> V { V::from_fn(f) };
     let h_full = vec_of(&|k| lanes[k].h);
     let h_last_v = vec_of(&|k| lanes[k].h_last);
     let h_tail_v = vec_of(&|k| lanes[k].h_tail);
@@ -769,7 +822,7 @@ fn run_block(
         .flat_map(|r| {
             let (rot, full_phases) = (&rot, &full_phases);
             (0..4).map(move |slot| {
-                let mut g = [1.0; LANES];
+                let mut g = V::splat(1.0);
                 for k in 0..nh {
                     let [pr, pi] = &full_phases[r * nh + k];
                     let [cr, ci] = &rot[k * 4 + slot];
@@ -864,20 +917,20 @@ fn run_block(
                 let t_next = if step + 1 == sd.n_cross && !sd.has_last {
                     t_cross_v
                 } else {
-                    std::array::from_fn(|k| b * h_full[k])
+                    V::from_fn(|k| b * h_full[k])
                 };
-                (h_full, std::array::from_fn(|k| a * h_full[k]), t_next)
+                (h_full, V::from_fn(|k| a * h_full[k]), t_next)
             }
             Kind::Last => {
                 let a = sd.n_cross as f64;
-                (h_last_v, std::array::from_fn(|k| a * h_full[k]), t_cross_v)
+                (h_last_v, V::from_fn(|k| a * h_full[k]), t_cross_v)
             }
             Kind::Tail => {
                 let (a, b) = (tail_k as f64, (tail_k + 1) as f64);
                 (
                     h_tail_v,
-                    std::array::from_fn(|k| t_cross_v[k] + a * h_tail_v[k]),
-                    std::array::from_fn(|k| t_cross_v[k] + b * h_tail_v[k]),
+                    V::from_fn(|k| t_cross_v[k] + a * h_tail_v[k]),
+                    V::from_fn(|k| t_cross_v[k] + b * h_tail_v[k]),
                 )
             }
         };
@@ -916,21 +969,21 @@ fn run_block(
         // Load amplitudes K_j = W·ramp at the nodes, and the loads K_j·g_j.
         let kn: [V; 3] = std::array::from_fn(|j| {
             if on {
-                let tj: V = std::array::from_fn(|k| t[k] + NODES[j] * hs[k]);
+                let tj: V = V::from_fn(|k| t[k] + NODES[j] * hs[k]);
                 let rj = ramp(&tj);
-                std::array::from_fn(|k| wn[k] * rj[k])
+                V::from_fn(|k| wn[k] * rj[k])
             } else {
                 ZERO
             }
         });
         let gk: [V; 3] = std::array::from_fn(|j| {
             let gj = g(j);
-            std::array::from_fn(|k| kn[j][k] * gj[k])
+            V::from_fn(|k| kn[j][k] * gj[k])
         });
         let k_end: V = if on {
             let re = ramp(&t_next);
             let ge = g(3);
-            std::array::from_fn(|k| wn[k] * re[k] * ge[k])
+            V::from_fn(|k| wn[k] * re[k] * ge[k])
         } else {
             ZERO
         };
@@ -987,24 +1040,22 @@ fn run_block(
             if coupled {
                 let s = sref.as_ref().expect("loaded step");
                 // p_j = p0_j + Σ_k S_jk p_k, solved by Cramer's rule per lane.
+                // m_p / (1 + m_p φ_j²) per node.
+                let mcoef: [V; 3] = std::array::from_fn(|j| {
+                    let phi2 = s.sc[j][0];
+                    V::from_fn(|k| mp[k] / (1.0 + mp[k] * phi2))
+                });
                 let mut a = [[ZERO; 3]; 3];
                 for j in 0..3 {
                     for kk in 0..3 {
                         let off = (j * 3 + kk) * m;
                         let mut acc = ZERO;
                         for i in 0..m {
-                            let (cr, ci) = (s.chi[0][off + i], s.chi[1][off + i]);
                             let idx = (j * 3 + kk) * m + i;
-                            let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
-                            for k in 0..LANES {
-                                acc[k] += cr * wr[k] - ci * wi[k];
-                            }
+                            acc += kw.w[0][idx] * s.chi[0][off + i] - kw.w[1][idx] * s.chi[1][off + i];
                         }
-                        let phi2 = s.sc[j][0];
-                        for k in 0..LANES {
-                            let f = -mp[k] / (1.0 + mp[k] * phi2);
-                            a[j][kk][k] = if j == kk { 1.0 } else { 0.0 } - f * acc[k];
-                        }
+                        let delta = if j == kk { 1.0 } else { 0.0 };
+                        a[j][kk] = V::splat(delta) + mcoef[j] * acc;
                     }
                 }
                 cor.p = solve3(&a, &cor.p);
@@ -1014,21 +1065,14 @@ fn run_block(
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let idx = (j * 3 + kk) * m + i;
-                            let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
+                            let p = cor.p[kk];
+                            let (tr, ti) = (kw.w[0][idx] * p, kw.w[1][idx] * p);
                             let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
-                            let p = &cor.p[kk];
-                            for k in 0..LANES {
-                                let (tr, ti) = (wr[k] * p[k], wi[k] * p[k]);
-                                ar[k] += pr * tr - pi * ti;
-                                ai[k] += pr * ti + pi * tr;
-                            }
+                            ar += tr * pr - ti * pi;
+                            ai += ti * pr + tr * pi;
                         }
-                        let [zr_all, zi_all] = &mut zn;
-                        let (zr, zi) = (&mut zr_all[j * m + i], &mut zi_all[j * m + i]);
-                        for k in 0..LANES {
-                            zr[k] += ar[k];
-                            zi[k] += ai[k];
-                        }
+                        zn[0][j * m + i] += ar;
+                        zn[1][j * m + i] += ai;
                     }
                 }
             }
@@ -1085,7 +1129,7 @@ fn run_block(
         let mut wsum = ZERO;
         let mut asum = ZERO;
         for j in 0..3 {
-            let tj: V = std::array::from_fn(|k| t[k] + NODES[j] * hs[k]);
+            let tj: V = V::from_fn(|k| t[k] + NODES[j] * hs[k]);
             let sc = sref.as_ref().map(|s| s.sc[j]);
             let s = ev.sample(&zn, j * m, tj, sc, &gk[j], (&un.p[j], &un.s0[j], &un.sl[j]));
             for k in 0..LANES {
@@ -1141,7 +1185,7 @@ fn run_block(
 /// The entry ramp factor per lane (1 without a ramp).
 #[inline(always)]
 fn ramp_v(ramp_s: &V, t: &V) -> V {
-    let mut r = [1.0; LANES];
+    let mut r = V::splat(1.0);
     for k in 0..LANES {
         if ramp_s[k] > 0.0 {
             r[k] = (t[k] / ramp_s[k]).clamp(0.0, 1.0);
@@ -1180,10 +1224,9 @@ impl Eval<'_> {
         let mut p = ZERO;
         if let (Some((xr, xi, sc)), true, true) = (ent, self.mass, on) {
             let a = re_dot_s(xr, xi, z, off);
-            for k in 0..LANES {
-                let num = a[k] + sc[0] * kload[k] - sc[1] * s0[k] - sc[2] * sl[k];
-                p[k] = -mp[k] * num / (1.0 + mp[k] * sc[0]);
-            }
+            let num = a + *kload * sc[0] - s0 * sc[1] - sl * sc[2];
+            let c = V::from_fn(|k| -mp[k] / (1.0 + mp[k] * sc[0]));
+            p = c * num;
         }
         (p, s0, sl)
     }
@@ -1213,16 +1256,15 @@ impl Eval<'_> {
             force: [self.e0.force(&u0, &du0), self.e1.force(&ul, &dul)],
         };
         let scv = sc.unwrap_or([0.0; 4]);
-        for k in 0..LANES {
-            let f = kload[k] + p[k];
-            let w2 = w2h[k] + scv[3] * f - d[0] * s0[k] - d[1] * sl[k];
-            let dd0 = dd0h[k] + scv[1] * f - d[2] * s0[k] - d[3] * sl[k];
-            let ddl = ddlh[k] + scv[2] * f - d[3] * s0[k] - d[4] * sl[k];
-            s.w[2][k] = w2;
-            s.flex[0][k] = w0[k] - 0.5 * (u0[k] + ul[k]);
-            s.flex[1][k] = w1[k] - 0.5 * (du0[k] + dul[k]);
-            s.flex[2][k] = w2 - 0.5 * (dd0 + ddl);
-        }
+        let (s0, sl) = (*s0, *sl);
+        let f = *kload + *p;
+        let w2 = w2h + f * scv[3] - s0 * d[0] - sl * d[1];
+        let dd0 = dd0h + f * scv[1] - s0 * d[2] - sl * d[3];
+        let ddl = ddlh + f * scv[2] - s0 * d[3] - sl * d[4];
+        s.w[2] = w2;
+        s.flex[0] = w0 - (u0 + ul) * 0.5;
+        s.flex[1] = w1 - (du0 + dul) * 0.5;
+        s.flex[2] = w2 - (dd0 + ddl) * 0.5;
         s
     }
 }
@@ -1247,47 +1289,29 @@ fn advance(
     let rg = r * 12 * m;
     for i in 0..m {
         let e = th * m + i;
-        let (er, ei) = (&kw.e[0][e], &kw.e[1][e]);
-        let (zr, zi) = (&z[0][i], &z[1][i]);
-        let mut ar = ZERO;
-        let mut ai = ZERO;
-        for k in 0..LANES {
-            ar[k] = er[k] * zr[k] - ei[k] * zi[k];
-            ai[k] = er[k] * zi[k] + ei[k] * zr[k];
-        }
+        let (er, ei) = (kw.e[0][e], kw.e[1][e]);
+        let (zr, zi) = (z[0][i], z[1][i]);
+        let mut ar = er * zr - ei * zi;
+        let mut ai = er * zi + ei * zr;
         for kk in 0..3 {
             let idx = (th * 3 + kk) * m + i;
             if let Some(s) = sref {
-                let (gr, gi) = (&kw.wg[0][rg + idx], &kw.wg[1][rg + idx]);
-                let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
-                let kv = &kn[kk];
-                let mut tr = ZERO;
-                let mut ti = ZERO;
-                for k in 0..LANES {
-                    tr[k] = gr[k] * kv[k];
-                    ti[k] = gi[k] * kv[k];
-                }
+                let kv = kn[kk];
+                let mut tr = kw.wg[0][rg + idx] * kv;
+                let mut ti = kw.wg[1][rg + idx] * kv;
                 if use_p {
-                    let (wr, wi) = (&kw.w[0][idx], &kw.w[1][idx]);
-                    let p = &un.p[kk];
-                    for k in 0..LANES {
-                        tr[k] += wr[k] * p[k];
-                        ti[k] += wi[k] * p[k];
-                    }
+                    let p = un.p[kk];
+                    tr += kw.w[0][idx] * p;
+                    ti += kw.w[1][idx] * p;
                 }
-                for k in 0..LANES {
-                    ar[k] += pr * tr[k] - pi * ti[k];
-                    ai[k] += pr * ti[k] + pi * tr[k];
-                }
+                let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                ar += tr * pr - ti * pi;
+                ai += ti * pr + tr * pi;
             }
             if use_s {
-                let (a0r, a0i) = (&kw.w0[0][idx], &kw.w0[1][idx]);
-                let (alr, ali) = (&kw.wl[0][idx], &kw.wl[1][idx]);
-                let (s0, sl) = (&un.s0[kk], &un.sl[kk]);
-                for k in 0..LANES {
-                    ar[k] -= a0r[k] * s0[k] + alr[k] * sl[k];
-                    ai[k] -= a0i[k] * s0[k] + ali[k] * sl[k];
-                }
+                let (s0, sl) = (un.s0[kk], un.sl[kk]);
+                ar -= kw.w0[0][idx] * s0 + kw.wl[0][idx] * sl;
+                ai -= kw.w0[1][idx] * s0 + kw.wl[1][idx] * sl;
             }
         }
         out[0][off + i] = ar;
