@@ -1287,22 +1287,47 @@ fn advance(
     m: usize,
 ) {
     let rg = r * 12 * m;
+    // Slices of length m, so that the loop below needs few bounds checks.
+    let (e_r, e_i) = (&kw.e[0][th * m..][..m], &kw.e[1][th * m..][..m]);
+    let (z_r, z_i) = (&z[0][..m], &z[1][..m]);
+    let w_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.w[0][(th * 3 + kk) * m..][..m]);
+    let w_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.w[1][(th * 3 + kk) * m..][..m]);
+    let g_r: [&[V]; 3] = std::array::from_fn(|kk| {
+        if sref.is_some() {
+            &kw.wg[0][rg + (th * 3 + kk) * m..][..m]
+        } else {
+            &[]
+        }
+    });
+    let g_i: [&[V]; 3] = std::array::from_fn(|kk| {
+        if sref.is_some() {
+            &kw.wg[1][rg + (th * 3 + kk) * m..][..m]
+        } else {
+            &[]
+        }
+    });
+    let a0_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.w0[0][(th * 3 + kk) * m..][..m]);
+    let a0_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.w0[1][(th * 3 + kk) * m..][..m]);
+    let al_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.wl[0][(th * 3 + kk) * m..][..m]);
+    let al_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.wl[1][(th * 3 + kk) * m..][..m]);
+    let (o_r, o_i) = {
+        let [a, b] = out;
+        (&mut a[off..off + m], &mut b[off..off + m])
+    };
     for i in 0..m {
-        let e = th * m + i;
-        let (er, ei) = (kw.e[0][e], kw.e[1][e]);
-        let (zr, zi) = (z[0][i], z[1][i]);
+        let (er, ei) = (e_r[i], e_i[i]);
+        let (zr, zi) = (z_r[i], z_i[i]);
         let mut ar = er * zr - ei * zi;
         let mut ai = er * zi + ei * zr;
         for kk in 0..3 {
-            let idx = (th * 3 + kk) * m + i;
             if let Some(s) = sref {
                 let kv = kn[kk];
-                let mut tr = kw.wg[0][rg + idx] * kv;
-                let mut ti = kw.wg[1][rg + idx] * kv;
+                let mut tr = g_r[kk][i] * kv;
+                let mut ti = g_i[kk][i] * kv;
                 if use_p {
                     let p = un.p[kk];
-                    tr += kw.w[0][idx] * p;
-                    ti += kw.w[1][idx] * p;
+                    tr += w_r[kk][i] * p;
+                    ti += w_i[kk][i] * p;
                 }
                 let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
                 ar += tr * pr - ti * pi;
@@ -1310,12 +1335,12 @@ fn advance(
             }
             if use_s {
                 let (s0, sl) = (un.s0[kk], un.sl[kk]);
-                ar -= kw.w0[0][idx] * s0 + kw.wl[0][idx] * sl;
-                ai -= kw.w0[1][idx] * s0 + kw.wl[1][idx] * sl;
+                ar -= a0_r[kk][i] * s0 + al_r[kk][i] * sl;
+                ai -= a0_i[kk][i] * s0 + al_i[kk][i] * sl;
             }
         }
-        out[0][off + i] = ar;
-        out[1][off + i] = ai;
+        o_r[i] = ar;
+        o_i[i] = ai;
     }
 }
 
