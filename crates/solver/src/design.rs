@@ -186,6 +186,11 @@ impl Design {
         (r, h.unwrap_or_default())
     }
 
+    #[cfg(test)]
+    pub(crate) fn fast_system(&self) -> Option<&crate::fast::FastSystem> {
+        self.fast.as_ref()
+    }
+
     /// Runs with the per-run fast scheme (no lockstep): the cross-check of the lockstep kernel.
     #[cfg(test)]
     pub(crate) fn run_single_scheme(&self, pedestrian: &Pedestrian) -> RunResult {

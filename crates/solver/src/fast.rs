@@ -88,6 +88,8 @@ fn phi123_with_exp(z: C, exp_z: impl FnOnce() -> C) -> [C; 3] {
 pub(crate) struct FastSystem {
     n: usize,
     m2: usize,
+    /// Coordinates [0, mc) belong to complex pairs, [mc, m2) to real eigenvalues.
+    mc: usize,
     mu: Vec<C>,
     /// P = V⁻¹·B, 2N×N row-major.
     p: Vec<C>,
@@ -201,13 +203,30 @@ impl FastSystem {
                 y[r] = x[r];
                 y[n + r] = m * x[r];
             }
+            let same: Vec<usize> = (0..i)
+                .filter(|&k| (mu[k] - m).norm() <= 1e-7 * (1.0 + m.norm()))
+                .collect();
             // Orthogonalize against eigenvectors of (numerically) the same eigenvalue.
-            for k in 0..i {
-                if (mu[k] - m).norm() <= 1e-7 * (1.0 + m.norm()) {
+            let orthogonalize = |mut y: nalgebra::DVector<C>| {
+                for &k in &same {
                     let vk = vmat.column(k).clone_owned();
                     let proj = vk.dotc(&y);
                     y -= vk * proj;
                 }
+                y
+            };
+            if m.im.abs() <= 1e-9 * scale {
+                // A real eigenvalue has real eigenvectors: use the real or the imaginary
+                // part of the one found (whichever is more independent of the previous
+                // ones), so that its coordinate and every weight of it are real.
+                let part = |f: fn(&C) -> f64| orthogonalize(y.map(|c| C::new(f(&c), 0.0)));
+                let (re, im) = (part(|c| c.re), part(|c| c.im));
+                y = if re.norm() >= im.norm() { re } else { im };
+                for c in y.iter_mut() {
+                    c.im = 0.0;
+                }
+            } else {
+                y = orthogonalize(y);
             }
             let ny = y.norm();
             if !(ny > 0.0) {
@@ -262,7 +281,11 @@ impl FastSystem {
         if !(cond < 1e8) {
             return None;
         }
-        let reps: Vec<usize> = (0..m2).filter(|&i| rep[i]).collect();
+        // Coordinates of complex pairs first, then those of real eigenvalues (whose
+        // weights and states are real: the lockstep kernel does real arithmetic on them).
+        let mut reps: Vec<usize> = (0..m2).filter(|&i| rep[i] && mu[i].im != 0.0).collect();
+        let mc = reps.len();
+        reps.extend((0..m2).filter(|&i| rep[i] && mu[i].im == 0.0));
         let nr = reps.len();
         let full_mu = mu;
         let mu: Vec<C> = reps.iter().map(|&i| full_mu[i]).collect();
@@ -326,6 +349,7 @@ impl FastSystem {
         Some(FastSystem {
             n,
             m2: nr,
+            mc,
             mu,
             p,
             vbl,

@@ -550,20 +550,19 @@ fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
 
 /// Re(row · z) for a shared complex row and lane-parallel z.
 #[inline(always)]
-fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, m: usize) -> V {
-    let mut acc = ZERO;
-    for i in 0..m {
-        acc += z[0][off + i] * row[0][i] - z[1][off + i] * row[1][i];
-    }
-    acc
+fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, mc: usize, m: usize) -> V {
+    re_dot_s(&row[0][..m], &row[1][..m], z, off, mc)
 }
 
-/// Re(row · z) for a row given as two slices.
+/// Re(row · z) for a row given as two slices; coordinates from `mc` on are real.
 #[inline(always)]
-fn re_dot_s(rr: &[f64], ri: &[f64], z: &[Vec<V>; 2], off: usize) -> V {
+fn re_dot_s(rr: &[f64], ri: &[f64], z: &[Vec<V>; 2], off: usize, mc: usize) -> V {
     let mut acc = ZERO;
-    for i in 0..rr.len() {
+    for i in 0..mc {
         acc += z[0][off + i] * rr[i] - z[1][off + i] * ri[i];
+    }
+    for i in mc..rr.len() {
+        acc += z[0][off + i] * rr[i];
     }
     acc
 }
@@ -719,6 +718,7 @@ fn run_block(
     let fs = ctx.fs;
     let sd = ctx.sd;
     let m = fs.m2;
+    let mc = fs.mc;
     let count = loads.len();
     // Pad the block with copies of its first load (their results are dropped).
     let ld = |k: usize| &loads[k.min(count - 1)];
@@ -858,6 +858,7 @@ fn run_block(
         rows,
         mp,
         m,
+        mc: fs.mc,
         mass,
     };
 
@@ -909,7 +910,12 @@ fn run_block(
             (Kind::Tail, 0, tailw.as_ref().expect("tail weights"))
         };
         let on = kind != Kind::Tail;
-        let tail_k = step - sd.n_cross - usize::from(sd.has_last && kind == Kind::Tail);
+        // Index of the step within the tail (tail steps only).
+        let tail_k = if kind == Kind::Tail {
+            step - sd.n_cross - usize::from(sd.has_last)
+        } else {
+            0
+        };
         // Step start, length and end per lane.
         let (hs, t, t_next): (V, V, V) = match kind {
             Kind::Full => {
@@ -1019,6 +1025,7 @@ fn run_block(
                 &un,
                 false,
                 nonlinear,
+                mc,
                 m,
             );
         }
@@ -1052,7 +1059,8 @@ fn run_block(
                         let mut acc = ZERO;
                         for i in 0..m {
                             let idx = (j * 3 + kk) * m + i;
-                            acc += kw.w[0][idx] * s.chi[0][off + i] - kw.w[1][idx] * s.chi[1][off + i];
+                            acc +=
+                                kw.w[0][idx] * s.chi[0][off + i] - kw.w[1][idx] * s.chi[1][off + i];
                         }
                         let delta = if j == kk { 1.0 } else { 0.0 };
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
@@ -1061,7 +1069,15 @@ fn run_block(
                 cor.p = solve3(&a, &cor.p);
                 // Node states with the solved reaction.
                 for j in 0..3 {
-                    for i in 0..m {
+                    for i in mc..m {
+                        let mut ar = ZERO;
+                        for kk in 0..3 {
+                            let p = cor.p[kk];
+                            ar += kw.w[0][(j * 3 + kk) * m + i] * p * s.psi[0][kk * m + i];
+                        }
+                        zn[0][j * m + i] += ar;
+                    }
+                    for i in 0..mc {
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let idx = (j * 3 + kk) * m + i;
@@ -1091,6 +1107,7 @@ fn run_block(
             &un,
             coupled,
             nonlinear,
+            mc,
             m,
         );
         std::mem::swap(&mut z, &mut zend);
@@ -1202,6 +1219,8 @@ struct Eval<'a> {
     rows: &'a [[Vec<f64>; 2]; 9],
     mp: V,
     m: usize,
+    /// Coordinates from `mc` on are real.
+    mc: usize,
     mass: bool,
 }
 
@@ -1217,13 +1236,13 @@ impl Eval<'_> {
         on: bool,
     ) -> (V, V, V) {
         let (rows, m, mp) = (self.rows, self.m, &self.mp);
-        let u0 = re_dot(&rows[3], z, off, m);
-        let ul = re_dot(&rows[6], z, off, m);
+        let u0 = re_dot(&rows[3], z, off, self.mc, m);
+        let ul = re_dot(&rows[6], z, off, self.mc, m);
         let s0 = self.e0.remainder(&u0);
         let sl = self.e1.remainder(&ul);
         let mut p = ZERO;
         if let (Some((xr, xi, sc)), true, true) = (ent, self.mass, on) {
-            let a = re_dot_s(xr, xi, z, off);
+            let a = re_dot_s(xr, xi, z, off, self.mc);
             let num = a + *kload * sc[0] - s0 * sc[1] - sl * sc[2];
             let c = V::from_fn(|k| -mp[k] / (1.0 + mp[k] * sc[0]));
             p = c * num;
@@ -1244,7 +1263,7 @@ impl Eval<'_> {
     ) -> SampleV {
         let (p, s0, sl) = u;
         let (rows, m, d) = (self.rows, self.m, &self.d);
-        let r = |i: usize| re_dot(&rows[i], z, off, m);
+        let r = |i: usize| re_dot(&rows[i], z, off, self.mc, m);
         let (w0, w1, w2h) = (r(0), r(1), r(2));
         let (u0, du0, dd0h) = (r(3), r(4), r(5));
         let (ul, dul, ddlh) = (r(6), r(7), r(8));
@@ -1284,6 +1303,7 @@ fn advance(
     un: &Unk,
     use_p: bool,
     use_s: bool,
+    mc: usize,
     m: usize,
 ) {
     let rg = r * 12 * m;
@@ -1314,7 +1334,7 @@ fn advance(
         let [a, b] = out;
         (&mut a[off..off + m], &mut b[off..off + m])
     };
-    for i in 0..m {
+    for i in 0..mc {
         let (er, ei) = (e_r[i], e_i[i]);
         let (zr, zi) = (z_r[i], z_i[i]);
         let mut ar = er * zr - ei * zi;
@@ -1342,6 +1362,24 @@ fn advance(
         o_r[i] = ar;
         o_i[i] = ai;
     }
+    // Real coordinates: every weight and state is real there.
+    for i in mc..m {
+        let mut ar = e_r[i] * z_r[i];
+        for kk in 0..3 {
+            if let Some(s) = sref {
+                let mut tr = g_r[kk][i] * kn[kk];
+                if use_p {
+                    tr += w_r[kk][i] * un.p[kk];
+                }
+                ar += tr * s.psi[0][kk * m + i];
+            }
+            if use_s {
+                ar -= a0_r[kk][i] * un.s0[kk] + al_r[kk][i] * un.sl[kk];
+            }
+        }
+        o_r[i] = ar;
+    }
+    let _ = o_i;
 }
 
 /// Solves a·x = b (3×3, per lane) by Cramer's rule; a is close to the identity here.
