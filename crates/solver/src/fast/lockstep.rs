@@ -1461,8 +1461,19 @@ mod tests {
 
     #[test]
     fn lockstep_matches_the_single_run_scheme() {
-        // The per-run fast integrator (same mathematics, peaks searched differently).
-        for (name, m) in default_cases() {
+        // The per-run fast integrator (same mathematics, peaks searched differently), on
+        // the default cases and on walkers with an entry ramp, phases and fewer harmonics.
+        let mut cases = default_cases();
+        let mut ramped = default_qzs();
+        ramped.pedestrian.entry_ramp_s = 1.5;
+        ramped.pedestrian.harmonics = 3;
+        ramped.pedestrian.phases_rad = vec![0.3, -1.2, 2.0];
+        cases.push(("qzs-ramped-phased", ramped));
+        let mut lin = crate::test_models::linear(490.5e3, 19811.0);
+        lin.pedestrian.harmonics = 1;
+        lin.pedestrian.tail_s = 0.7;
+        cases.push(("linear-1-harmonic", lin));
+        for (name, m) in cases {
             let d = Design::new(&m).unwrap();
             for p in pedestrians(&m, &[1.5, 2.0, 2.07, 3.0]) {
                 let a = d.run(&p);
@@ -1496,6 +1507,44 @@ mod tests {
                 assert!(r(x.rms_acc_m_s2, y.rms_acc_m_s2) < 1e-2, "{name} rms_acc");
                 assert!(r(x.max_acc_m_s2, y.max_acc_m_s2) < 1e-2, "{name} max_acc");
             }
+        }
+    }
+
+    #[test]
+    fn a_stroke_limit_stops_the_run_as_in_the_single_run_scheme() {
+        let mut m = crate::test_models::linear(490.5e3, 19811.0);
+        m.left.stroke_limit_m = Some(1.5e-3);
+        m.right.stroke_limit_m = Some(1.5e-3);
+        let d = Design::new(&m).unwrap();
+        for p in pedestrians(&m, &[1.6, 2.0, 2.6]) {
+            let a = d.run(&p);
+            let b = d.run_single_scheme(&p);
+            assert_eq!(a.status, crate::Status::StrokeExceeded, "{a:?}");
+            assert_eq!(a.status, b.status);
+            let msg = a.error.as_deref().unwrap();
+            assert!(msg.contains("stroke limit 0.001500 m"), "{msg}");
+            // Both stop at the same step end (same steps, same states to rounding).
+            assert_eq!(
+                msg.rsplit("t = ").next(),
+                b.error.as_deref().unwrap().rsplit("t = ").next()
+            );
+        }
+    }
+
+    #[test]
+    fn lanes_with_different_harmonics_share_a_block() {
+        let m = default_qzs();
+        let d = Design::new(&m).unwrap();
+        let mut peds = pedestrians(&m, &[1.7, 1.9, 2.1, 2.3, 2.5]);
+        peds[1].harmonics = 1;
+        peds[3].harmonics = 0;
+        peds[4].phases_rad = vec![0.5, 0.0, 0.0, 1.0];
+        let batch = d.run_many(&peds);
+        for (i, p) in peds.iter().enumerate() {
+            assert_eq!(format!("{:?}", batch[i]), format!("{:?}", d.run(p)));
+            let b = d.run_single_scheme(p);
+            let (x, y) = (batch[i].responses.max_defl_m, b.responses.max_defl_m);
+            assert!((x - y).abs() < 1e-8 * y, "{i}: {x} vs {y}");
         }
     }
 
