@@ -28,7 +28,6 @@ pub struct Design {
     statics: Statics,
     system: Option<System>,
     fast: Option<crate::fast::FastSystem>,
-    table: Option<crate::fast::ShapeTable>,
     /// The crossing's shape data for the lockstep kernel (step-length speed only).
     steps: Option<crate::fast::lockstep::StepData>,
     basis_error: Option<String>,
@@ -80,7 +79,6 @@ impl Design {
             statics,
             system,
             fast,
-            table: None,
             steps: None,
             basis_error,
         };
@@ -88,22 +86,17 @@ impl Design {
         Ok(design)
     }
 
-    /// Tabulates the mode shapes at the load positions of the fast scheme's steps: they
-    /// coincide for every pacing frequency when v = step length × f_p.
+    /// Tabulates the mode shapes at the load positions of the fast scheme's steps for the
+    /// lockstep kernel: they coincide for every pacing frequency when v = step length × f_p.
     fn tabulate(&mut self) {
         let model = &self.model;
-        let (Some(fs), Some(sys), Speed::StepLength(l)) =
-            (&self.fast, &self.system, model.pedestrian.speed)
-        else {
-            self.table = None;
-            self.steps = None;
-            return;
+        self.steps = match (&self.fast, &self.system, model.pedestrian.speed) {
+            (Some(fs), Some(sys), Speed::StepLength(l)) => {
+                let delta = l / steps_per_period(model.solver.rtol) as f64;
+                Some(crate::fast::lockstep::StepData::new(fs, sys, delta))
+            }
+            _ => None,
         };
-        let table =
-            crate::fast::ShapeTable::new(fs, sys, l / steps_per_period(model.solver.rtol) as f64);
-        let mass = model.pedestrian.load_model == LoadModel::Mass;
-        self.steps = Some(crate::fast::lockstep::StepData::new(fs, sys, &table, mass));
-        self.table = Some(table);
     }
 
     /// The model the design was built from.
@@ -263,7 +256,6 @@ impl Design {
                     &load,
                     pedestrian.load_model,
                     steps_per_period(rtol),
-                    self.table.as_ref(),
                 );
                 (
                     crate::run::Outcome {

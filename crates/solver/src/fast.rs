@@ -6,7 +6,8 @@
 //! the moving-mass reaction come from a predictor–corrector on their values
 //! at the step ends. Steps are a fixed fraction of the pacing period, so the
 //! harmonic phases repeat and the load positions coincide for every pacing
-//! frequency (step-length speed), which lets the mode-shape table be shared.
+//! frequency (step-length speed), which lets the lockstep kernel
+//! ([`lockstep`]) run several pacing frequencies of a design together.
 //!
 //! ## References
 //! - M. Hochbruck, A. Ostermann, "Exponential integrators", Acta Numerica 19
@@ -102,38 +103,6 @@ pub(crate) struct FastSystem {
     dots: [f64; 5],
     /// Eigenvectors V, 2N×2N row-major.
     v: Vec<C>,
-}
-
-/// Mode-shape quantities at the load positions x = Δ·(n + θ), θ ∈ THETAS, shared by
-/// every pacing frequency when the speed is step length × f_p (then Δ = step length / M).
-#[derive(Debug, Clone)]
-pub(crate) struct ShapeTable {
-    delta_m: f64,
-    entries: Vec<PosEntry>,
-}
-
-impl ShapeTable {
-    /// Tabulates positions up to the span for steps of Δ = `delta_m`.
-    pub fn new(fs: &FastSystem, sys: &System, delta_m: f64) -> ShapeTable {
-        let steps = (sys.length_m / delta_m).ceil() as usize + 1;
-        let mut buf = vec![0.0; fs.n];
-        let mut entries = Vec::with_capacity(steps * 4);
-        for n in 0..steps {
-            for th in THETAS {
-                entries.push(fs.entry(
-                    sys,
-                    (delta_m * (n as f64 + th)).min(sys.length_m),
-                    false,
-                    &mut buf,
-                ));
-            }
-        }
-        ShapeTable { delta_m, entries }
-    }
-
-    fn get(&self, step: usize, slot: usize) -> Option<&PosEntry> {
-        self.entries.get(step * 4 + slot)
-    }
 }
 
 /// Mode-shape quantities at one load position.
@@ -360,6 +329,37 @@ impl FastSystem {
         })
     }
 
+    /// ψ and ξ at x into `psi` and `xi` (m2 each); returns [φ·φ, φ·φ(0), φ·φ(L), φ·φ(L/2)].
+    fn entry_into(
+        &self,
+        sys: &System,
+        x: f64,
+        phi: &mut [f64],
+        psi: &mut [C],
+        xi: &mut [C],
+    ) -> [f64; 4] {
+        let n = self.n;
+        let m2 = self.m2;
+        let phi = &mut phi[..n];
+        sys.basis.shapes_at(x, phi);
+        for i in 0..m2 {
+            let (mut a, mut b) = (C::new(0.0, 0.0), C::new(0.0, 0.0));
+            for r in 0..n {
+                a += self.p[i * n + r] * phi[r];
+                b += self.vbl[r * m2 + i] * phi[r];
+            }
+            psi[i] = a;
+            xi[i] = b;
+        }
+        let dot = System::dot;
+        [
+            dot(phi, phi),
+            dot(phi, &sys.ends[0].phi),
+            dot(phi, &sys.ends[1].phi),
+            dot(phi, &sys.phi_mid),
+        ]
+    }
+
     fn entry(&self, sys: &System, x: f64, convective: bool, buf: &mut [f64]) -> PosEntry {
         let n = self.n;
         let m2 = self.m2;
@@ -579,7 +579,6 @@ pub(crate) fn integrate(
     load: &PedestrianLoad,
     load_model: LoadModel,
     steps_per_period: usize,
-    table: Option<&ShapeTable>,
 ) -> (Status, Responses, Option<String>) {
     let m2 = fs.m2;
     let n = fs.n;
@@ -732,21 +731,13 @@ pub(crate) fn integrate(
             t + hs
         };
         let pos = |th: f64| (v * (t + th * hs)).min(sys.length_m);
-        let tab = table.filter(|tb| {
-            step < n_cross && !convective && (tb.delta_m - v * h).abs() <= 1e-12 * tb.delta_m
-        });
         let mut scratch: Vec<PosEntry> = Vec::new();
-        if on && tab.is_none() {
+        if on {
             for th in THETAS {
                 scratch.push(fs.entry(sys, pos(th), convective, &mut buf));
             }
         }
-        let entry_at = |slot: usize| -> &PosEntry {
-            match tab {
-                Some(tb) => tb.get(step, slot).expect("table covers the crossing"),
-                None => &scratch[slot],
-            }
-        };
+        let entry_at = |slot: usize| -> &PosEntry { &scratch[slot] };
         let ents: Option<[&PosEntry; 3]> = on.then(|| std::array::from_fn(entry_at));
         let kn: [f64; 3] = std::array::from_fn(|j| {
             if on {

@@ -17,8 +17,7 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    harmonic_phase, step_weights, step_weights_for, FastSystem, PosEntry, ShapeTable, SubWeights,
-    NODES, THETAS,
+    harmonic_phase, step_weights, step_weights_for, FastSystem, PosEntry, SubWeights, NODES, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -127,62 +126,41 @@ pub(crate) struct StepData {
     xi: [Vec<f64>; 2],
     /// [φ·φ, φ·φ(0), φ·φ(L), φ·φ(L/2)] at [step·4 + slot].
     sc: Vec<[f64; 4]>,
-    /// ξ_j ⊙ ψ_k at [((step·3 + j)·3 + k)·m + i] (moving mass only).
-    chi: [Vec<f64>; 2],
     /// The entry at x = 0 (the first sample).
     start: PosEntry,
 }
 
 impl StepData {
-    /// Tabulates the crossing from the design's shape table (steps of `table.delta_m`).
-    pub fn new(fs: &FastSystem, sys: &System, table: &ShapeTable, mass: bool) -> StepData {
+    /// Tabulates the crossing for steps that move the load by `delta_m`.
+    pub fn new(fs: &FastSystem, sys: &System, delta_m: f64) -> StepData {
         let m = fs.m2;
-        let delta = table.delta_m;
+        let delta = delta_m;
         let ratio = sys.length_m / delta;
         let n_cross = (ratio * (1.0 + 1e-12)).floor() as usize;
         let frac = ratio - n_cross as f64;
         let has_last = frac > 1e-9;
         let steps = n_cross + usize::from(has_last);
-        let mut buf = vec![0.0; fs.n];
-        let mut psi = [
-            Vec::with_capacity(steps * 4 * m),
-            Vec::with_capacity(steps * 4 * m),
-        ];
-        let mut xi = psi.clone();
+        let mut phi = vec![0.0; fs.n];
+        let zero = nalgebra::Complex::new(0.0, 0.0);
+        let (mut psi_c, mut xi_c) = (vec![zero; m], vec![zero; m]);
+        let len = steps * 4 * m;
+        let mut psi = [Vec::with_capacity(len), Vec::with_capacity(len)];
+        let mut xi = [Vec::with_capacity(len), Vec::with_capacity(len)];
         let mut sc = Vec::with_capacity(steps * 4);
-        let mut chi = [Vec::new(), Vec::new()];
         for n in 0..steps {
-            let owned: Vec<PosEntry>;
-            let ents: [&PosEntry; 4] = if n < n_cross {
-                std::array::from_fn(|s| table.get(n, s).expect("table covers the crossing"))
-            } else {
-                owned = THETAS
-                    .iter()
-                    .map(|th| {
-                        let x = ((n_cross as f64 + th * frac) * delta).min(sys.length_m);
-                        fs.entry(sys, x, false, &mut buf)
-                    })
-                    .collect();
-                std::array::from_fn(|s| &owned[s])
-            };
-            for e in ents {
+            for th in THETAS {
+                let x = if n < n_cross {
+                    delta * (n as f64 + th)
+                } else {
+                    (n_cross as f64 + th * frac) * delta
+                };
+                let x = x.min(sys.length_m);
+                sc.push(fs.entry_into(sys, x, &mut phi, &mut psi_c, &mut xi_c));
                 for i in 0..m {
-                    psi[0].push(e.psi[i].re);
-                    psi[1].push(e.psi[i].im);
-                    xi[0].push(e.xi[i].re);
-                    xi[1].push(e.xi[i].im);
-                }
-                sc.push([e.phi2, e.dot0, e.dotl, e.dotmid]);
-            }
-            if mass {
-                for j in 0..3 {
-                    for k in 0..3 {
-                        for i in 0..m {
-                            let c = ents[j].xi[i] * ents[k].psi[i];
-                            chi[0].push(c.re);
-                            chi[1].push(c.im);
-                        }
-                    }
+                    psi[0].push(psi_c[i].re);
+                    psi[1].push(psi_c[i].im);
+                    xi[0].push(xi_c[i].re);
+                    xi[1].push(xi_c[i].im);
                 }
             }
         }
@@ -194,8 +172,7 @@ impl StepData {
             psi,
             xi,
             sc,
-            chi,
-            start: fs.entry(sys, 0.0, false, &mut buf),
+            start: fs.entry(sys, 0.0, false, &mut phi),
         }
     }
 
@@ -585,7 +562,6 @@ struct StepRef<'a> {
     psi: [&'a [f64]; 2],
     xi: [&'a [f64]; 2],
     sc: &'a [[f64; 4]],
-    chi: [&'a [f64]; 2],
 }
 
 impl<'a> StepRef<'a> {
@@ -602,7 +578,6 @@ impl<'a> StepRef<'a> {
             psi: [r(&sd.psi[0], 4 * m), r(&sd.psi[1], 4 * m)],
             xi: [r(&sd.xi[0], 4 * m), r(&sd.xi[1], 4 * m)],
             sc: &sd.sc[n * 4..(n + 1) * 4],
-            chi: [r(&sd.chi[0], 9 * m), r(&sd.chi[1], 9 * m)],
         }
     }
 }
@@ -1055,12 +1030,18 @@ fn run_block(
                 let mut a = [[ZERO; 3]; 3];
                 for j in 0..3 {
                     for kk in 0..3 {
-                        let off = (j * 3 + kk) * m;
                         let mut acc = ZERO;
-                        for i in 0..m {
+                        for i in 0..mc {
+                            // χ = ξ_j·ψ_k (shared by the lanes)
+                            let (xr, xi) = (s.xi[0][j * m + i], s.xi[1][j * m + i]);
+                            let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                            let (cr, ci) = (xr * pr - xi * pi, xr * pi + xi * pr);
                             let idx = (j * 3 + kk) * m + i;
-                            acc +=
-                                kw.w[0][idx] * s.chi[0][off + i] - kw.w[1][idx] * s.chi[1][off + i];
+                            acc += kw.w[0][idx] * cr - kw.w[1][idx] * ci;
+                        }
+                        for i in mc..m {
+                            let c = s.xi[0][j * m + i] * s.psi[0][kk * m + i];
+                            acc += kw.w[0][(j * 3 + kk) * m + i] * c;
                         }
                         let delta = if j == kk { 1.0 } else { 0.0 };
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
