@@ -179,9 +179,20 @@ impl Design {
         (r, h.unwrap_or_default())
     }
 
+    /// The parts the lockstep kernel runs on (tests).
     #[cfg(test)]
-    pub(crate) fn fast_system(&self) -> Option<&crate::fast::FastSystem> {
-        self.fast.as_ref()
+    pub(crate) fn lockstep_parts(
+        &self,
+    ) -> Option<(
+        &crate::fast::FastSystem,
+        &System,
+        &crate::fast::lockstep::StepData,
+    )> {
+        Some((
+            self.fast.as_ref()?,
+            self.system.as_ref()?,
+            self.steps.as_ref()?,
+        ))
     }
 
     /// Runs with the per-run fast scheme (no lockstep): the cross-check of the lockstep kernel.

@@ -601,6 +601,32 @@ pub(crate) fn integrate(
     load_model: LoadModel,
     steps_per_period: usize,
 ) -> Vec<(Status, Responses, Option<String>)> {
+    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, Isa::Best)
+}
+
+/// Which instruction set the kernel runs with.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum Isa {
+    /// The widest the CPU has (AVX-512, AVX2, else the baseline).
+    Best,
+    /// The baseline of the target (tests: every ISA must give the same bits).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Baseline,
+    /// AVX2 (tests; falls back to the baseline without it).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Avx2,
+}
+
+/// As [`integrate`], on a chosen instruction set.
+pub(crate) fn integrate_on(
+    fs: &FastSystem,
+    sys: &System,
+    sd: &StepData,
+    loads: &[PedestrianLoad],
+    load_model: LoadModel,
+    steps_per_period: usize,
+    isa: Isa,
+) -> Vec<(Status, Responses, Option<String>)> {
     let m = fs.m2;
     let split = |row: &[nalgebra::Complex<f64>]| -> [Vec<f64>; 2] {
         [
@@ -622,12 +648,12 @@ pub(crate) fn integrate(
     for block in loads.chunks(LANES) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx512f") {
+            if isa == Isa::Best && std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
                 out.extend(unsafe { block_avx512(&ctx, block, steps_per_period) });
                 continue;
             }
-            if std::is_x86_feature_detected!("avx2") {
+            if isa != Isa::Baseline && std::is_x86_feature_detected!("avx2") {
                 // SAFETY: as above.
                 out.extend(unsafe { block_avx2(&ctx, block, steps_per_period) });
                 continue;
@@ -1509,6 +1535,32 @@ mod tests {
                 msg.rsplit("t = ").next(),
                 b.error.as_deref().unwrap().rsplit("t = ").next()
             );
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        use super::{integrate_on, Isa};
+        use crate::load::PedestrianLoad;
+        for (name, m) in default_cases() {
+            let d = Design::new(&m).unwrap();
+            let (fs, sys, sd) = d.lockstep_parts().unwrap();
+            let loads: Vec<PedestrianLoad> = pedestrians(&m, &FPS)
+                .iter()
+                .map(|p| PedestrianLoad::new(p, m.bridge.length_m, m.bridge.gravity_m_per_s2))
+                .collect();
+            let mm = crate::design::steps_per_period(m.solver.rtol);
+            let model = m.pedestrian.load_model;
+            let runs = |isa| integrate_on(fs, sys, sd, &loads, model, mm, isa);
+            let best = runs(Isa::Best);
+            for isa in [Isa::Baseline, Isa::Avx2] {
+                for (a, b) in best.iter().zip(runs(isa)) {
+                    assert_eq!(a.0, b.0);
+                    for ((k, x), (_, y)) in a.1.named().iter().zip(b.1.named().iter()) {
+                        assert_eq!(x.to_bits(), y.to_bits(), "{name} {isa:?} {k}");
+                    }
+                }
+            }
         }
     }
 
