@@ -1598,4 +1598,23 @@ mod tests {
         assert_eq!(batch[0].status, crate::Status::Ok);
         assert_ne!(batch[0].responses.max_defl_m, batch[1].responses.max_defl_m);
     }
+
+    #[test]
+    fn runs_the_kernel_cannot_take_fall_back_in_place() {
+        // 0.5 Hz needs more steps per period than the table's 16; a constant speed and
+        // the convective model do not run in lockstep either. The batch keeps its order.
+        let m = default_qzs();
+        let d = Design::new(&m).unwrap();
+        let mut peds = pedestrians(&m, &[0.5, 2.0, 2.2, 2.4]);
+        peds[2].speed = crate::model::Speed::Constant(1.4);
+        peds[3].load_model = LoadModel::MassConvective;
+        let batch = d.run_many(&peds);
+        for (i, p) in peds.iter().enumerate() {
+            assert_eq!(format!("{:?}", batch[i]), format!("{:?}", d.run(p)), "{i}");
+            assert_eq!(batch[i].status, crate::Status::Ok, "{i}");
+        }
+        let single = d.run_single_scheme(&peds[0]);
+        assert_eq!(format!("{:?}", batch[0]), format!("{single:?}"));
+        assert!((batch[2].speed_m_per_s - 1.4).abs() < 1e-12);
+    }
 }
