@@ -1386,7 +1386,6 @@ fn advance(
         }
         o_r[i] = ar;
     }
-    let _ = o_i;
 }
 
 /// Solves a·x = b (3×3, per lane) by Cramer's rule; a is close to the identity here.
