@@ -205,9 +205,6 @@ struct KindW {
     w: [Vec<V>; 2],
     /// Harmonic weights at [((r·4 + θ)·3 + k)·m + i].
     wg: [Vec<V>; 2],
-    /// w ⊙ ψ(0) and w ⊙ ψ(L) at [(θ·3 + k)·m + i].
-    w0: [Vec<V>; 2],
-    wl: [Vec<V>; 2],
 }
 
 impl KindW {
@@ -221,8 +218,6 @@ impl KindW {
             e: zeros(4 * m),
             w: zeros(12 * m),
             wg: zeros(residues * 12 * m),
-            w0: zeros(12 * m),
-            wl: zeros(12 * m),
         };
         let nh = subs.iter().map(|s| s[0].hp.len()).max().unwrap_or(0);
         // hp/hm per (θ, k, j, i), lane-parallel.
@@ -238,12 +233,6 @@ impl KindW {
                         let w = s.w[j][i];
                         kw.w[0][idx][l] = w.re;
                         kw.w[1][idx][l] = w.im;
-                        let w0 = w * fs.psi_end[0][i];
-                        let wl = w * fs.psi_end[1][i];
-                        kw.w0[0][idx][l] = w0.re;
-                        kw.w0[1][idx][l] = w0.im;
-                        kw.wl[0][idx][l] = wl.re;
-                        kw.wl[1][idx][l] = wl.im;
                         for k in 0..nh.min(s.hp.len()) {
                             let hidx = ((th * nh + k) * 3 + j) * m + i;
                             hp[0][hidx][l] = s.hp[k][j][i].re;
@@ -554,6 +543,8 @@ struct Ctx<'a> {
     mass: bool,
     nonlinear: bool,
     length_m: f64,
+    /// ψ(0) and ψ(L) as (re, im) per coordinate.
+    psi_end: [Vec<[f64; 2]>; 2],
 }
 
 /// Per-step mode-shape data of a loaded step (shared by the lanes).
@@ -642,6 +633,7 @@ pub(crate) fn integrate_on(
         mass: load_model != LoadModel::Force,
         nonlinear: sys.ends.iter().any(|e| e.active && !e.is_linear()),
         length_m: sys.length_m,
+        psi_end: std::array::from_fn(|e| fs.psi_end[e].iter().map(|c| [c.re, c.im]).collect()),
     };
     debug_assert_eq!(m, sd.m);
     let mut out = Vec::with_capacity(loads.len());
@@ -1026,6 +1018,7 @@ fn run_block(
                 &un,
                 false,
                 nonlinear,
+                &ctx.psi_end,
                 mc,
                 m,
             );
@@ -1114,6 +1107,7 @@ fn run_block(
             &un,
             coupled,
             nonlinear,
+            &ctx.psi_end,
             mc,
             m,
         );
@@ -1310,6 +1304,7 @@ fn advance(
     un: &Unk,
     use_p: bool,
     use_s: bool,
+    psi_end: &[Vec<[f64; 2]>; 2],
     mc: usize,
     m: usize,
 ) {
@@ -1333,10 +1328,7 @@ fn advance(
             &[]
         }
     });
-    let a0_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.w0[0][(th * 3 + kk) * m..][..m]);
-    let a0_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.w0[1][(th * 3 + kk) * m..][..m]);
-    let al_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.wl[0][(th * 3 + kk) * m..][..m]);
-    let al_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.wl[1][(th * 3 + kk) * m..][..m]);
+    let pe = psi_end;
     let (o_r, o_i) = {
         let [a, b] = out;
         (&mut a[off..off + m], &mut b[off..off + m])
@@ -1360,11 +1352,21 @@ fn advance(
                 ar += tr * pr - ti * pi;
                 ai += ti * pr + tr * pi;
             }
-            if use_s {
+        }
+        if use_s {
+            // Σ_k w_k·(ψ(0)·s0_k + ψ(L)·sL_k) = ψ(0)·Σ_k w_k s0_k + ψ(L)·Σ_k w_k sL_k
+            let (mut s0r, mut s0i, mut slr, mut sli) = (ZERO, ZERO, ZERO, ZERO);
+            for kk in 0..3 {
+                let (wr, wi) = (w_r[kk][i], w_i[kk][i]);
                 let (s0, sl) = (un.s0[kk], un.sl[kk]);
-                ar -= a0_r[kk][i] * s0 + al_r[kk][i] * sl;
-                ai -= a0_i[kk][i] * s0 + al_i[kk][i] * sl;
+                s0r += wr * s0;
+                s0i += wi * s0;
+                slr += wr * sl;
+                sli += wi * sl;
             }
+            let ([p0r, p0i], [plr, pli]) = (pe[0][i], pe[1][i]);
+            ar -= s0r * p0r - s0i * p0i + slr * plr - sli * pli;
+            ai -= s0i * p0r + s0r * p0i + sli * plr + slr * pli;
         }
         o_r[i] = ar;
         o_i[i] = ai;
@@ -1380,9 +1382,14 @@ fn advance(
                 }
                 ar += tr * s.psi[0][kk * m + i];
             }
-            if use_s {
-                ar -= a0_r[kk][i] * un.s0[kk] + al_r[kk][i] * un.sl[kk];
+        }
+        if use_s {
+            let (mut s0, mut sl) = (ZERO, ZERO);
+            for kk in 0..3 {
+                s0 += w_r[kk][i] * un.s0[kk];
+                sl += w_r[kk][i] * un.sl[kk];
             }
+            ar -= s0 * pe[0][i][0] + sl * pe[1][i][0];
         }
         o_r[i] = ar;
     }
