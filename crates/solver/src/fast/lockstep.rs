@@ -105,6 +105,23 @@ impl V {
     fn sqrt(self) -> V {
         V::from_fn(|k| self.0[k].sqrt())
     }
+
+    #[inline(always)]
+    fn abs(self) -> V {
+        V::from_fn(|k| self.0[k].abs())
+    }
+
+    /// Lanes where live and self > o (false for NaN, so NaN never raises a maximum).
+    #[inline(always)]
+    fn gt_live(&self, o: &V, live: &[bool; LANES]) -> [bool; LANES] {
+        std::array::from_fn(|k| live[k] & (self.0[k] > o.0[k]))
+    }
+
+    /// self where `m`, else o.
+    #[inline(always)]
+    fn select(self, m: &[bool; LANES], o: V) -> V {
+        V::from_fn(|k| if m[k] { self.0[k] } else { o.0[k] })
+    }
 }
 
 /// Gauss–Legendre weights on [0, 1] of [`NODES`].
@@ -325,22 +342,32 @@ impl EndLaw {
         }
     }
 
-    /// Nonlinear remainder f(u) − k_lin·u, N.
+    /// f(u) for an active end (zero otherwise: not used).
     #[inline(always)]
-    fn remainder(&self, u: &V) -> V {
+    fn spring_if_active(&self, u: &V) -> V {
+        if self.active {
+            self.spring(u)
+        } else {
+            ZERO
+        }
+    }
+
+    /// The remainder f(u) − k_lin·u from f(u) = `spring` ([`Self::spring_if_active`]).
+    #[inline(always)]
+    fn remainder_from(&self, spring: &V, u: &V) -> V {
         if !self.active || self.qzs.is_none() {
             return ZERO;
         }
-        self.spring(u) - *u * self.k_lin
+        *spring - *u * self.k_lin
     }
 
-    /// f(u) + λ·u̇, N.
+    /// f(u) + λ·u̇ from f(u) = `spring`.
     #[inline(always)]
-    fn force(&self, u: &V, du: &V) -> V {
+    fn force_from(&self, spring: &V, du: &V) -> V {
         if !self.active {
             return ZERO;
         }
-        self.spring(u) + *du * self.lambda
+        *spring + *du * self.lambda
     }
 
     fn exceeded(&self, u: f64) -> bool {
@@ -401,34 +428,20 @@ impl TrackV {
     /// Maxima at the samples themselves.
     #[inline(always)]
     fn take_maxima(&mut self, s: &SampleV, live: &[bool; LANES]) {
-        for k in 0..LANES {
-            let a = s.w[0][k].abs();
-            let up = live[k] & (a > self.max_defl[k]);
-            self.max_defl[k] = if up { a } else { self.max_defl[k] };
-            self.t_at_max[k] = if up { s.t[k] } else { self.t_at_max[k] };
-            let f = s.flex[0][k].abs();
-            self.max_flex[k] = if live[k] & (f > self.max_flex[k]) {
-                f
-            } else {
-                self.max_flex[k]
-            };
-            let c = s.w[2][k].abs();
-            self.max_acc[k] = if live[k] & (c > self.max_acc[k]) {
-                c
-            } else {
-                self.max_acc[k]
-            };
-            self.t_last[k] = if live[k] { s.t[k] } else { self.t_last[k] };
-        }
-        // NaN never raises a maximum (as f64::max).
+        let a = s.w[0].abs();
+        let up = a.gt_live(&self.max_defl, live);
+        self.max_defl = a.select(&up, self.max_defl);
+        self.t_at_max = s.t.select(&up, self.t_at_max);
+        let f = s.flex[0].abs();
+        self.max_flex = f.select(&f.gt_live(&self.max_flex, live), self.max_flex);
+        let c = s.w[2].abs();
+        self.max_acc = c.select(&c.gt_live(&self.max_acc, live), self.max_acc);
+        self.t_last = s.t.select(live, self.t_last);
         for e in 0..2 {
-            for k in 0..LANES {
-                let u = s.u[e][k].abs();
-                let f = s.force[e][k].abs();
-                let (mu, mf) = (self.max_u[e][k], self.max_force[e][k]);
-                self.max_u[e][k] = if live[k] & (u > mu) { u } else { mu };
-                self.max_force[e][k] = if live[k] & (f > mf) { f } else { mf };
-            }
+            let u = s.u[e].abs();
+            self.max_u[e] = u.select(&u.gt_live(&self.max_u[e], live), self.max_u[e]);
+            let f = s.force[e].abs();
+            self.max_force[e] = f.select(&f.gt_live(&self.max_force[e], live), self.max_force[e]);
         }
     }
 
@@ -540,6 +553,8 @@ struct Ctx<'a> {
     ends: [EndLaw; 2],
     /// Output rows (as FastSystem::rows), split into re and im.
     rows: [[Vec<f64>; 2]; 9],
+    /// The same rows by coordinate: [re of rows 0..9, im of rows 0..9] per coordinate.
+    rows_t: Vec<[f64; 18]>,
     mass: bool,
     nonlinear: bool,
     length_m: f64,
@@ -630,6 +645,17 @@ pub(crate) fn integrate_on(
         sd,
         ends: [EndLaw::new(&sys.ends[0]), EndLaw::new(&sys.ends[1])],
         rows: std::array::from_fn(|r| split(&fs.rows[r])),
+        rows_t: (0..m)
+            .map(|i| {
+                std::array::from_fn(|q| {
+                    if q < 9 {
+                        fs.rows[q][i].re
+                    } else {
+                        fs.rows[q - 9][i].im
+                    }
+                })
+            })
+            .collect(),
         mass: load_model != LoadModel::Force,
         nonlinear: sys.ends.iter().any(|e| e.active && !e.is_linear()),
         length_m: sys.length_m,
@@ -849,6 +875,7 @@ fn run_block(
         e1,
         d,
         rows,
+        rows_t: &ctx.rows_t,
         mp,
         m,
         mc: fs.mc,
@@ -1115,10 +1142,17 @@ fn run_block(
         let ent_end = sref
             .as_ref()
             .map(|s| (&s.xi[0][3 * m..4 * m], &s.xi[1][3 * m..4 * m], s.sc[3]));
-        let ue = ev.unknowns(&z, 0, ent_end, &k_end, on);
-        let s_end = ev.sample(
-            &z,
-            0,
+        // The end state's rows and springs serve both its unknowns and its sample.
+        let dots_end = ev.dots(&z, 0);
+        let u_end = [dots_end[3], dots_end[6]];
+        let springs_end = [
+            e0.spring_if_active(&u_end[0]),
+            e1.spring_if_active(&u_end[1]),
+        ];
+        let ue = ev.unknowns_from(&z, 0, &u_end, &springs_end, ent_end, &k_end, on);
+        let s_end = ev.sample_from(
+            &dots_end,
+            &springs_end,
             t_next,
             sref.as_ref().map(|s| s.sc[3]),
             &k_end,
@@ -1218,6 +1252,7 @@ struct Eval<'a> {
     e1: EndLaw,
     d: [f64; 5],
     rows: &'a [[Vec<f64>; 2]; 9],
+    rows_t: &'a [[f64; 18]],
     mp: V,
     m: usize,
     /// Coordinates from `mc` on are real.
@@ -1236,11 +1271,34 @@ impl Eval<'_> {
         kload: &V,
         on: bool,
     ) -> (V, V, V) {
-        let (rows, m, mp) = (self.rows, self.m, &self.mp);
-        let u0 = re_dot(&rows[3], z, off, self.mc, m);
-        let ul = re_dot(&rows[6], z, off, self.mc, m);
-        let s0 = self.e0.remainder(&u0);
-        let sl = self.e1.remainder(&ul);
+        let (rows, m) = (self.rows, self.m);
+        let u = [
+            re_dot(&rows[3], z, off, self.mc, m),
+            re_dot(&rows[6], z, off, self.mc, m),
+        ];
+        let springs = [
+            self.e0.spring_if_active(&u[0]),
+            self.e1.spring_if_active(&u[1]),
+        ];
+        self.unknowns_from(z, off, &u, &springs, ent, kload, on)
+    }
+
+    /// As [`Self::unknowns`], with the end travels `u` and their springs already evaluated.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn unknowns_from(
+        &self,
+        z: &[Vec<V>; 2],
+        off: usize,
+        u: &[V; 2],
+        springs: &[V; 2],
+        ent: Option<(&[f64], &[f64], [f64; 4])>,
+        kload: &V,
+        on: bool,
+    ) -> (V, V, V) {
+        let mp = &self.mp;
+        let s0 = self.e0.remainder_from(&springs[0], &u[0]);
+        let sl = self.e1.remainder_from(&springs[1], &u[1]);
         let mut p = ZERO;
         if let (Some((xr, xi, sc)), true, true) = (ent, self.mass, on) {
             let a = re_dot_s(xr, xi, z, off, self.mc);
@@ -1249,6 +1307,28 @@ impl Eval<'_> {
             p = c * num;
         }
         (p, s0, sl)
+    }
+
+    /// The nine output rows of a state in one pass (each summed in coordinate order, as
+    /// [`re_dot`]).
+    #[inline(always)]
+    fn dots(&self, z: &[Vec<V>; 2], off: usize) -> [V; 9] {
+        let mut acc = [ZERO; 9];
+        let (zr, zi) = (&z[0][off..off + self.m], &z[1][off..off + self.m]);
+        let rows = &self.rows_t[..self.m];
+        for i in 0..self.mc {
+            let (a, b, row) = (zr[i], zi[i], &rows[i]);
+            for (q, acc) in acc.iter_mut().enumerate() {
+                *acc += a * row[q] - b * row[9 + q];
+            }
+        }
+        for i in self.mc..self.m {
+            let (a, row) = (zr[i], &rows[i]);
+            for (q, acc) in acc.iter_mut().enumerate() {
+                *acc += a * row[q];
+            }
+        }
+        acc
     }
 
     /// The sample of a state with forcings (p, s0, sL) and load `kload` at a slot's position.
@@ -1262,18 +1342,37 @@ impl Eval<'_> {
         kload: &V,
         u: (&V, &V, &V),
     ) -> SampleV {
+        let dots = self.dots(z, off);
+        let springs = [
+            self.e0.spring_if_active(&dots[3]),
+            self.e1.spring_if_active(&dots[6]),
+        ];
+        self.sample_from(&dots, &springs, t, sc, kload, u)
+    }
+
+    /// The sample from a state's rows and its end springs ([`EndLaw::spring_if_active`]).
+    #[inline(always)]
+    fn sample_from(
+        &self,
+        dots: &[V; 9],
+        springs: &[V; 2],
+        t: V,
+        sc: Option<[f64; 4]>,
+        kload: &V,
+        u: (&V, &V, &V),
+    ) -> SampleV {
         let (p, s0, sl) = u;
-        let (rows, m, d) = (self.rows, self.m, &self.d);
-        let r = |i: usize| re_dot(&rows[i], z, off, self.mc, m);
-        let (w0, w1, w2h) = (r(0), r(1), r(2));
-        let (u0, du0, dd0h) = (r(3), r(4), r(5));
-        let (ul, dul, ddlh) = (r(6), r(7), r(8));
+        let d = &self.d;
+        let [w0, w1, w2h, u0, du0, dd0h, ul, dul, ddlh] = *dots;
         let mut s = SampleV {
             t,
             w: [w0, w1, ZERO],
             flex: [ZERO; 3],
             u: [u0, ul],
-            force: [self.e0.force(&u0, &du0), self.e1.force(&ul, &dul)],
+            force: [
+                self.e0.force_from(&springs[0], &du0),
+                self.e1.force_from(&springs[1], &dul),
+            ],
         };
         let scv = sc.unwrap_or([0.0; 4]);
         let (s0, sl) = (*s0, *sl);
