@@ -24,7 +24,7 @@ use nalgebra::{Complex, DMatrix};
 
 pub(crate) mod lockstep;
 
-type C = Complex<f64>;
+pub(crate) type C = Complex<f64>;
 
 /// Gauss–Legendre nodes on [0, 1].
 const NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
@@ -43,6 +43,136 @@ fn lagrange_coefficients() -> [[f64; 3]; 3] {
         ];
     }
     l
+}
+
+/// Gauss–Legendre nodes and weights on [0, 1], 8 points (exact for degree 15).
+#[allow(clippy::excessive_precision)]
+const GL8: [(f64, f64); 8] = [
+    (0.019_855_071_751_231_856, 0.050_614_268_145_188_13),
+    (0.101_666_761_293_186_63, 0.111_190_517_226_687_24),
+    (0.237_233_795_041_835_5, 0.156_853_322_938_943_65),
+    (0.408_282_678_752_175_1, 0.181_341_891_689_180_99),
+    (0.591_717_321_247_824_9, 0.181_341_891_689_180_99),
+    (0.762_766_204_958_164_5, 0.156_853_322_938_943_65),
+    (0.898_333_238_706_813_4, 0.111_190_517_226_687_24),
+    (0.980_144_928_248_768_1, 0.050_614_268_145_188_13),
+];
+
+/// The fractions of a step at which [`ramp_kink_correction`] takes ψ.
+pub(crate) const KINK_PSI_AT: [f64; 5] = [0.0, NODES[0], NODES[1], NODES[2], 1.0];
+
+/// The step (index, start, length) in which the entry ramp ends strictly inside, if any:
+/// `n_cross` full steps of length `h`, then a last step of `h_last` (0: none).
+pub(crate) fn ramp_kink_step(
+    load: &PedestrianLoad,
+    h: f64,
+    n_cross: usize,
+    h_last: f64,
+) -> Option<(usize, f64, f64)> {
+    let tr = load.entry_ramp_s;
+    if tr <= 0.0 || tr >= load.t_cross_s {
+        return None;
+    }
+    let n = (tr / h).floor() as usize;
+    let (t0, hs) = if n < n_cross {
+        (n as f64 * h, h)
+    } else {
+        (n_cross as f64 * h, h_last)
+    };
+    let inside = tr - t0;
+    (hs > 0.0 && inside > 1e-9 * hs && inside < (1.0 - 1e-9) * hs).then_some((
+        n.min(n_cross),
+        t0,
+        hs,
+    ))
+}
+
+/// What the step scheme misses of the load in the step where the entry ramp ends.
+///
+/// The scheme integrates g(τ)·Σ_k ℓ_k(τ/h)·ψ_k·K_k (the product ψ·K interpolated at the
+/// nodes, the harmonic factor g exactly). K = W·ramp has a kink at the ramp's end, which
+/// no quadratic follows, so in that one step the state at each fraction θ of `THETAS`
+/// gets J_i(θ) = ∫₀^{θh} e^{μ_i(θh−τ)} g(τ)·[ψ_i(τ)·K(τ) − Σ_k ℓ_k ψ_ik K_k] dτ added:
+/// Gauss–Legendre on the pieces either side of the kink and between the fractions, with
+/// ψ(τ) the quartic through `psi` (ψ at the fractions [`KINK_PSI_AT`]).
+///
+/// With a moving mass the reaction's direct part −m_p φ²·(K + p) is kinked too; the
+/// kinked sum is then K/(1 + m_p φ²), which takes K's place (φ² = `phi2` at the same
+/// fractions; `mass_kg` 0 for the force model).
+pub(crate) fn ramp_kink_correction(
+    mu: &[C],
+    load: &PedestrianLoad,
+    t0: f64,
+    hs: f64,
+    psi: [&[C]; 5],
+    phi2: [f64; 5],
+    mass_kg: f64,
+) -> [Vec<C>; 4] {
+    let m2 = mu.len();
+    let lc = lagrange_coefficients();
+    let tr = load.entry_ramp_s - t0;
+    let kn: [f64; 3] = std::array::from_fn(|k| {
+        load.weight_n * load.ramp(t0 + NODES[k] * hs) / (1.0 + mass_kg * phi2[k + 1])
+    });
+    // The integrand's coordinate values at τ.
+    let integrand = |tau: f64, out: &mut [C]| {
+        let th = tau / hs;
+        let l5: [f64; 5] = std::array::from_fn(|q| {
+            let mut c = 1.0;
+            for (r, &x) in KINK_PSI_AT.iter().enumerate() {
+                if r != q {
+                    c *= (th - x) / (KINK_PSI_AT[q] - x);
+                }
+            }
+            c
+        });
+        let l3: [f64; 3] = std::array::from_fn(|k| lc[k][0] + th * (lc[k][1] + th * lc[k][2]));
+        let phi2_tau: f64 = (0..5).map(|q| phi2[q] * l5[q]).sum();
+        let k_true = load.weight_n * load.ramp(t0 + tau) / (1.0 + mass_kg * phi2_tau);
+        let g = load.harmonic_factor(t0 + tau);
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut psi_tau = C::new(0.0, 0.0);
+            for q in 0..5 {
+                psi_tau += psi[q][i] * l5[q];
+            }
+            let mut interp = C::new(0.0, 0.0);
+            for k in 0..3 {
+                interp += psi[k + 1][i] * (l3[k] * kn[k]);
+            }
+            *o = (psi_tau * k_true - interp) * g;
+        }
+    };
+    // Pieces between the kink and the fractions.
+    let mut cuts: Vec<f64> = THETAS.iter().map(|&th| th * hs).collect();
+    cuts.push(tr);
+    cuts.push(0.0);
+    cuts.sort_by(f64::total_cmp);
+    let mut out: [Vec<C>; 4] = std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]);
+    let mut f = vec![C::new(0.0, 0.0); m2];
+    for piece in cuts.windows(2) {
+        let (a, b) = (piece[0], piece[1]);
+        if b - a <= 0.0 {
+            continue;
+        }
+        // ∫_a^b e^{μ(b−τ)} F(τ) dτ, then carried to each θh ≥ b by e^{μ(θh−b)}.
+        let mut part = vec![C::new(0.0, 0.0); m2];
+        for &(x, w) in &GL8 {
+            let tau = a + x * (b - a);
+            integrand(tau, &mut f);
+            for i in 0..m2 {
+                part[i] += (mu[i] * (b - tau)).exp() * f[i] * (w * (b - a));
+            }
+        }
+        for (th, o) in THETAS.iter().zip(out.iter_mut()) {
+            let end = th * hs;
+            if end >= b * (1.0 - 1e-15) {
+                for i in 0..m2 {
+                    o[i] += (mu[i] * (end - b).max(0.0)).exp() * part[i];
+                }
+            }
+        }
+    }
+    out
 }
 
 /// 1/k! for k = 0..=22.
@@ -716,6 +846,37 @@ pub(crate) fn integrate(
     let mut status = Status::Ok;
     let mut error = None;
     let total = n_cross + usize::from(last.is_some()) + n_tail;
+    // The step where the entry ramp ends, and what the scheme misses of the load there.
+    let kink = ramp_kink_step(load, h, n_cross, if last.is_some() { h_last } else { 0.0 }).map(
+        |(step, t0, hs)| {
+            let ents: Vec<PosEntry> = KINK_PSI_AT
+                .iter()
+                .map(|th| {
+                    let x = (v * (t0 + th * hs)).min(sys.length_m);
+                    fs.entry(sys, x, false, &mut buf)
+                })
+                .collect();
+            let j = ramp_kink_correction(
+                &fs.mu,
+                load,
+                t0,
+                hs,
+                std::array::from_fn(|q| &ents[q].psi[..]),
+                std::array::from_fn(|q| ents[q].phi2),
+                if mass { mp } else { 0.0 },
+            );
+            (step, j)
+        },
+    );
+    let kink_at = |step: usize, th: usize, z: &mut [C]| {
+        if let Some((s, j)) = &kink {
+            if *s == step {
+                for (zi, ji) in z.iter_mut().zip(&j[th]) {
+                    *zi += ji;
+                }
+            }
+        }
+    };
     let mut t = 0.0;
     for step in 0..total {
         let (sw, r, hs, on) = if step < n_cross {
@@ -780,6 +941,7 @@ pub(crate) fn integrate(
             }
             for j in 0..3 {
                 advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
+                kink_at(step, j, &mut znode[j]);
             }
             let mut corrected = un;
             for j in 0..3 {
@@ -829,6 +991,7 @@ pub(crate) fn integrate(
             un = corrected;
         }
         advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
+        kink_at(step, 3, &mut zn);
         std::mem::swap(&mut z, &mut zn);
         let (_, sample) = eval(&z, t_next, ent_end, k_end);
         for u in un {
@@ -849,6 +1012,7 @@ pub(crate) fn integrate(
             for j in 0..3 {
                 if !implicit {
                     advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
+                    kink_at(step, j, &mut znode[j]);
                 }
                 let smp = sample_at(
                     &znode[j],
@@ -898,6 +1062,36 @@ pub(crate) fn integrate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn eight_point_gauss_legendre_is_exact_to_degree_fifteen() {
+        for deg in 0..=15 {
+            let q: f64 = GL8.iter().map(|&(x, w)| w * x.powi(deg)).sum();
+            let exact = 1.0 / (deg + 1) as f64;
+            assert!((q - exact).abs() < 1e-15, "degree {deg}: {q} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn the_ramp_kink_is_corrected_only_strictly_inside_a_loaded_step() {
+        let mut p = crate::model::Model::default().pedestrian;
+        let load = |p: &crate::model::Pedestrian| PedestrianLoad::new(p, 50.0, 9.81);
+        // No ramp, or one that ends after the crossing: nothing to correct.
+        assert_eq!(ramp_kink_step(&load(&p), 0.03, 1000, 0.01), None);
+        p.entry_ramp_s = 1e6;
+        assert_eq!(ramp_kink_step(&load(&p), 0.03, 1000, 0.01), None);
+        // On a step boundary: the quadratics on either side are exact.
+        p.entry_ramp_s = 0.5;
+        assert_eq!(ramp_kink_step(&load(&p), 0.025, 1000, 0.01), None);
+        // Inside step 16 of 0.03 s.
+        let (n, t0, hs) = ramp_kink_step(&load(&p), 0.03, 1000, 0.01).unwrap();
+        assert_eq!((n, hs), (16, 0.03));
+        assert!((t0 - 0.48).abs() < 1e-12);
+        // Inside the last, shorter step.
+        let (n, t0, hs) = ramp_kink_step(&load(&p), 0.03, 16, 0.05).unwrap();
+        assert_eq!((n, hs), (16, 0.05));
+        assert!((t0 - 0.48).abs() < 1e-12);
+    }
 
     #[test]
     fn phi_functions_series_and_closed_form_agree() {

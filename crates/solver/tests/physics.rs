@@ -229,3 +229,43 @@ fn ideal_qzs_sags_under_the_walkers_weight() {
     assert!(r.responses.max_stroke_left_m > 0.01);
     assert!(r.responses.max_flex_m < r.responses.max_defl_m);
 }
+
+#[test]
+fn an_entry_ramp_ending_inside_a_step_matches_the_reference_integrator() {
+    // MODEL.md §4: the ramp's end is a kink in the load, and with elastic supports a
+    // large one (the whole weight arrives on the support spring). A step that holds it
+    // takes what its node quadratic misses of the load exactly; without that the peak
+    // was off by up to 1.3e-4 on linear springs. Step-length walkers run in lockstep,
+    // constant-speed ones on the per-run scheme: both are held to the reference, for
+    // the moving force and the moving mass, on supports where the kink matters.
+    let cases = [
+        ("linear-490kN", linear(490.5e3, 19811.0)),
+        ("qzs-0.85", qzs_beta(0.85, 30.0, 19811.0)),
+        ("rigid", rigid()),
+    ];
+    for (name, mut m) in cases {
+        m.pedestrian.entry_ramp_s = 0.5;
+        for lm in [LoadModel::Force, LoadModel::Mass] {
+            for speed in [None, Some(1.4)] {
+                let mut m = m.clone();
+                m.pedestrian.load_model = lm;
+                if let Some(v) = speed {
+                    m.pedestrian.speed = qzs_solver::Speed::Constant(v);
+                }
+                let d = Design::new(&m).unwrap();
+                for fp in [1.56, 1.95] {
+                    let mut p = m.pedestrian.clone();
+                    p.fp_hz = fp;
+                    let fast = d.run_many(std::slice::from_ref(&p)).pop().unwrap();
+                    let reference = d.run_with(&p, Integrator::Reference, TIGHT);
+                    let rel = (fast.responses.max_defl_m - reference.responses.max_defl_m).abs()
+                        / reference.responses.max_defl_m;
+                    assert!(
+                        rel < 1e-6,
+                        "{name} {lm:?} speed {speed:?} f_p {fp}: fast vs reference {rel:e}"
+                    );
+                }
+            }
+        }
+    }
+}

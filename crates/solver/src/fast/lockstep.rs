@@ -17,7 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    harmonic_phase, step_weights, step_weights_for, FastSystem, PosEntry, SubWeights, NODES, THETAS,
+    harmonic_phase, ramp_kink_correction, ramp_kink_step, step_weights, step_weights_for,
+    FastSystem, PosEntry, SubWeights, C, NODES, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -859,6 +860,58 @@ fn run_block(
             ld(k).harmonic_factor(t + THETAS[s] * lanes[k].h_last)
         })
     });
+    // Per lane: the step where its entry ramp ends, and what the scheme misses there.
+    let kinks: Vec<Option<(usize, [Vec<C>; 4])>> = (0..LANES)
+        .map(|k| {
+            let h_last = if sd.has_last { lanes[k].h_last } else { 0.0 };
+            let (n, t0, hs) = ramp_kink_step(ld(k), lanes[k].h, sd.n_cross, h_last)?;
+            let at = |q: usize| -> (Vec<C>, f64) {
+                // ψ and φ² at fraction KINK_PSI_AT[q] of step n (its start: the previous end).
+                let (idx, entry) = match q {
+                    0 if n == 0 => (None, Some(&sd.start)),
+                    0 => (Some((n - 1) * 4 + 3), None),
+                    _ => (Some(n * 4 + q - 1), None),
+                };
+                match (idx, entry) {
+                    (Some(ix), _) => (
+                        (0..m)
+                            .map(|i| C::new(sd.psi[0][ix * m + i], sd.psi[1][ix * m + i]))
+                            .collect(),
+                        sd.sc[ix][0],
+                    ),
+                    (None, Some(e)) => (e.psi.clone(), e.phi2),
+                    _ => unreachable!(),
+                }
+            };
+            let pts: Vec<(Vec<C>, f64)> = (0..5).map(at).collect();
+            let j = ramp_kink_correction(
+                &fs.mu,
+                ld(k),
+                t0,
+                hs,
+                std::array::from_fn(|q| &pts[q].0[..]),
+                std::array::from_fn(|q| pts[q].1),
+                if ctx.mass { ld(k).mass_kg } else { 0.0 },
+            );
+            Some((n, j))
+        })
+        .collect();
+    let any_kink = kinks.iter().any(|x| x.is_some());
+    // Adds lane k's kink correction at fraction THETAS[th] to the state at `off`.
+    let add_kink = |step: usize, th: usize, out: &mut [Vec<V>; 2], off: usize| {
+        for (k, kink) in kinks.iter().enumerate() {
+            if let Some((n, j)) = kink {
+                if *n == step {
+                    for i in 0..m {
+                        out[0][off + i][k] += j[th][i].re;
+                        if i < mc {
+                            out[1][off + i][k] += j[th][i].im;
+                        }
+                    }
+                }
+            }
+        }
+    };
     let wn = vec_of(&|k| ld(k).weight_n);
     let mp = vec_of(&|k| ld(k).mass_kg);
     let ramp_s = vec_of(&|k| ld(k).entry_ramp_s);
@@ -1050,6 +1103,11 @@ fn run_block(
                 m,
             );
         }
+        if any_kink && on {
+            for th in 0..3 {
+                add_kink(step, th, &mut zn, th * m);
+            }
+        }
         if nonlinear || coupled {
             let mut cor = un;
             for j in 0..3 {
@@ -1138,6 +1196,9 @@ fn run_block(
             mc,
             m,
         );
+        if any_kink && on {
+            add_kink(step, 3, &mut zend, 0);
+        }
         std::mem::swap(&mut z, &mut zend);
         let ent_end = sref
             .as_ref()
