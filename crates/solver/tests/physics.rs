@@ -256,6 +256,13 @@ fn an_entry_ramp_ending_inside_a_step_matches_the_reference_integrator() {
                 for fp in [1.56, 1.95] {
                     let mut p = m.pedestrian.clone();
                     p.fp_hz = fp;
+                    if fp > 1.9 && speed.is_none() {
+                        // This one ends its ramp inside the crossing's last, shorter step.
+                        let (h, t_cross) = (1.0 / (16.0 * fp), 50.0 / (0.75 * fp));
+                        let h_last = t_cross - (t_cross / h).floor() * h;
+                        assert!(h_last > 0.1 * h, "pick another f_p: last step {h_last} s");
+                        p.entry_ramp_s = t_cross - 0.5 * h_last;
+                    }
                     let fast = d.run_many(std::slice::from_ref(&p)).pop().unwrap();
                     let reference = d.run_with(&p, Integrator::Reference, TIGHT);
                     let rel = (fast.responses.max_defl_m - reference.responses.max_defl_m).abs()
