@@ -117,15 +117,7 @@ impl BridgeProblem {
     /// Runs a design at each pacing frequency (blocks of frequencies in parallel, each
     /// block integrated in lockstep by the solver; results in order).
     pub fn runs(design: &Design, fp_hz: &[f64]) -> Vec<RunResult> {
-        let base = &design.model().pedestrian;
-        let peds: Vec<_> = fp_hz
-            .iter()
-            .map(|fp| {
-                let mut ped = base.clone();
-                ped.fp_hz = *fp;
-                ped
-            })
-            .collect();
+        let peds = design.model().pedestrians_at(fp_hz);
         peds.par_chunks(qzs_solver::LOCKSTEP_LANES)
             .flat_map_iter(|block| design.run_many(block))
             .collect()

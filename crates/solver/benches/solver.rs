@@ -5,7 +5,7 @@
 //! mode-shape tables). `qzs bench` prints the 51-frequency figure with its error.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use qzs_solver::test_models::default_cases;
+use qzs_solver::test_models::{bench_pacing_hz, default_cases};
 use qzs_solver::Design;
 use std::hint::black_box;
 
@@ -15,13 +15,7 @@ fn runs(c: &mut Criterion) {
     g.sample_size(20);
     for (name, model) in default_cases() {
         let design = Design::new(&model).expect("valid model");
-        let peds: Vec<_> = (0..51)
-            .map(|i| {
-                let mut p = model.pedestrian.clone();
-                p.fp_hz = 1.5 + 0.03 * i as f64;
-                p
-            })
-            .collect();
+        let peds = model.pedestrians_at(&bench_pacing_hz());
         g.bench_function(name, |b| {
             b.iter(|| black_box(design.run_many(black_box(&peds))))
         });

@@ -3,22 +3,15 @@
 //! by diffing this output before and after it.
 //!
 //! `cargo run --release -p qzs-solver --example response_bits > before.txt`
-use qzs_solver::test_models::default_cases;
+use qzs_solver::test_models::{bench_pacing_hz, default_cases};
 use qzs_solver::{Design, LoadModel};
 
 fn main() {
-    for (name, model) in default_cases() {
+    let fps = bench_pacing_hz();
+    for (name, mut model) in default_cases() {
         for lm in [LoadModel::Mass, LoadModel::Force] {
-            let fps: Vec<f64> = (0..51).map(|i| 1.5 + 0.03 * i as f64).collect();
-            let peds: Vec<_> = fps
-                .iter()
-                .map(|&f| {
-                    let mut p = model.pedestrian.clone();
-                    p.fp_hz = f;
-                    p.load_model = lm;
-                    p
-                })
-                .collect();
+            model.pedestrian.load_model = lm;
+            let peds = model.pedestrians_at(&fps);
             let d = Design::new(&model).unwrap();
             for (f, r) in fps.iter().zip(d.run_many(&peds)) {
                 let x = &r.responses;

@@ -8,7 +8,7 @@
 //! ```
 //! rtol 1e-7, 3.3e-7, 6.5e-7 and 1.6e-6 mean 16, 12, 10 and 8 steps per period.
 
-use qzs_solver::test_models::default_cases;
+use qzs_solver::test_models::{bench_pacing_hz, default_cases};
 use qzs_solver::{Design, Integrator, LoadModel, Speed};
 
 fn main() {
@@ -30,7 +30,7 @@ fn main() {
             _ => panic!("unknown argument {a}"),
         }
     }
-    let fps: Vec<f64> = (0..51).map(|i| 1.5 + 0.03 * i as f64).collect();
+    let fps = bench_pacing_hz();
     for (name, mut model) in default_cases() {
         if case.as_deref().is_some_and(|c| c != name) {
             continue;
@@ -47,14 +47,7 @@ fn main() {
         if force {
             model.pedestrian.load_model = LoadModel::Force;
         }
-        let peds: Vec<_> = fps
-            .iter()
-            .map(|&f| {
-                let mut p = model.pedestrian.clone();
-                p.fp_hz = f;
-                p
-            })
-            .collect();
+        let peds = model.pedestrians_at(&fps);
         let d = Design::new(&model).expect("a valid default case");
         let refs: Vec<f64> = peds
             .iter()

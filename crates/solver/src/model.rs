@@ -234,3 +234,16 @@ pub struct Model {
     /// Numerical options.
     pub solver: SolverOptions,
 }
+
+impl Model {
+    /// The model's pedestrian at each pacing frequency of `fps_hz` (a design's runs).
+    pub fn pedestrians_at(&self, fps_hz: &[f64]) -> Vec<Pedestrian> {
+        fps_hz
+            .iter()
+            .map(|&f| Pedestrian {
+                fp_hz: f,
+                ..self.pedestrian.clone()
+            })
+            .collect()
+    }
+}

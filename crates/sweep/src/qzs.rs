@@ -153,15 +153,7 @@ impl QzsBackend {
                 return self.all_failed(design_id, axis_values, Some(&model), msg);
             }
         };
-        let peds: Vec<_> = self
-            .fp_values_hz
-            .iter()
-            .map(|&fp| {
-                let mut ped = model.pedestrian.clone();
-                ped.fp_hz = fp;
-                ped
-            })
-            .collect();
+        let peds = model.pedestrians_at(&self.fp_values_hz);
         // All pacing frequencies at once (the solver integrates them in lockstep); if that
         // panics, run them one by one so that only the failing runs are lost.
         let results = match catch_unwind(AssertUnwindSafe(|| design.run_many(&peds))) {
@@ -352,15 +344,7 @@ impl Backend for QzsBackend {
             .ok()?
             .ok()?;
         let setup_s = t0.elapsed().as_secs_f64();
-        let peds: Vec<_> = self
-            .fp_values_hz
-            .iter()
-            .map(|&fp| {
-                let mut p = model.pedestrian.clone();
-                p.fp_hz = fp;
-                p
-            })
-            .collect();
+        let peds = model.pedestrians_at(&self.fp_values_hz);
         let t1 = Instant::now();
         catch_unwind(AssertUnwindSafe(|| design.run_many(&peds))).ok()?;
         let per_design_s = setup_s + t1.elapsed().as_secs_f64();

@@ -3,6 +3,7 @@
 //! reference run (adaptive Dormand–Prince on the full equations).
 
 use anyhow::{Context, Result};
+use qzs_solver::test_models::bench_pacing_hz;
 use qzs_solver::{Design, Integrator};
 use std::time::Instant;
 
@@ -35,15 +36,7 @@ pub fn run(args: Args) -> Result<()> {
         None => qzs_job::Job::parse("", &args.set)?,
     };
     let model = job.model.clone();
-    let fps: Vec<f64> = (0..51).map(|i| 1.5 + 0.03 * i as f64).collect();
-    let peds: Vec<_> = fps
-        .iter()
-        .map(|&f| {
-            let mut p = model.pedestrian.clone();
-            p.fp_hz = f;
-            p
-        })
-        .collect();
+    let peds = model.pedestrians_at(&bench_pacing_hz());
     let design = Design::new(&model).context("building the design")?;
     // Warm up, then time whole sweeps on this thread only.
     let fast = design.run_many(&peds);

@@ -32,7 +32,7 @@ pub(crate) const LANES: usize = 8;
 const ZERO: V = V([0.0; LANES]);
 
 /// One number per lane, aligned to a cache line; arithmetic is lane by lane.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 #[repr(C, align(64))]
 struct V([f64; LANES]);
 
@@ -385,7 +385,7 @@ struct Unk {
 }
 
 /// Lane-parallel samples (as [`crate::track::Sample`]).
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct SampleV {
     t: V,
     w: [V; 3],
@@ -395,6 +395,7 @@ struct SampleV {
 }
 
 /// Lane-parallel running maxima and integrals (as [`crate::track::Tracker`]).
+#[derive(Default)]
 struct TrackV {
     prev: SampleV,
     max_defl: V,
@@ -412,15 +413,7 @@ impl TrackV {
     fn new(start: &SampleV, live: &[bool; LANES]) -> TrackV {
         let mut t = TrackV {
             prev: *start,
-            max_defl: ZERO,
-            t_at_max: ZERO,
-            max_flex: ZERO,
-            max_acc: ZERO,
-            int_w2: ZERO,
-            int_a2: ZERO,
-            max_u: [ZERO; 2],
-            max_force: [ZERO; 2],
-            t_last: ZERO,
+            ..TrackV::default()
         };
         t.take_maxima(start, live);
         t
@@ -528,10 +521,18 @@ fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
     (bound > beat) & !monotone
 }
 
-/// Re(row · z) for a shared complex row and lane-parallel z.
+/// Re(row q · z) for output row q of the by-coordinate table (as one row of
+/// [`Eval::dots`], in the same order).
 #[inline(always)]
-fn re_dot(row: &[Vec<f64>; 2], z: &[Vec<V>; 2], off: usize, mc: usize, m: usize) -> V {
-    re_dot_s(&row[0][..m], &row[1][..m], z, off, mc)
+fn re_dot_row(rows_t: &[[f64; 18]], q: usize, z: &[Vec<V>; 2], off: usize, mc: usize) -> V {
+    let mut acc = ZERO;
+    for (i, row) in rows_t.iter().enumerate().take(mc) {
+        acc += z[0][off + i] * row[q] - z[1][off + i] * row[9 + q];
+    }
+    for (i, row) in rows_t.iter().enumerate().skip(mc) {
+        acc += z[0][off + i] * row[q];
+    }
+    acc
 }
 
 /// Re(row · z) for a row given as two slices; coordinates from `mc` on are real.
@@ -552,9 +553,7 @@ struct Ctx<'a> {
     fs: &'a FastSystem,
     sd: &'a StepData,
     ends: [EndLaw; 2],
-    /// Output rows (as FastSystem::rows), split into re and im.
-    rows: [[Vec<f64>; 2]; 9],
-    /// The same rows by coordinate: [re of rows 0..9, im of rows 0..9] per coordinate.
+    /// Output rows (as FastSystem::rows) by coordinate: [re of rows 0..9, im of rows 0..9].
     rows_t: Vec<[f64; 18]>,
     mass: bool,
     nonlinear: bool,
@@ -635,17 +634,10 @@ pub(crate) fn integrate_on(
     isa: Isa,
 ) -> Vec<(Status, Responses, Option<String>)> {
     let m = fs.m2;
-    let split = |row: &[nalgebra::Complex<f64>]| -> [Vec<f64>; 2] {
-        [
-            row.iter().map(|c| c.re).collect(),
-            row.iter().map(|c| c.im).collect(),
-        ]
-    };
     let ctx = Ctx {
         fs,
         sd,
         ends: [EndLaw::new(&sys.ends[0]), EndLaw::new(&sys.ends[1])],
-        rows: std::array::from_fn(|r| split(&fs.rows[r])),
         rows_t: (0..m)
             .map(|i| {
                 std::array::from_fn(|q| {
@@ -918,7 +910,6 @@ fn run_block(
     let ramp = |t: &V| -> V { ramp_v(&ramp_s, t) };
     let [e0, e1] = ctx.ends;
     let d = fs.dots;
-    let rows = &ctx.rows;
     let mass = ctx.mass;
     let nonlinear = ctx.nonlinear;
     let limit = 10.0 * ctx.length_m;
@@ -927,7 +918,6 @@ fn run_block(
         e0,
         e1,
         d,
-        rows,
         rows_t: &ctx.rows_t,
         mp,
         m,
@@ -1312,7 +1302,6 @@ struct Eval<'a> {
     e0: EndLaw,
     e1: EndLaw,
     d: [f64; 5],
-    rows: &'a [[Vec<f64>; 2]; 9],
     rows_t: &'a [[f64; 18]],
     mp: V,
     m: usize,
@@ -1332,10 +1321,10 @@ impl Eval<'_> {
         kload: &V,
         on: bool,
     ) -> (V, V, V) {
-        let (rows, m) = (self.rows, self.m);
+        let rows = &self.rows_t[..self.m];
         let u = [
-            re_dot(&rows[3], z, off, self.mc, m),
-            re_dot(&rows[6], z, off, self.mc, m),
+            re_dot_row(rows, 3, z, off, self.mc),
+            re_dot_row(rows, 6, z, off, self.mc),
         ];
         let springs = [
             self.e0.spring_if_active(&u[0]),
@@ -1583,18 +1572,9 @@ fn solve3(a: &[[V; 3]; 3], b: &[V; 3]) -> [V; 3] {
 
 #[cfg(test)]
 mod tests {
-    use crate::model::{LoadModel, Pedestrian};
+    use crate::model::LoadModel;
     use crate::test_models::{default_cases, default_qzs};
     use crate::Design;
-
-    fn pedestrians(m: &crate::Model, fps: &[f64]) -> Vec<Pedestrian> {
-        fps.iter()
-            .map(|&f| Pedestrian {
-                fp_hz: f,
-                ..m.pedestrian.clone()
-            })
-            .collect()
-    }
 
     /// 11 pacing frequencies: a full block of lanes and a padded one.
     const FPS: [f64; 11] = [1.5, 1.65, 1.8, 1.95, 2.0, 2.1, 2.25, 2.4, 2.55, 2.7, 3.0];
@@ -1603,7 +1583,7 @@ mod tests {
     fn a_batch_gives_the_bits_of_single_runs() {
         for (name, m) in default_cases() {
             let d = Design::new(&m).unwrap();
-            let peds = pedestrians(&m, &FPS);
+            let peds = m.pedestrians_at(&FPS);
             let batch = d.run_many(&peds);
             // The same runs in another order and grouping.
             let mut rev = peds.clone();
@@ -1648,7 +1628,7 @@ mod tests {
         cases.push(("linear-1-harmonic", lin));
         for (name, m) in cases {
             let d = Design::new(&m).unwrap();
-            for p in pedestrians(&m, &[1.5, 2.0, 2.07, 3.0]) {
+            for p in m.pedestrians_at(&[1.5, 2.0, 2.07, 3.0]) {
                 let a = d.run(&p);
                 let b = d.run_single_scheme(&p);
                 assert_eq!(a.status, b.status);
@@ -1689,7 +1669,7 @@ mod tests {
         m.left.stroke_limit_m = Some(1.5e-3);
         m.right.stroke_limit_m = Some(1.5e-3);
         let d = Design::new(&m).unwrap();
-        for p in pedestrians(&m, &[1.6, 2.0, 2.6]) {
+        for p in m.pedestrians_at(&[1.6, 2.0, 2.6]) {
             let a = d.run(&p);
             let b = d.run_single_scheme(&p);
             assert_eq!(a.status, crate::Status::StrokeExceeded, "{a:?}");
@@ -1711,7 +1691,8 @@ mod tests {
         for (name, m) in default_cases() {
             let d = Design::new(&m).unwrap();
             let (fs, sys, sd) = d.lockstep_parts().unwrap();
-            let loads: Vec<PedestrianLoad> = pedestrians(&m, &FPS)
+            let loads: Vec<PedestrianLoad> = m
+                .pedestrians_at(&FPS)
                 .iter()
                 .map(|p| PedestrianLoad::new(p, m.bridge.length_m, m.bridge.gravity_m_per_s2))
                 .collect();
@@ -1734,7 +1715,7 @@ mod tests {
     fn lanes_with_different_harmonics_share_a_block() {
         let m = default_qzs();
         let d = Design::new(&m).unwrap();
-        let mut peds = pedestrians(&m, &[1.7, 1.9, 2.1, 2.3, 2.5]);
+        let mut peds = m.pedestrians_at(&[1.7, 1.9, 2.1, 2.3, 2.5]);
         peds[1].harmonics = 1;
         peds[3].harmonics = 0;
         peds[4].phases_rad = vec![0.5, 0.0, 0.0, 1.0];
@@ -1751,7 +1732,7 @@ mod tests {
     fn mixed_load_models_and_a_stopped_lane_do_not_disturb_the_others() {
         let m = default_qzs();
         let d = Design::new(&m).unwrap();
-        let mut peds = pedestrians(&m, &[1.8, 2.0, 2.2, 2.4]);
+        let mut peds = m.pedestrians_at(&[1.8, 2.0, 2.2, 2.4]);
         peds[1].load_model = LoadModel::Force;
         // A very heavy walker drives the ideal QZS support out of its geometric range.
         peds[2].mass_kg = 40_000.0;
@@ -1771,7 +1752,7 @@ mod tests {
         // the convective model do not run in lockstep either. The batch keeps its order.
         let m = default_qzs();
         let d = Design::new(&m).unwrap();
-        let mut peds = pedestrians(&m, &[0.5, 2.0, 2.2, 2.4]);
+        let mut peds = m.pedestrians_at(&[0.5, 2.0, 2.2, 2.4]);
         peds[2].speed = crate::model::Speed::Constant(1.4);
         peds[3].load_model = LoadModel::MassConvective;
         let batch = d.run_many(&peds);
