@@ -546,9 +546,6 @@ struct SubWeights {
     w: [Vec<C>; 3],
     /// wg[r][j][i]: as w with the harmonic factor g(t_r + τ), one set per residue r.
     wg: Vec<[Vec<C>; 3]>,
-    /// hp[k][j][i], hm[k][j][i]: the weights of e^{±iω_k τ}·ℓ_j (harmonic k + 1), when loaded.
-    hp: Vec<[Vec<C>; 3]>,
-    hm: Vec<[Vec<C>; 3]>,
 }
 
 /// ½·η_k·e^{i(ω_k·t0 + φ_k)}: the phase factor of harmonic k + 1 for a step starting at t0.
@@ -557,8 +554,79 @@ fn harmonic_phase(load: &PedestrianLoad, k: usize, t0: f64) -> C {
     C::new(0.0, om * t0 + load.phase_rad[k]).exp() * (0.5 * load.eta[k])
 }
 
+/// Most harmonics a load carries (MODEL.md §4).
+pub(crate) const MAX_HARMONICS: usize = 4;
+
+/// The weights of one coordinate at one fraction of a step (see [`SubWeights`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CoordWeights {
+    /// e^{μθh}.
+    pub e: C,
+    /// The plain weights of the three nodes.
+    pub w: [C; 3],
+    /// hp and hm of harmonic k + 1 (the first `nh` are set).
+    pub harm: [([C; 3], [C; 3]); MAX_HARMONICS],
+}
+
+/// Computes the weights of a step of length `hs` at fraction `th` coordinate by coordinate,
+/// with `nh` harmonics, and hands them to `f(i, weights)`: the one place they are formed, for
+/// the per-run scheme ([`step_weights_for`]) and the lockstep kernel alike.
+#[inline]
+pub(crate) fn coord_weights_each(
+    mu: &[C],
+    hs: f64,
+    fp_hz: f64,
+    nh: usize,
+    th: f64,
+    mut f: impl FnMut(usize, &CoordWeights),
+) {
+    let lc = lagrange_coefficients();
+    let fact = [1.0, 1.0, 2.0];
+    let two_pi = 2.0 * std::f64::consts::PI;
+    // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ), with e^{zθ} supplied.
+    let poly = |z: C, exp_z: C, pre: C| -> [C; 3] {
+        let ph = phi123_with_exp(z * th, || exp_z);
+        let mut out = [C::new(0.0, 0.0); 3];
+        for (j, o) in out.iter_mut().enumerate() {
+            let mut acc = C::new(0.0, 0.0);
+            let mut tp = th;
+            for p in 0..3 {
+                acc += ph[p] * (lc[j][p] * fact[p] * tp);
+                tp *= th;
+            }
+            *o = acc * pre;
+        }
+        out
+    };
+    // (iω_k, e^{iω_k θh}) per harmonic.
+    let zero = C::new(0.0, 0.0);
+    let mut ips = [(zero, zero); MAX_HARMONICS];
+    for (k, ip) in ips.iter_mut().enumerate().take(nh) {
+        let i_om = C::new(0.0, two_pi * (k + 1) as f64 * fp_hz);
+        *ip = (i_om, (i_om * (hs * th)).exp());
+    }
+    let mut cw = CoordWeights {
+        e: zero,
+        w: [zero; 3],
+        harm: [([zero; 3], [zero; 3]); MAX_HARMONICS],
+    };
+    for (i, &m) in mu.iter().enumerate() {
+        let e = (m * (hs * th)).exp();
+        cw.e = e;
+        cw.w = poly(m * hs, e, C::new(hs, 0.0));
+        for (k, &(ip, rot)) in ips.iter().enumerate().take(nh) {
+            // e^{(μ ∓ iω)θh} = e^{μθh}·e^{∓iωθh}
+            cw.harm[k] = (
+                poly((m - ip) * hs, e * rot.conj(), rot * hs),
+                poly((m + ip) * hs, e * rot, rot.conj() * hs),
+            );
+        }
+        f(i, &cw);
+    }
+}
+
 /// Weights of a step of length `hs` at the fractions `thetas`, with harmonic phases at the
-/// step starts `t0s`; `loaded` false skips the harmonic weights (a step without load).
+/// step starts `t0s` (none: a step without load).
 fn step_weights(
     mu: &[C],
     hs: f64,
@@ -566,85 +634,37 @@ fn step_weights(
     t0s: &[f64],
     thetas: &[f64],
 ) -> Vec<SubWeights> {
-    step_weights_for(mu, hs, load, t0s, thetas, !t0s.is_empty())
-}
-
-/// As [`step_weights`], with the harmonic weights hp/hm kept when `loaded`.
-fn step_weights_for(
-    mu: &[C],
-    hs: f64,
-    load: &PedestrianLoad,
-    t0s: &[f64],
-    thetas: &[f64],
-    loaded: bool,
-) -> Vec<SubWeights> {
-    let lc = lagrange_coefficients();
-    let fact = [1.0, 1.0, 2.0];
     let m2 = mu.len();
-    let nh = if loaded { load.harmonics } else { 0 };
-    let two_pi = 2.0 * std::f64::consts::PI;
+    let nh = if t0s.is_empty() { 0 } else { load.harmonics };
+    // The phase factors ph_k(t0) of the step starts.
+    let phases: Vec<C> = t0s
+        .iter()
+        .flat_map(|&t0| (0..nh).map(move |k| harmonic_phase(load, k, t0)))
+        .collect();
     thetas
         .iter()
         .map(|&th| {
-            // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ), with e^{zθ} supplied.
-            let poly = |z: C, exp_z: C, pre: C| -> [C; 3] {
-                let ph = phi123_with_exp(z * th, || exp_z);
-                let mut out = [C::new(0.0, 0.0); 3];
-                for (j, o) in out.iter_mut().enumerate() {
-                    let mut acc = C::new(0.0, 0.0);
-                    let mut tp = th;
-                    for p in 0..3 {
-                        acc += ph[p] * (lc[j][p] * fact[p] * tp);
-                        tp *= th;
-                    }
-                    *o = acc * pre;
-                }
-                out
-            };
-            let e: Vec<C> = mu.iter().map(|m| (m * (hs * th)).exp()).collect();
-            let mut w: [Vec<C>; 3] = std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]);
-            let zero3 = || -> [Vec<C>; 3] { std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]) };
-            let mut hp: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
-            let mut hm: Vec<[Vec<C>; 3]> = (0..nh).map(|_| zero3()).collect();
-            // (iω_k, e^{iω_k θh}) per harmonic.
-            let ips: Vec<(C, C)> = (0..nh)
-                .map(|k| {
-                    let ip = C::new(0.0, two_pi * (k + 1) as f64 * load.fp_hz);
-                    (ip, (ip * (hs * th)).exp())
-                })
-                .collect();
-            for (i, &m) in mu.iter().enumerate() {
-                let base = poly(m * hs, e[i], C::new(hs, 0.0));
+            let zero = C::new(0.0, 0.0);
+            let mut e = vec![zero; m2];
+            let zero3 = || -> [Vec<C>; 3] { std::array::from_fn(|_| vec![zero; m2]) };
+            let mut w = zero3();
+            let mut wg: Vec<[Vec<C>; 3]> = t0s.iter().map(|_| zero3()).collect();
+            coord_weights_each(mu, hs, load.fp_hz, nh, th, |i, cw| {
+                e[i] = cw.e;
                 for j in 0..3 {
-                    w[j][i] = base[j];
-                }
-                for (k, &(ip, rot)) in ips.iter().enumerate() {
-                    // e^{(μ ∓ iω)θh} = e^{μθh}·e^{∓iωθh}
-                    let a = poly((m - ip) * hs, e[i] * rot.conj(), rot * hs);
-                    let b = poly((m + ip) * hs, e[i] * rot, rot.conj() * hs);
-                    for j in 0..3 {
-                        hp[k][j][i] = a[j];
-                        hm[k][j][i] = b[j];
-                    }
-                }
-            }
-            let wg = t0s
-                .iter()
-                .map(|&t0| {
-                    let mut out = w.clone();
-                    for k in 0..nh {
-                        let ph = harmonic_phase(load, k, t0);
-                        let phc = ph.conj();
-                        for j in 0..3 {
-                            for i in 0..m2 {
-                                out[j][i] += ph * hp[k][j][i] + phc * hm[k][j][i];
-                            }
+                    w[j][i] = cw.w[j];
+                    // wg = w + Σ_k (ph_k·hp_k + conj(ph_k)·hm_k) per step start.
+                    for (r, out) in wg.iter_mut().enumerate() {
+                        let mut g = cw.w[j];
+                        for (k, (hp, hm)) in cw.harm.iter().enumerate().take(nh) {
+                            let ph = phases[r * nh + k];
+                            g += ph * hp[j] + ph.conj() * hm[j];
                         }
+                        out[j][i] = g;
                     }
-                    out
-                })
-                .collect();
-            SubWeights { e, w, wg, hp, hm }
+                }
+            });
+            SubWeights { e, w, wg }
         })
         .collect()
 }

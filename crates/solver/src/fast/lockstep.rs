@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    harmonic_phase, ramp_kink_correction, ramp_kink_step, step_weights, step_weights_for,
-    FastSystem, PosEntry, SubWeights, C, NODES, THETAS,
+    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, FastSystem,
+    PosEntry, C, NODES, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -215,7 +215,9 @@ impl StepData {
     }
 }
 
-/// The step weights of one kind of step (full, last or tail), lane by lane.
+/// The step weights of one kind of step (full, last or tail), lane by lane. The buffers are
+/// kept from block to block ([`Scratch`]), so that a block allocates nothing here.
+#[derive(Default)]
 struct KindW {
     /// e^{μθh} at [θ·m + i].
     e: [Vec<V>; 2],
@@ -223,72 +225,88 @@ struct KindW {
     w: [Vec<V>; 2],
     /// Harmonic weights at [((r·4 + θ)·3 + k)·m + i].
     wg: [Vec<V>; 2],
+    /// Re(hp + hm), Im(hp − hm), Im(hp + hm), Re(hp − hm) of harmonic k + 1 at
+    /// [((θ·nh + k)·3 + j)·m + i]: what the harmonic weights are combined from.
+    sums: [Vec<V>; 4],
 }
 
 impl KindW {
-    /// Transposes the lanes' weights; `phases[r·nh + k]` (re, im per lane) are the phase
+    /// Fills the weights of steps of length `hs` (per lane) for the lanes' loads, with `nh`
+    /// harmonics (0: an unloaded step); `phases[r·nh + k]` (re, im per lane) are the phase
     /// factors of harmonic k + 1 at residue r, from which the harmonic weights of the
     /// `residues` step starts are combined lane-parallel.
-    fn new(fs: &FastSystem, subs: &[Vec<SubWeights>], residues: usize, phases: &[[V; 2]]) -> KindW {
+    #[allow(clippy::too_many_arguments)]
+    fn fill<'l>(
+        &mut self,
+        fs: &FastSystem,
+        hs: &V,
+        load: &dyn Fn(usize) -> &'l PedestrianLoad,
+        nh: usize,
+        residues: usize,
+        phases: &[[V; 2]],
+    ) {
         let m = fs.m2;
-        let zeros = |len: usize| [vec![ZERO; len], vec![ZERO; len]];
-        let mut kw = KindW {
-            e: zeros(4 * m),
-            w: zeros(12 * m),
-            wg: zeros(residues * 12 * m),
+        let size = |v: &mut Vec<V>, len: usize| {
+            v.clear();
+            v.resize(len, ZERO);
         };
-        let nh = subs.iter().map(|s| s[0].hp.len()).max().unwrap_or(0);
-        // hp/hm per (θ, k, j, i), lane-parallel.
-        let mut hp = zeros(4 * nh * 3 * m);
-        let mut hm = zeros(4 * nh * 3 * m);
-        for (l, sw) in subs.iter().enumerate() {
-            for (th, s) in sw.iter().enumerate() {
-                for i in 0..m {
-                    kw.e[0][th * m + i][l] = s.e[i].re;
-                    kw.e[1][th * m + i][l] = s.e[i].im;
+        for c in 0..2 {
+            size(&mut self.e[c], 4 * m);
+            size(&mut self.w[c], 12 * m);
+            size(&mut self.wg[c], residues * 12 * m);
+        }
+        for c in 0..4 {
+            size(&mut self.sums[c], 4 * nh * 3 * m);
+        }
+        for l in 0..LANES {
+            let ld = load(l);
+            let nh_l = nh.min(ld.harmonics);
+            for (th, &theta) in THETAS.iter().enumerate() {
+                coord_weights_each(&fs.mu, hs[l], ld.fp_hz, nh_l, theta, |i, cw| {
+                    self.e[0][th * m + i][l] = cw.e.re;
+                    self.e[1][th * m + i][l] = cw.e.im;
                     for j in 0..3 {
                         let idx = (th * 3 + j) * m + i;
-                        let w = s.w[j][i];
-                        kw.w[0][idx][l] = w.re;
-                        kw.w[1][idx][l] = w.im;
-                        for k in 0..nh.min(s.hp.len()) {
+                        self.w[0][idx][l] = cw.w[j].re;
+                        self.w[1][idx][l] = cw.w[j].im;
+                        for (k, (a, b)) in cw.harm.iter().enumerate().take(nh_l) {
                             let hidx = ((th * nh + k) * 3 + j) * m + i;
-                            hp[0][hidx][l] = s.hp[k][j][i].re;
-                            hp[1][hidx][l] = s.hp[k][j][i].im;
-                            hm[0][hidx][l] = s.hm[k][j][i].re;
-                            hm[1][hidx][l] = s.hm[k][j][i].im;
+                            let (a, b) = (a[j], b[j]);
+                            self.sums[0][hidx][l] = a.re + b.re;
+                            self.sums[1][hidx][l] = a.im - b.im;
+                            self.sums[2][hidx][l] = a.im + b.im;
+                            self.sums[3][hidx][l] = a.re - b.re;
                         }
                     }
-                }
+                });
             }
         }
         // wg[r] = w + Σ_k (ph_k(r)·hp_k + conj(ph_k(r))·hm_k).
+        let [s0, s1, s2, s3] = &self.sums;
         for r in 0..residues {
-            for th in 0..4 {
-                for j in 0..3 {
-                    for i in 0..m {
-                        let idx = (th * 3 + j) * m + i;
-                        let mut gr = kw.w[0][idx];
-                        let mut gi = kw.w[1][idx];
-                        for k in 0..nh {
-                            let [pr, pi] = &phases[r * nh + k];
-                            let hidx = ((th * nh + k) * 3 + j) * m + i;
-                            let (ar, ai) = (&hp[0][hidx], &hp[1][hidx]);
-                            let (br, bi) = (&hm[0][hidx], &hm[1][hidx]);
-                            for l in 0..LANES {
-                                // ph·a + conj(ph)·b
-                                gr[l] += pr[l] * (ar[l] + br[l]) - pi[l] * (ai[l] - bi[l]);
-                                gi[l] += pr[l] * (ai[l] + bi[l]) + pi[l] * (ar[l] - br[l]);
-                            }
-                        }
-                        kw.wg[0][r * 12 * m + idx] = gr;
-                        kw.wg[1][r * 12 * m + idx] = gi;
-                    }
+            for idx in 0..12 * m {
+                let (th, jm) = (idx / (3 * m), idx % (3 * m));
+                let mut gr = self.w[0][idx];
+                let mut gi = self.w[1][idx];
+                for k in 0..nh {
+                    let [pr, pi] = phases[r * nh + k];
+                    let hidx = (th * nh + k) * 3 * m + jm;
+                    gr += pr * s0[hidx] - pi * s1[hidx];
+                    gi += pr * s2[hidx] + pi * s3[hidx];
                 }
+                self.wg[0][r * 12 * m + idx] = gr;
+                self.wg[1][r * 12 * m + idx] = gi;
             }
         }
-        kw
     }
+}
+
+/// Buffers a batch's blocks share, one after the other.
+#[derive(Default)]
+struct Scratch {
+    full: KindW,
+    last: KindW,
+    tail: KindW,
 }
 
 /// One end's law, lane-parallel.
@@ -656,21 +674,22 @@ pub(crate) fn integrate_on(
     };
     debug_assert_eq!(m, sd.m);
     let mut out = Vec::with_capacity(loads.len());
+    let mut scratch = Scratch::default();
     for block in loads.chunks(LANES) {
         #[cfg(target_arch = "x86_64")]
         {
             if isa == Isa::Best && std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
-                out.extend(unsafe { block_avx512(&ctx, block, steps_per_period) });
+                out.extend(unsafe { block_avx512(&ctx, block, steps_per_period, &mut scratch) });
                 continue;
             }
             if isa != Isa::Baseline && std::is_x86_feature_detected!("avx2") {
                 // SAFETY: as above.
-                out.extend(unsafe { block_avx2(&ctx, block, steps_per_period) });
+                out.extend(unsafe { block_avx2(&ctx, block, steps_per_period, &mut scratch) });
                 continue;
             }
         }
-        out.extend(run_block(&ctx, block, steps_per_period));
+        out.extend(run_block(&ctx, block, steps_per_period, &mut scratch));
     }
     out
 }
@@ -681,8 +700,9 @@ unsafe fn block_avx512(
     ctx: &Ctx,
     loads: &[PedestrianLoad],
     mm: usize,
+    scratch: &mut Scratch,
 ) -> Vec<(Status, Responses, Option<String>)> {
-    run_block(ctx, loads, mm)
+    run_block(ctx, loads, mm, scratch)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -691,8 +711,9 @@ unsafe fn block_avx2(
     ctx: &Ctx,
     loads: &[PedestrianLoad],
     mm: usize,
+    scratch: &mut Scratch,
 ) -> Vec<(Status, Responses, Option<String>)> {
-    run_block(ctx, loads, mm)
+    run_block(ctx, loads, mm, scratch)
 }
 
 /// Which kind of step the lanes take.
@@ -726,6 +747,7 @@ fn run_block(
     ctx: &Ctx,
     loads: &[PedestrianLoad],
     mm: usize,
+    scratch: &mut Scratch,
 ) -> Vec<(Status, Responses, Option<String>)> {
     let fs = ctx.fs;
     let sd = ctx.sd;
@@ -764,14 +786,6 @@ fn run_block(
     let h_last_v = vec_of(&|k| lanes[k].h_last);
     let h_tail_v = vec_of(&|k| lanes[k].h_tail);
     let t_cross_v = vec_of(&|k| lanes[k].t_cross);
-    // Step weights per kind (padding lanes copy the last real lane's).
-    let per_lane = |f: &dyn Fn(usize) -> Vec<SubWeights>| -> Vec<Vec<SubWeights>> {
-        let mut v: Vec<Vec<SubWeights>> = (0..count).map(f).collect();
-        while v.len() < LANES {
-            v.push(v[count - 1].clone());
-        }
-        v
-    };
     let nh = (0..count).map(|k| ld(k).harmonics).max().unwrap_or(0);
     // Phase factors per residue and harmonic, lane-parallel (zero for a lane's missing harmonics).
     let phases = |t0: &dyn Fn(usize, usize) -> f64, residues: usize| -> Vec<[V; 2]> {
@@ -789,30 +803,20 @@ fn run_block(
         }
         out
     };
+    // Step weights per kind (padding lanes copy the last real lane's load and steps).
     let full_phases = phases(&|l, r| r as f64 * lanes[l].h, mm);
-    let full = KindW::new(
-        fs,
-        &per_lane(&|k| step_weights_for(&fs.mu, lanes[k].h, ld(k), &[], &THETAS, true)),
-        mm,
-        &full_phases,
-    );
+    scratch.full.fill(fs, &h_full, &ld, nh, mm, &full_phases);
+    let full = &scratch.full;
     let last = sd.has_last.then(|| {
-        let subs =
-            per_lane(&|k| step_weights_for(&fs.mu, lanes[k].h_last, ld(k), &[], &THETAS, true));
-        KindW::new(
-            fs,
-            &subs,
-            1,
-            &phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1),
-        )
+        let ph = phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1);
+        scratch.last.fill(fs, &h_last_v, &ld, nh, 1, &ph);
+        &scratch.last
     });
     let max_tail = lanes.iter().map(|l| l.n_tail).max().unwrap_or(0);
     let tailw = (max_tail > 0).then(|| {
-        let subs = per_lane(&|k| {
-            let h = lanes[k].h_tail.max(f64::MIN_POSITIVE);
-            step_weights(&fs.mu, h, ld(k), &[], &THETAS)
-        });
-        KindW::new(fs, &subs, 0, &[])
+        let h = V::from_fn(|k| lanes[k].h_tail.max(f64::MIN_POSITIVE));
+        scratch.tail.fill(fs, &h, &ld, 0, 0, &[]);
+        &scratch.tail
     });
     // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
     // g((r + θ)h) = 1 + Σ_k 2·Re(ph_k(r)·e^{iω_k θh}) from the phase factors of the weights.
@@ -966,11 +970,11 @@ fn run_block(
     let total = sd.n_cross + usize::from(sd.has_last) + max_tail;
     for step in 0..total {
         let (kind, r, kw) = if step < sd.n_cross {
-            (Kind::Full, step % mm, &full)
+            (Kind::Full, step % mm, full)
         } else if step == sd.n_cross && sd.has_last {
-            (Kind::Last, 0, last.as_ref().expect("last step weights"))
+            (Kind::Last, 0, last.expect("last step weights"))
         } else {
-            (Kind::Tail, 0, tailw.as_ref().expect("tail weights"))
+            (Kind::Tail, 0, tailw.expect("tail weights"))
         };
         let on = kind != Kind::Tail;
         // Index of the step within the tail (tail steps only).
