@@ -554,6 +554,17 @@ fn harmonic_phase(load: &PedestrianLoad, k: usize, t0: f64) -> C {
     C::new(0.0, om * t0 + load.phase_rad[k]).exp() * (0.5 * load.eta[k])
 }
 
+/// e^z with the bits of `Complex::exp`, without its sine and cosine when z is real.
+#[inline]
+fn exp_c(z: C) -> C {
+    if z.im == 0.0 && z.re.is_finite() {
+        // e^a·(cos 0, sin ±0) = (e^a, ±0).
+        C::new(z.re.exp(), z.im)
+    } else {
+        z.exp()
+    }
+}
+
 /// Most harmonics a load carries (MODEL.md §4).
 pub(crate) const MAX_HARMONICS: usize = 4;
 
@@ -611,15 +622,20 @@ pub(crate) fn coord_weights_each(
         harm: [([zero; 3], [zero; 3]); MAX_HARMONICS],
     };
     for (i, &m) in mu.iter().enumerate() {
-        let e = (m * (hs * th)).exp();
+        let e = exp_c(m * (hs * th));
         cw.e = e;
         cw.w = poly(m * hs, e, C::new(hs, 0.0));
         for (k, &(ip, rot)) in ips.iter().enumerate().take(nh) {
             // e^{(μ ∓ iω)θh} = e^{μθh}·e^{∓iωθh}
-            cw.harm[k] = (
-                poly((m - ip) * hs, e * rot.conj(), rot * hs),
-                poly((m + ip) * hs, e * rot, rot.conj() * hs),
-            );
+            let hp = poly((m - ip) * hs, e * rot.conj(), rot * hs);
+            // For a real μ, every operation of hm's is the conjugate of hp's (the rounding
+            // is symmetric in the sign), so hm = conj(hp) to the bit.
+            let hm = if m.im == 0.0 {
+                hp.map(|c| c.conj())
+            } else {
+                poly((m + ip) * hs, e * rot, rot.conj() * hs)
+            };
+            cw.harm[k] = (hp, hm);
         }
         f(i, &cw);
     }
@@ -1111,6 +1127,75 @@ mod tests {
         let (n, t0, hs) = ramp_kink_step(&load(&p), 0.03, 16, 0.05).unwrap();
         assert_eq!((n, hs), (16, 0.05));
         assert!((t0 - 0.48).abs() < 1e-12);
+    }
+
+    /// ∫₀^{θh} e^{μ(θh−τ)}·ℓ_j(τ/h)·e^{iωτ} dτ by composite 8-point Gauss–Legendre (hp: +ω,
+    /// the weight paired with the phase factor e^{i(ωt₀ + φ)}; hm: −ω).
+    fn weight_by_quadrature(mu: C, h: f64, th: f64, j: usize, om: f64) -> C {
+        let lc = lagrange_coefficients();
+        let (parts, len) = (64, th * h);
+        let mut acc = C::new(0.0, 0.0);
+        for p in 0..parts {
+            for &(x, w) in &GL8 {
+                let tau = (p as f64 + x) * len / parts as f64;
+                let s = tau / h;
+                let l = lc[j][0] + lc[j][1] * s + lc[j][2] * s * s;
+                let f = (mu * (len - tau)).exp() * C::new(0.0, om * tau).exp() * l;
+                acc += f * (w * len / parts as f64);
+            }
+        }
+        acc
+    }
+
+    #[test]
+    fn step_weights_are_the_integrals_they_stand_for() {
+        // Real eigenvalues (rigid-body and overdamped: hm is taken as conj(hp) there) and
+        // complex ones, on both sides of the series' range of the φ-functions.
+        let mu = [
+            C::new(0.0, 0.0),
+            C::new(-3.2, 0.0),
+            C::new(-0.4, 28.6),
+            C::new(-1.1, -78.8),
+        ];
+        let (h, fp, nh) = (0.031, 2.2, 3);
+        for &th in &THETAS {
+            coord_weights_each(&mu, h, fp, nh, th, |i, cw| {
+                let tol = |c: C| 1e-11 * (c.norm() + h);
+                assert!((cw.e - (mu[i] * (h * th)).exp()).norm() < 1e-14);
+                for j in 0..3 {
+                    let w = weight_by_quadrature(mu[i], h, th, j, 0.0);
+                    assert!((cw.w[j] - w).norm() < tol(w), "w {i} {j} θ {th}");
+                    for k in 0..nh {
+                        let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * fp;
+                        let (hp, hm) = cw.harm[k];
+                        let p = weight_by_quadrature(mu[i], h, th, j, om);
+                        let m = weight_by_quadrature(mu[i], h, th, j, -om);
+                        assert!((hp[j] - p).norm() < tol(p), "hp {i} {j} {k} θ {th}");
+                        assert!((hm[j] - m).norm() < tol(m), "hm {i} {j} {k} θ {th}");
+                    }
+                }
+            });
+        }
+    }
+
+    #[test]
+    fn exp_c_has_the_bits_of_complex_exp() {
+        for &(re, im) in &[
+            (0.0, 0.0),
+            (-3.7, 0.0),
+            (2.5, -0.0),
+            (-800.0, 0.0),
+            (0.3, 1.9),
+            (0.0, -2.2),
+        ] {
+            let z = C::new(re, im);
+            let (a, b) = (exp_c(z), z.exp());
+            assert_eq!(
+                (a.re.to_bits(), a.im.to_bits()),
+                (b.re.to_bits(), b.im.to_bits()),
+                "{z}"
+            );
+        }
     }
 
     #[test]

@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, FastSystem,
-    PosEntry, C, NODES, THETAS,
+    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, FastSystem, PosEntry,
+    C, NODES, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -283,19 +283,25 @@ impl KindW {
         }
         // wg[r] = w + Σ_k (ph_k(r)·hp_k + conj(ph_k(r))·hm_k).
         let [s0, s1, s2, s3] = &self.sums;
+        let (wg_r, wg_i) = {
+            let [a, b] = &mut self.wg;
+            (a, b)
+        };
         for r in 0..residues {
-            for idx in 0..12 * m {
-                let (th, jm) = (idx / (3 * m), idx % (3 * m));
-                let mut gr = self.w[0][idx];
-                let mut gi = self.w[1][idx];
-                for k in 0..nh {
-                    let [pr, pi] = phases[r * nh + k];
-                    let hidx = (th * nh + k) * 3 * m + jm;
-                    gr += pr * s0[hidx] - pi * s1[hidx];
-                    gi += pr * s2[hidx] + pi * s3[hidx];
+            let ph = &phases[r * nh..(r + 1) * nh];
+            for th in 0..4 {
+                for jm in 0..3 * m {
+                    let idx = th * 3 * m + jm;
+                    let mut gr = self.w[0][idx];
+                    let mut gi = self.w[1][idx];
+                    for (k, &[pr, pi]) in ph.iter().enumerate() {
+                        let hidx = (th * nh + k) * 3 * m + jm;
+                        gr += pr * s0[hidx] - pi * s1[hidx];
+                        gi += pr * s2[hidx] + pi * s3[hidx];
+                    }
+                    wg_r[r * 12 * m + idx] = gr;
+                    wg_i[r * 12 * m + idx] = gi;
                 }
-                self.wg[0][r * 12 * m + idx] = gr;
-                self.wg[1][r * 12 * m + idx] = gi;
             }
         }
     }
