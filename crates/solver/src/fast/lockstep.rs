@@ -748,6 +748,9 @@ fn extrapolation(hp: f64, hc: f64) -> [[f64; 3]; 3] {
     })
 }
 
+/// A block of lanes, with the kernel compiled for the design's numbers of coordinates
+/// (complex pairs, real eigenvalues) when they are among the common ones: with constant
+/// counts the loops over the coordinates unroll and need no bounds checks.
 #[inline(always)]
 fn run_block(
     ctx: &Ctx,
@@ -755,10 +758,28 @@ fn run_block(
     mm: usize,
     scratch: &mut Scratch,
 ) -> Vec<(Status, Responses, Option<String>)> {
+    let (mc, m) = (ctx.fs.mc, ctx.fs.m2);
+    match (mc, m - mc) {
+        // Every mode underdamped (elastic or rigid supports).
+        (4, 0) => run_block_with(ctx, loads, mm, scratch, 4, 4),
+        // Two rigid-body modes, damped by the dashpots (ideal QZS: k_lin = 0).
+        (2, 4) => run_block_with(ctx, loads, mm, scratch, 2, 6),
+        _ => run_block_with(ctx, loads, mm, scratch, mc, m),
+    }
+}
+
+/// [`run_block`] for `mc` complex and `m − mc` real coordinates.
+#[inline(always)]
+fn run_block_with(
+    ctx: &Ctx,
+    loads: &[PedestrianLoad],
+    mm: usize,
+    scratch: &mut Scratch,
+    mc: usize,
+    m: usize,
+) -> Vec<(Status, Responses, Option<String>)> {
     let fs = ctx.fs;
     let sd = ctx.sd;
-    let m = fs.m2;
-    let mc = fs.mc;
     let count = loads.len();
     // Pad the block with copies of its first load (their results are dropped).
     let ld = |k: usize| &loads[k.min(count - 1)];
@@ -931,7 +952,7 @@ fn run_block(
         rows_t: &ctx.rows_t,
         mp,
         m,
-        mc: fs.mc,
+        mc,
         mass,
     };
 
