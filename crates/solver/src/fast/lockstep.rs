@@ -231,7 +231,8 @@ struct KindW {
 }
 
 impl KindW {
-    /// Fills the weights of steps of length `hs` (per lane) for the lanes' loads, with `nh`
+    /// Fills the weights of steps of length `hs` (per lane) for the loads of the first `count`
+    /// lanes (the others copy the last of them), with `nh`
     /// harmonics (0: an unloaded step); `phases[r·nh + k]` (re, im per lane) are the phase
     /// factors of harmonic k + 1 at residue r, from which the harmonic weights of the
     /// `residues` step starts are combined lane-parallel.
@@ -241,6 +242,7 @@ impl KindW {
         fs: &FastSystem,
         hs: &V,
         load: &dyn Fn(usize) -> &'l PedestrianLoad,
+        count: usize,
         nh: usize,
         residues: usize,
         phases: &[[V; 2]],
@@ -258,7 +260,8 @@ impl KindW {
         for c in 0..4 {
             size(&mut self.sums[c], 4 * nh * 3 * m);
         }
-        for l in 0..LANES {
+        // Lanes from `count` on pad the block: they copy the last real lane.
+        for l in 0..count {
             let ld = load(l);
             let nh_l = nh.min(ld.harmonics);
             for (th, &theta) in THETAS.iter().enumerate() {
@@ -279,6 +282,13 @@ impl KindW {
                         }
                     }
                 });
+            }
+        }
+        for v in self.e.iter_mut().chain(&mut self.w).chain(&mut self.sums) {
+            for x in v.iter_mut() {
+                for l in count..LANES {
+                    x[l] = x[count - 1];
+                }
             }
         }
         // wg[r] = w + Σ_k (ph_k(r)·hp_k + conj(ph_k(r))·hm_k).
@@ -819,12 +829,18 @@ fn run_block_with(
         let mut out = vec![[ZERO; 2]; residues * nh];
         for r in 0..residues {
             for k in 0..nh {
-                for l in 0..LANES {
+                let o = &mut out[r * nh + k];
+                for l in 0..count {
                     if k < ld(l).harmonics {
                         let ph = harmonic_phase(ld(l), k, t0(l, r));
-                        out[r * nh + k][0][l] = ph.re;
-                        out[r * nh + k][1][l] = ph.im;
+                        o[0][l] = ph.re;
+                        o[1][l] = ph.im;
                     }
+                }
+                // Padding lanes copy the last real one.
+                for l in count..LANES {
+                    o[0][l] = o[0][count - 1];
+                    o[1][l] = o[1][count - 1];
                 }
             }
         }
@@ -832,17 +848,19 @@ fn run_block_with(
     };
     // Step weights per kind (padding lanes copy the last real lane's load and steps).
     let full_phases = phases(&|l, r| r as f64 * lanes[l].h, mm);
-    scratch.full.fill(fs, &h_full, &ld, nh, mm, &full_phases);
+    scratch
+        .full
+        .fill(fs, &h_full, &ld, count, nh, mm, &full_phases);
     let full = &scratch.full;
     let last = sd.has_last.then(|| {
         let ph = phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1);
-        scratch.last.fill(fs, &h_last_v, &ld, nh, 1, &ph);
+        scratch.last.fill(fs, &h_last_v, &ld, count, nh, 1, &ph);
         &scratch.last
     });
     let max_tail = lanes.iter().map(|l| l.n_tail).max().unwrap_or(0);
     let tailw = (max_tail > 0).then(|| {
         let h = V::from_fn(|k| lanes[k].h_tail.max(f64::MIN_POSITIVE));
-        scratch.tail.fill(fs, &h, &ld, 0, 0, &[]);
+        scratch.tail.fill(fs, &h, &ld, count, 0, 0, &[]);
         &scratch.tail
     });
     // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
