@@ -231,11 +231,11 @@ struct KindW {
 }
 
 impl KindW {
-    /// Fills the weights of steps of length `hs` (per lane) for the loads of the first `count`
-    /// lanes (the others copy the last of them), with `nh`
-    /// harmonics (0: an unloaded step); `phases[r·nh + k]` (re, im per lane) are the phase
-    /// factors of harmonic k + 1 at residue r, from which the harmonic weights of the
-    /// `residues` step starts are combined lane-parallel.
+    /// Fills the weights of steps of length `hs` (per lane) for the loads of the first
+    /// `count` lanes (the others copy the last of them), with `nh` harmonics (0: an unloaded
+    /// step). `phases[r·nh + k]` (re, im per lane) are the phase factors of harmonic k + 1 at
+    /// residue r, from which the harmonic weights of the `residues` step starts are combined
+    /// lane-parallel.
     #[allow(clippy::too_many_arguments)]
     fn fill<'l>(
         &mut self,
