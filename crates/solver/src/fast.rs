@@ -30,17 +30,23 @@ pub(crate) type C = Complex<f64>;
 const NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
 
 /// Coefficients L[j][p] of the Lagrange basis ℓ_j(θ) = Σ_p L[j][p]·θ^p on `NODES`.
-fn lagrange_coefficients() -> [[f64; 3]; 3] {
+const LAGRANGE: [[f64; 3]; 3] = lagrange_coefficients();
+
+/// [`LAGRANGE`], evaluated at compile time.
+const fn lagrange_coefficients() -> [[f64; 3]; 3] {
     let mut l = [[0.0; 3]; 3];
-    for j in 0..3 {
-        let others: Vec<f64> = (0..3).filter(|&k| k != j).map(|k| NODES[k]).collect();
-        let den = (NODES[j] - others[0]) * (NODES[j] - others[1]);
+    let mut j = 0;
+    while j < 3 {
+        // The two other nodes, in order.
+        let (a, b) = match j {
+            0 => (NODES[1], NODES[2]),
+            1 => (NODES[0], NODES[2]),
+            _ => (NODES[0], NODES[1]),
+        };
+        let den = (NODES[j] - a) * (NODES[j] - b);
         // (θ − a)(θ − b) = θ² − (a + b)θ + ab
-        l[j] = [
-            others[0] * others[1] / den,
-            -(others[0] + others[1]) / den,
-            1.0 / den,
-        ];
+        l[j] = [a * b / den, -(a + b) / den, 1.0 / den];
+        j += 1;
     }
     l
 }
@@ -109,7 +115,7 @@ pub(crate) fn ramp_kink_correction(
     mass_kg: f64,
 ) -> [Vec<C>; 4] {
     let m2 = mu.len();
-    let lc = lagrange_coefficients();
+    let lc = LAGRANGE;
     let tr = load.entry_ramp_s - t0;
     let kn: [f64; 3] = std::array::from_fn(|k| {
         load.weight_n * load.ramp(t0 + NODES[k] * hs) / (1.0 + mass_kg * phi2[k + 1])
@@ -581,7 +587,7 @@ pub(crate) struct CoordWeights {
 
 /// Computes the weights of a step of length `hs` at fraction `th` coordinate by coordinate,
 /// with `nh` harmonics, and hands them to `f(i, weights)`: the one place they are formed, for
-/// the per-run scheme ([`step_weights_for`]) and the lockstep kernel alike.
+/// the per-run scheme ([`step_weights`]) and the lockstep kernel alike.
 #[inline]
 pub(crate) fn coord_weights_each(
     mu: &[C],
@@ -591,7 +597,7 @@ pub(crate) fn coord_weights_each(
     th: f64,
     mut f: impl FnMut(usize, &CoordWeights),
 ) {
-    let lc = lagrange_coefficients();
+    let lc = LAGRANGE;
     let fact = [1.0, 1.0, 2.0];
     let two_pi = 2.0 * std::f64::consts::PI;
     // Σ_p L[j][p]·p!·θ^{p+1}·φ_{p+1}(z θ), with e^{zθ} supplied.
@@ -1132,7 +1138,7 @@ mod tests {
     /// ∫₀^{θh} e^{μ(θh−τ)}·ℓ_j(τ/h)·e^{iωτ} dτ by composite 8-point Gauss–Legendre (hp: +ω,
     /// the weight paired with the phase factor e^{i(ωt₀ + φ)}; hm: −ω).
     fn weight_by_quadrature(mu: C, h: f64, th: f64, j: usize, om: f64) -> C {
-        let lc = lagrange_coefficients();
+        let lc = LAGRANGE;
         let (parts, len) = (64, th * h);
         let mut acc = C::new(0.0, 0.0);
         for p in 0..parts {

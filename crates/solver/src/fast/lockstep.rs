@@ -1409,7 +1409,7 @@ impl Eval<'_> {
     }
 
     /// The nine output rows of a state in one pass (each summed in coordinate order, as
-    /// [`re_dot`]).
+    /// [`re_dot_row`]).
     #[inline(always)]
     fn dots(&self, z: &[Vec<V>; 2], off: usize) -> [V; 9] {
         let mut acc = [ZERO; 9];
