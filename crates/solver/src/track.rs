@@ -38,8 +38,104 @@ fn hermite5(a: &[f64; 3], b: &[f64; 3], h: f64, th: f64) -> f64 {
     h00 * p0 + h10 * v0 + h20 * a0 + h01 * p1 + h11 * v1 + h21 * a1
 }
 
+/// The quintic Hermite interpolant of [`hermite5`] in monomial form, p(θ) = Σ c_k θ^k.
+#[derive(Debug, Clone, Copy)]
+struct Quintic([f64; 6]);
+
+impl Quintic {
+    fn new(a: &[f64; 3], b: &[f64; 3], h: f64) -> Quintic {
+        let (p0, v0, a0) = (a[0], a[1] * h, a[2] * h * h);
+        let (p1, v1, a1) = (b[0], b[1] * h, b[2] * h * h);
+        let d = p1 - p0;
+        Quintic([
+            p0,
+            v0,
+            0.5 * a0,
+            10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1,
+            -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1,
+            6.0 * d - 3.0 * (v0 + v1) - 0.5 * (a0 - a1),
+        ])
+    }
+
+    /// p(θ), p'(θ) and p''(θ) by Horner's rule.
+    #[inline]
+    fn eval(&self, t: f64) -> [f64; 3] {
+        let c = &self.0;
+        let (mut p, mut d1, mut d2) = (c[5], 0.0, 0.0);
+        for k in (0..5).rev() {
+            d2 = d2 * t + 2.0 * d1;
+            d1 = d1 * t + p;
+            p = p * t + c[k];
+        }
+        [p, d1, d2]
+    }
+}
+
+/// The root in [lo, hi] of a function monotone there, with f(lo) and f(hi) of opposite
+/// signs: Newton steps from the midpoint, replaced by bisection whenever they would
+/// leave the shrinking bracket. `f` returns (value, derivative).
+fn bracketed_root(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, f_lo: f64) -> f64 {
+    let rising = f_lo < 0.0;
+    let mut x = 0.5 * (lo + hi);
+    for _ in 0..80 {
+        let (fx, dfx) = f(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx < 0.0) == rising {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let newton = x - fx / dfx;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        let step = (next - x).abs();
+        x = next;
+        if step <= 1e-14 || hi - lo <= 1e-14 {
+            break;
+        }
+    }
+    x
+}
+
+/// The roots inside (0, 1) of a·θ² + b·θ + c, in no particular order, into `out` from
+/// `n` on; returns the new count.
+fn unit_quadratic_roots(a: f64, b: f64, c: f64, out: &mut [f64], mut n: usize) -> usize {
+    let mut push = |t: f64, n: &mut usize| {
+        if t > 0.0 && t < 1.0 {
+            out[*n] = t;
+            *n += 1;
+        }
+    };
+    let scale = a.abs().max(b.abs()).max(c.abs());
+    if a.abs() > 1e-12 * scale {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            // The stable pair of formulas (no cancellation between −b and √disc).
+            let r = -0.5 * (b + b.signum() * disc.sqrt());
+            if r != 0.0 {
+                push(r / a, &mut n);
+                push(c / r, &mut n);
+            }
+        }
+    } else if b != 0.0 {
+        push(-c / b, &mut n);
+    }
+    n
+}
+
 /// Largest |p(θ)| on [0, 1] of the quintic Hermite interpolant, as (value, θ); only
-/// searched when a cheap bound says it can exceed `beat`.
+/// searched when a cheap bound says it can exceed `beat`. `None` when no interior
+/// stationary point of p rises above both ends (samples the caller has counted).
+///
+/// No stationary point is missed: the roots of the quadratic p‴ split [0, 1] into
+/// pieces on which p″ is monotone, so each holds at most one root of p″; those roots
+/// split it into pieces on which p′ is monotone, each holding at most one root of p′,
+/// which safeguarded Newton iteration locates to ~1e-14 in θ.
 pub(crate) fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, f64)> {
     // |p| ≤ max|p_end| + h/2·max|p'| + h²/8·max|p''| bounds the interior excursion loosely
     // for a well-resolved interval; search whenever it is not clearly below `beat`.
@@ -49,56 +145,44 @@ pub(crate) fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Op
     if bound <= beat {
         return None;
     }
-    const K: usize = 8;
+    let q = Quintic::new(a, b, h);
+    let c = q.0;
+    let d3 = |t: f64| 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5]);
+    // Pieces on which p'' is monotone: cut at the roots of p'''.
+    let mut cuts3 = [0.0; 4];
+    let n3 = unit_quadratic_roots(60.0 * c[5], 24.0 * c[4], 6.0 * c[3], &mut cuts3, 1);
+    cuts3[n3] = 1.0;
+    let cuts3 = &mut cuts3[..=n3];
+    cuts3.sort_by(f64::total_cmp);
+    // Pieces on which p' is monotone: cut at the roots of p''.
+    let mut cuts2 = [0.0; 5];
+    let mut n2 = 1;
+    for w in cuts3.windows(2) {
+        let fl = q.eval(w[0])[2];
+        if fl * q.eval(w[1])[2] < 0.0 {
+            cuts2[n2] = bracketed_root(|t| (q.eval(t)[2], d3(t)), w[0], w[1], fl);
+            n2 += 1;
+        }
+    }
+    cuts2[n2] = 1.0;
+    // The stationary points of p, and the largest |p| among them.
     let ends = a[0].abs().max(b[0].abs());
-    let mut best = (f64::NEG_INFINITY, 0.0);
-    for i in 1..K {
-        let th = i as f64 / K as f64;
-        let v = hermite5(a, b, h, th).abs();
-        if v > best.0 {
-            best = (v, th);
+    let mut best: Option<(f64, f64)> = None;
+    for w in cuts2[..=n2].windows(2) {
+        let fl = q.eval(w[0])[1];
+        if fl * q.eval(w[1])[1] < 0.0 {
+            let root = |t: f64| {
+                let [_, d1, d2] = q.eval(t);
+                (d1, d2)
+            };
+            let t = bracketed_root(root, w[0], w[1], fl);
+            let v = q.eval(t)[0].abs();
+            if v > ends && best.is_none_or(|(bv, _)| v > bv) {
+                best = Some((v, t));
+            }
         }
     }
-    // Monotone on this interval: the peak is an end point, already counted.
-    let slope_a = a[1] * a[0].signum();
-    let slope_b = b[1] * b[0].signum();
-    if best.0 <= ends && (slope_a <= 0.0 || slope_b >= 0.0) {
-        return None;
-    }
-    // Golden-section refinement of |p| around the best grid point.
-    let (mut lo, mut hi) = (
-        (best.1 - 1.0 / K as f64).max(0.0),
-        (best.1 + 1.0 / K as f64).min(1.0),
-    );
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let f = |th: f64| hermite5(a, b, h, th).abs();
-    let mut x1 = hi - g * (hi - lo);
-    let mut x2 = lo + g * (hi - lo);
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..36 {
-        if f1 > f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = f(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = f(x2);
-        }
-        if hi - lo < 1e-10 {
-            break;
-        }
-    }
-    let th = 0.5 * (lo + hi);
-    let v = f(th);
-    if v > best.0 {
-        best = (v, th);
-    }
-    Some(best)
+    best
 }
 
 /// Running maxima and RMS integrals of one run.
@@ -219,6 +303,62 @@ impl Tracker {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The monomial form has the values of the Hermite basis form, and its derivatives
+        /// match central differences of it.
+        #[test]
+        fn quintic_is_the_hermite_interpolant(
+            a in prop::array::uniform3(-2.0f64..2.0),
+            b in prop::array::uniform3(-2.0f64..2.0),
+            h in 0.01f64..0.5,
+            t in 0.0f64..1.0,
+        ) {
+            let q = Quintic::new(&a, &b, h);
+            let [p, d1, d2] = q.eval(t);
+            prop_assert!((p - hermite5(&a, &b, h, t)).abs() < 1e-12);
+            let e = 1e-4;
+            let f = |t: f64| hermite5(&a, &b, h, t);
+            prop_assert!((d1 - (f(t + e) - f(t - e)) / (2.0 * e)).abs() < 1e-6);
+            prop_assert!((d2 - (f(t + e) - 2.0 * f(t) + f(t - e)) / (e * e)).abs() < 1e-4);
+            // End conditions, scaled to the unit interval.
+            let [p0, v0, a0] = q.eval(0.0);
+            let [p1, v1, a1] = q.eval(1.0);
+            prop_assert!((p0 - a[0]).abs() < 1e-12 && (p1 - b[0]).abs() < 1e-12);
+            prop_assert!((v0 - a[1] * h).abs() < 1e-12 && (v1 - b[1] * h).abs() < 1e-12);
+            prop_assert!((a0 - a[2] * h * h).abs() < 1e-12 && (a1 - b[2] * h * h).abs() < 1e-12);
+        }
+
+        /// The located peak is the largest |p| of a dense scan (to the scan's resolution)
+        /// and is never above the true maximum.
+        #[test]
+        fn interval_peak_finds_the_largest_value(
+            a in prop::array::uniform3(-2.0f64..2.0),
+            b in prop::array::uniform3(-2.0f64..2.0),
+            h in 0.05f64..1.0,
+        ) {
+            let n = 20_000;
+            let (scan, at) = (0..=n)
+                .map(|i| {
+                    let t = i as f64 / n as f64;
+                    (hermite5(&a, &b, h, t).abs(), t)
+                })
+                .fold((0.0f64, 0.0), |m, x| if x.0 > m.0 { x } else { m });
+            let ends = a[0].abs().max(b[0].abs());
+            match interval_peak(&a, &b, h, 0.0) {
+                Some((v, th)) => {
+                    prop_assert!((v - hermite5(&a, &b, h, th).abs()).abs() < 1e-12);
+                    // Within the scan's resolution of the largest scanned value, unless an
+                    // end sample (already counted by the caller) holds the maximum.
+                    prop_assert!(v >= scan - 1e-7 * scan.max(1.0) || ends >= scan - 1e-12);
+                    prop_assert!(v <= scan + 1e-7 * scan.max(1.0));
+                }
+                None => prop_assert!(ends >= scan - 1e-9 * scan.max(1.0), "missed {scan} at {at}"),
+            }
+        }
+    }
 
     #[test]
     fn hermite_reproduces_quintics_and_finds_sine_peak() {
