@@ -647,6 +647,79 @@ pub(crate) fn coord_weights_each(
     }
 }
 
+/// A complex coordinate whose step spans more than this many periods of its free
+/// oscillation has the ringing part of the walker's reaction split off (see
+/// [`ring_weight`]): three nodes per step cannot follow it, and their quadrature aliases
+/// it into a spurious slow force on the other modes. At 16 steps per pacing period the
+/// highest mode of the footbridge on elastic supports stays below (h·f_4 ≤ 0.52).
+pub(crate) const RING_TURNS: f64 = 0.6;
+
+/// The ringing part of the walker's reaction is split off only where its amplitude is
+/// more than this fraction of the walker's weight.
+pub(crate) const RING_FLOOR: f64 = 1e-4;
+
+/// Once below [`RING_FLOOR`], a run's ringing part is looked at again only every this
+/// many steps (it comes from events, above all the step arrival at the support).
+pub(crate) const RING_TEST_EVERY: usize = 4;
+
+/// True when coordinate μ is split off in steps of length `hs` ([`RING_TURNS`]).
+#[inline]
+pub(crate) fn rings(mu: C, hs: f64) -> bool {
+    mu.im != 0.0 && mu.im.abs() * hs >= 2.0 * std::f64::consts::PI * RING_TURNS
+}
+
+/// ∫₀^{θh} e^{μ(θh−τ)}·e^{ντ} dτ = θh·e^{νθh}·φ1((μ − ν)θh): what a forcing that rings
+/// like e^{ντ} adds to a coordinate with eigenvalue μ by fraction θ of a step of length
+/// `hs`.
+///
+/// ## The ringing split of the walker's reaction
+/// The reaction p = −m_p·ẅ(x_p) contains the free ringing of every mode, ẅ's part
+/// Re(ξ_i·ζ_i·e^{μ_i τ}) with ζ_i = z_i − y_i the coordinate's departure from its
+/// particular solution y_i ([`particular_solution`]). The step scheme interpolates p
+/// quadratically through three Gauss nodes; for a mode whose step spans more than
+/// [`RING_TURNS`] of a period that interpolant is wrong, and since the ringing keeps its
+/// phase from step to step near h·f_i = 1 the error acts as a steady force on the slow
+/// modes (at 8 steps per period a 3e-5 error of the peak on QZS β_s 0.85, 2.4e-5 on
+/// linear springs, mostly from the walker's step arrival at the support). For such a
+/// mode, while the ringing part is above [`RING_FLOOR`] of the weight, the reaction is
+/// written p = p_ring + (p − p_ring), p_ring(τ) = Re(A_i·e^{μ_i τ}) with the slow factor
+/// A_i = −m_p/(1 + m_p φ²)·ξ_i·ζ_i taken at the middle node: p_ring is integrated against
+/// each coordinate's kernel exactly (with ψ_k at the middle node, these weights), and
+/// only the rest, smooth, by the nodes.
+#[inline]
+pub(crate) fn ring_weight(mu: C, nu: C, hs: f64, th: f64) -> C {
+    let z = (mu - nu) * (hs * th);
+    let [p1, _, _] = phi123_with_exp(z, || exp_c(z));
+    exp_c(nu * (hs * th)) * p1 * (hs * th)
+}
+
+/// The particular solution at a step start of coordinate (μ, ψ at the load, ψ0, ψL at the
+/// ends) under the load K·g(t) (K = W·ramp, `phases` ph_k of g at the step start), the
+/// reaction p and the remainders s0, sL: the load's harmonics exactly,
+/// ψK·Σ_k [ph_k/(iω_k − μ) + conj(ph_k)/(−iω_k − μ)], the rest quasi-statically,
+/// −(ψ(K + p) − ψ0·s0 − ψL·sL)/μ. `inv_res[k]` are 1/(iω_k − μ) and 1/(−iω_k − μ).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn particular_solution(
+    mu: C,
+    psi: C,
+    psi_ends: [C; 2],
+    k: f64,
+    phases: &[C],
+    inv_res: &[[C; 2]],
+    p: f64,
+    s0: f64,
+    sl: f64,
+) -> C {
+    let forced = psi * (k + p) - psi_ends[0] * s0 - psi_ends[1] * sl;
+    let y = -(forced / mu);
+    let mut harm = C::new(0.0, 0.0);
+    for (ph, [rp, rm]) in phases.iter().zip(inv_res) {
+        harm += ph * rp + ph.conj() * rm;
+    }
+    y + psi * k * harm
+}
+
 /// Weights of a step of length `hs` at the fractions `thetas`, with harmonic phases at the
 /// step starts `t0s` (none: a step without load).
 fn step_weights(
@@ -919,6 +992,59 @@ pub(crate) fn integrate(
             }
         }
     };
+    // The ringing split (see `ring_weight`): per loaded kind of step, the weights
+    // U±[(θ·m2 + k)·m2 + i] of the ringing coordinates i (empty: none rings).
+    let nh = load.harmonics;
+    let inv_res: Vec<[C; 2]> = (0..fs.mc * nh)
+        .map(|ik| {
+            let (i, k) = (ik / nh, ik % nh);
+            let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
+            [
+                (C::new(0.0, om) - fs.mu[i]).inv(),
+                (C::new(0.0, -om) - fs.mu[i]).inv(),
+            ]
+        })
+        .collect();
+    let ring_table = |hs: f64| -> Vec<[C; 2]> {
+        if !mass || !(0..fs.mc).any(|i| rings(fs.mu[i], hs)) {
+            return Vec::new();
+        }
+        let mut tab = vec![[C::new(0.0, 0.0); 2]; 4 * m2 * m2];
+        for (th, &theta) in THETAS.iter().enumerate() {
+            for k in 0..m2 {
+                for i in (0..fs.mc).filter(|&i| rings(fs.mu[i], hs)) {
+                    let mu = fs.mu[i];
+                    tab[(th * m2 + k) * m2 + i] = [
+                        ring_weight(fs.mu[k], mu, hs, theta),
+                        ring_weight(fs.mu[k], mu.conj(), hs, theta),
+                    ];
+                }
+            }
+        }
+        tab
+    };
+    let ring_full = ring_table(h);
+    // g's phase factors at the start of each residue, then of the last step.
+    let ring_phases: Vec<C> = (0..=mm)
+        .flat_map(|r| {
+            let t0 = if r < mm {
+                r as f64 * h
+            } else {
+                n_cross as f64 * h
+            };
+            (0..nh).map(move |k| harmonic_phase(load, k, t0))
+        })
+        .collect();
+    let ring_last = if last.is_some() {
+        ring_table(h_last)
+    } else {
+        Vec::new()
+    };
+    // The step start's load entry and unknowns (the previous step end's).
+    let mut prev_ent = ent0.clone();
+    let mut prev_u = u_start;
+    // The ringing part was above the floor in the last loaded step.
+    let mut ring_live = false;
     let mut t = 0.0;
     for step in 0..total {
         let (sw, r, hs, on) = if step < n_cross {
@@ -985,6 +1111,71 @@ pub(crate) fn integrate(
                 advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
                 kink_at(step, j, &mut znode[j]);
             }
+            // The ringing part of the reaction, Re(A_i e^{μ_i τ}) per ringing coordinate.
+            let ring_w = if step < n_cross {
+                &ring_full
+            } else {
+                &ring_last
+            };
+            let ring_test = ring_live || step % RING_TEST_EVERY == 0;
+            let ring: Vec<(usize, C)> = if coupled && !ring_w.is_empty() && ring_test {
+                let en = *ents.as_ref().unwrap();
+                // g's phases at the step start, from the start of its residue (as the weights).
+                let phases = if step < n_cross {
+                    &ring_phases[r * nh..(r + 1) * nh]
+                } else {
+                    &ring_phases[mm * nh..]
+                };
+                let k_start = w_n * load.ramp(t);
+                let mcoef = mp / (1.0 + mp * en[1].phi2);
+                (0..fs.mc)
+                    .filter(|&i| rings(fs.mu[i], hs))
+                    .map(|i| {
+                        let y = particular_solution(
+                            fs.mu[i],
+                            prev_ent.psi[i],
+                            [fs.psi_end[0][i], fs.psi_end[1][i]],
+                            k_start,
+                            phases,
+                            &inv_res[i * nh..(i + 1) * nh],
+                            prev_u.p,
+                            prev_u.s0,
+                            prev_u.sl,
+                        );
+                        let mut row = en[1].xi[i];
+                        if convective {
+                            row += en[1].xi1[i] * (2.0 * v) + en[1].xi2[i] * (v * v);
+                        }
+                        (i, -(row * (z[i] - y)) * mcoef)
+                    })
+                    .filter(|(_, a)| a.norm_sqr() > (RING_FLOOR * w_n).powi(2))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            if coupled {
+                ring_live = !ring.is_empty();
+            }
+            // Its exact integral at fraction THETAS[th], added to coordinate k.
+            let ring_exact = |th: usize, k: usize| -> C {
+                let en = ents.as_ref().unwrap();
+                let mut acc = C::new(0.0, 0.0);
+                for &(i, a) in &ring {
+                    let [up, um] = ring_w[(th * m2 + k) * m2 + i];
+                    acc += up * a + um * a.conj();
+                }
+                en[1].psi[k] * acc * 0.5
+            };
+            // Its values at the nodes, which the node quadrature must leave out.
+            let ring_at: [f64; 3] =
+                std::array::from_fn(|j| ring.iter().map(|&(i, a)| (a * sw[j].e[i]).re).sum());
+            if !ring.is_empty() {
+                for (j, zj) in znode.iter_mut().enumerate() {
+                    for (k, zk) in zj.iter_mut().enumerate() {
+                        *zk += ring_exact(j, k);
+                    }
+                }
+            }
             let mut corrected = un;
             for j in 0..3 {
                 let u = unknowns_at(
@@ -1016,6 +1207,15 @@ pub(crate) fn integrate(
                     }
                     b[j] = corrected[j].p;
                 }
+                // The nodes take p − p_ring: p = p0 + S·(p − p_ring), S = a − I.
+                if !ring.is_empty() {
+                    for j in 0..3 {
+                        for k in 0..3 {
+                            let s_jk = a[j][k] - if j == k { 1.0 } else { 0.0 };
+                            b[j] += s_jk * ring_at[k];
+                        }
+                    }
+                }
                 let pj = solve3(a, b);
                 for j in 0..3 {
                     corrected[j].p = pj[j];
@@ -1024,18 +1224,35 @@ pub(crate) fn integrate(
                     for i in 0..m2 {
                         let mut dz = C::new(0.0, 0.0);
                         for k in 0..3 {
-                            dz += en[k].psi[i] * sw[j].w[k][i] * pj[k];
+                            dz += en[k].psi[i] * sw[j].w[k][i] * (pj[k] - ring_at[k]);
                         }
                         znode[j][i] += dz;
                     }
                 }
             }
             un = corrected;
+            if !ring.is_empty() {
+                let mut rest = un;
+                for (u, pr) in rest.iter_mut().zip(ring_at) {
+                    u.p -= pr;
+                }
+                advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &rest);
+                for (k, zk) in zn.iter_mut().enumerate() {
+                    *zk += ring_exact(3, k);
+                }
+            } else {
+                advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
+            }
+        } else {
+            advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
         }
-        advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
         kink_at(step, 3, &mut zn);
         std::mem::swap(&mut z, &mut zn);
-        let (_, sample) = eval(&z, t_next, ent_end, k_end);
+        let (u_end, sample) = eval(&z, t_next, ent_end, k_end);
+        if on {
+            prev_ent = scratch[3].clone();
+            prev_u = u_end;
+        }
         for u in un {
             hist.push(u);
         }
@@ -1151,6 +1368,84 @@ mod tests {
             }
         }
         acc
+    }
+
+    #[test]
+    fn ring_weights_are_the_integrals_they_stand_for() {
+        // ∫₀^{θh} e^{μ(θh−τ)} e^{ντ} dτ by composite Gauss quadrature, for the pairs the
+        // ringing split uses: a coordinate with itself (the resonant, secular term), with
+        // its conjugate, and real and complex coordinates with a ringing one.
+        let mu = [
+            C::new(0.0, 0.0),
+            C::new(-3.2, 0.0),
+            C::new(-0.4, 28.6),
+            C::new(-1.1, 78.8),
+        ];
+        let h = 0.08;
+        for &th in &THETAS {
+            for &m in &mu {
+                for nu in [mu[3], mu[3].conj(), mu[2]] {
+                    let (parts, len) = (64, th * h);
+                    let mut q = C::new(0.0, 0.0);
+                    for p in 0..parts {
+                        for &(x, w) in &GL8 {
+                            let tau = (p as f64 + x) * len / parts as f64;
+                            q += (m * (len - tau)).exp()
+                                * (nu * tau).exp()
+                                * (w * len / parts as f64);
+                        }
+                    }
+                    let u = ring_weight(m, nu, h, th);
+                    assert!(
+                        (u - q).norm() < 1e-12 * (q.norm() + h),
+                        "{m} {nu} θ {th}: {u} vs {q}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_particular_solution_solves_the_forced_equation() {
+        // y' = μy + ψ·K·g(t) for a constant K and g = 1 + Σ η_k cos(ω_k t + φ_k), with the
+        // phases taken at each t: checked by central differences along t.
+        let mut ped = crate::model::Model::default().pedestrian;
+        ped.phases_rad = vec![0.3, -1.1, 2.0, 0.0];
+        let load = PedestrianLoad::new(&ped, 50.0, 9.81);
+        let nh = load.harmonics;
+        for mu in [C::new(-0.6, 78.8), C::new(-0.05, 28.6)] {
+            let psi = C::new(0.013, -0.004);
+            let k = 700.0;
+            let inv_res: Vec<[C; 2]> = (0..nh)
+                .map(|j| {
+                    let om = 2.0 * std::f64::consts::PI * (j + 1) as f64 * load.fp_hz;
+                    [(C::new(0.0, om) - mu).inv(), (C::new(0.0, -om) - mu).inv()]
+                })
+                .collect();
+            let y = |t: f64| {
+                let ph: Vec<C> = (0..nh).map(|j| harmonic_phase(&load, j, t)).collect();
+                particular_solution(
+                    mu,
+                    psi,
+                    [C::new(0.0, 0.0); 2],
+                    k,
+                    &ph,
+                    &inv_res,
+                    0.0,
+                    0.0,
+                    0.0,
+                )
+            };
+            for t in [0.0, 0.37, 1.9] {
+                let e = 1e-5;
+                let dy = (y(t + e) - y(t - e)) / (2.0 * e);
+                let rhs = mu * y(t) + psi * k * load.harmonic_factor(t);
+                assert!(
+                    (dy - rhs).norm() < 1e-6 * rhs.norm(),
+                    "μ {mu} t {t}: {dy} vs {rhs}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -276,3 +276,31 @@ fn an_entry_ramp_ending_inside_a_step_matches_the_reference_integrator() {
         }
     }
 }
+
+/// At 8 steps per period the step of the lowest pacing frequencies spans about one period
+/// of the highest mode. The walker's reaction carries that mode's ringing (rung by the
+/// step arrival at the elastic support); interpolated through the step's three nodes it
+/// aliases into a steady force on the slow modes (peak errors of 3e-5 on these designs
+/// before the ringing was split off and integrated exactly).
+#[test]
+fn coarse_steps_resonant_with_the_highest_mode_keep_the_peak_under_a_moving_mass() {
+    let cases = [
+        ("qzs-0.85", qzs_beta(0.85, 30.0, 19811.0), [1.5, 1.56, 1.62]),
+        ("linear-490kN", linear(490.5e3, 19811.0), [1.86, 1.98, 2.22]),
+    ];
+    for (name, mut m, fps) in cases {
+        m.solver.rtol = 1.6e-6; // 8 steps per period
+        for fp in fps {
+            m.pedestrian.fp_hz = fp;
+            let fast = run(&m, Integrator::Fast, m.solver.rtol)
+                .responses
+                .max_defl_m;
+            let reference = run(&m, Integrator::Reference, 1e-11).responses.max_defl_m;
+            let err = (fast - reference).abs() / reference;
+            assert!(
+                err < 2e-6,
+                "{name} at {fp} Hz: {fast} vs {reference} ({err:.2e})"
+            );
+        }
+    }
+}

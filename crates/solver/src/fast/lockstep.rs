@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, FastSystem, PosEntry,
-    C, NODES, THETAS,
+    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, ring_weight, rings,
+    FastSystem, PosEntry, C, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -228,6 +228,14 @@ struct KindW {
     /// Re(hp + hm), Im(hp − hm), Im(hp + hm), Re(hp − hm) of harmonic k + 1 at
     /// [((θ·nh + k)·3 + j)·m + i]: what the harmonic weights are combined from.
     sums: [Vec<V>; 4],
+    /// The ringing split ([`ring_weight`]) of a loaded step with a moving mass: U± of
+    /// ringing coordinate i at fraction θ for coordinate k at [((θ·m + k)·mc + i)·2 + s]
+    /// (s = 0: e^{μ_i τ}, 1: e^{conj(μ_i) τ}), and per coordinate i < mc 1 in the lanes
+    /// where it rings (0 elsewhere). Empty when no lane rings.
+    ring: [Vec<V>; 2],
+    ring_on: Vec<V>,
+    /// The coordinates that ring in some lane.
+    ring_idx: Vec<usize>,
 }
 
 impl KindW {
@@ -246,8 +254,10 @@ impl KindW {
         nh: usize,
         residues: usize,
         phases: &[[V; 2]],
+        ring: bool,
     ) {
         let m = fs.m2;
+        let mc = fs.mc;
         let size = |v: &mut Vec<V>, len: usize| {
             v.clear();
             v.resize(len, ZERO);
@@ -259,6 +269,38 @@ impl KindW {
         }
         for c in 0..4 {
             size(&mut self.sums[c], 4 * nh * 3 * m);
+        }
+        // The ringing split, in the lanes (and coordinates) where a step spans half a period.
+        let rings_at = |i: usize, l: usize| rings(fs.mu[i], hs[l.min(count - 1)]);
+        let any_ring = ring && (0..mc).any(|i| (0..count).any(|l| rings_at(i, l)));
+        for c in 0..2 {
+            size(&mut self.ring[c], if any_ring { 4 * m * mc * 2 } else { 0 });
+        }
+        size(&mut self.ring_on, if any_ring { mc } else { 0 });
+        self.ring_idx.clear();
+        if any_ring {
+            self.ring_idx
+                .extend((0..mc).filter(|&i| (0..count).any(|l| rings_at(i, l))));
+        }
+        if any_ring {
+            for i in 0..mc {
+                self.ring_on[i] = V::from_fn(|l| if rings_at(i, l) { 1.0 } else { 0.0 });
+            }
+            for l in 0..count {
+                for (th, &theta) in THETAS.iter().enumerate() {
+                    for k in 0..m {
+                        for i in (0..mc).filter(|&i| rings_at(i, l)) {
+                            let mu = fs.mu[i];
+                            for (sg, nu) in [mu, mu.conj()].into_iter().enumerate() {
+                                let u = ring_weight(fs.mu[k], nu, hs[l], theta);
+                                let idx = ((th * m + k) * mc + i) * 2 + sg;
+                                self.ring[0][idx][l] = u.re;
+                                self.ring[1][idx][l] = u.im;
+                            }
+                        }
+                    }
+                }
+            }
         }
         // Lanes from `count` on pad the block: they copy the last real lane.
         for l in 0..count {
@@ -284,7 +326,13 @@ impl KindW {
                 });
             }
         }
-        for v in self.e.iter_mut().chain(&mut self.w).chain(&mut self.sums) {
+        for v in self
+            .e
+            .iter_mut()
+            .chain(&mut self.w)
+            .chain(&mut self.sums)
+            .chain(&mut self.ring)
+        {
             for x in v.iter_mut() {
                 for l in count..LANES {
                     x[l] = x[count - 1];
@@ -850,17 +898,19 @@ fn run_block_with(
     let full_phases = phases(&|l, r| r as f64 * lanes[l].h, mm);
     scratch
         .full
-        .fill(fs, &h_full, &ld, count, nh, mm, &full_phases);
+        .fill(fs, &h_full, &ld, count, nh, mm, &full_phases, ctx.mass);
     let full = &scratch.full;
+    let last_phases = phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1);
     let last = sd.has_last.then(|| {
-        let ph = phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1);
-        scratch.last.fill(fs, &h_last_v, &ld, count, nh, 1, &ph);
+        scratch
+            .last
+            .fill(fs, &h_last_v, &ld, count, nh, 1, &last_phases, ctx.mass);
         &scratch.last
     });
     let max_tail = lanes.iter().map(|l| l.n_tail).max().unwrap_or(0);
     let tailw = (max_tail > 0).then(|| {
         let h = V::from_fn(|k| lanes[k].h_tail.max(f64::MIN_POSITIVE));
-        scratch.tail.fill(fs, &h, &ld, count, 0, 0, &[]);
+        scratch.tail.fill(fs, &h, &ld, count, 0, 0, &[], false);
         &scratch.tail
     });
     // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
@@ -1008,6 +1058,29 @@ fn run_block_with(
         s0: [u_start.1; 3],
         sl: [u_start.2; 3],
     };
+    // The ringing split: 1/(±iω_k − μ_i) per lane, complex coordinate and harmonic, and
+    // the step start's ψ (complex coordinates) and unknowns (the previous step end's).
+    // At [i·nh + k][sign][re, im].
+    let inv_res: Vec<[[V; 2]; 2]> = (0..mc * nh)
+        .map(|ik| {
+            let (i, k) = (ik / nh, ik % nh);
+            std::array::from_fn(|sg| {
+                let mut o = [ZERO; 2];
+                for l in 0..LANES {
+                    let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * ld(l).fp_hz;
+                    let om = if sg == 0 { om } else { -om };
+                    let c = (C::new(0.0, om) - fs.mu[i]).inv();
+                    o[0][l] = c.re;
+                    o[1][l] = c.im;
+                }
+                o
+            })
+        })
+        .collect();
+    let mut start_psi: Vec<C> = st.psi[..mc].to_vec();
+    let mut start_unk: (V, V, V) = (u_start.0, u_start.1, u_start.2);
+    // Lanes whose ringing part was above the floor in the last loaded step.
+    let mut ring_live = [false; LANES];
     let mut coef_key: Option<(Kind, Kind)> = None;
     let mut coef: [[V; 3]; 3] = [[ZERO; 3]; 3];
     let mut prev_kind = Kind::Full;
@@ -1147,6 +1220,109 @@ fn run_block_with(
                 add_kink(step, th, &mut zn, th * m);
             }
         }
+        // The ringing part of the reaction ([`ring_weight`]): A_i (re, im) per complex
+        // coordinate (zero in the lanes where it does not ring), and its node values.
+        let ring_test: [bool; LANES] =
+            std::array::from_fn(|l| ring_live[l] || step % RING_TEST_EVERY == 0);
+        let ring = (coupled && !kw.ring_on.is_empty() && ring_test.iter().any(|&x| x))
+            .then(|| {
+                let s = sref.as_ref().expect("loaded step");
+                // g's phases at the step start: those of the weights' residue.
+                let step_phases = match kind {
+                    Kind::Full => &full_phases[r * nh..(r + 1) * nh],
+                    _ => &last_phases[..nh],
+                };
+                let k_start = ramp_v(&ramp_s, &t) * wn;
+                let mcoef1 = V::from_fn(|l| mp[l] / (1.0 + mp[l] * s.sc[1][0]));
+                let floor = wn * RING_FLOOR;
+                let mut a: Vec<(usize, [V; 2])> = Vec::with_capacity(kw.ring_idx.len());
+                for &i in &kw.ring_idx {
+                    let on = kw.ring_on[i];
+                    // The particular solution y (fields as `particular_solution`, lane-parallel).
+                    let ([p0r, p0i], [plr, pli]) = (ctx.psi_end[0][i], ctx.psi_end[1][i]);
+                    let (psr, psi_) = (start_psi[i].re, start_psi[i].im);
+                    let (kp, s0, sl) = (k_start + start_unk.0, start_unk.1, start_unk.2);
+                    let fr = kp * psr - s0 * p0r - sl * plr;
+                    let fi = kp * psi_ - s0 * p0i - sl * pli;
+                    let inv = fs.mu[i].inv();
+                    let (mut yr, mut yi) = (
+                        ZERO - (fr * inv.re - fi * inv.im),
+                        ZERO - (fr * inv.im + fi * inv.re),
+                    );
+                    let (mut hr, mut hi) = (ZERO, ZERO);
+                    for (k, [pr, pim]) in step_phases.iter().enumerate() {
+                        let [rp, rm] = &inv_res[i * nh + k];
+                        hr += *pr * rp[0] - *pim * rp[1] + *pr * rm[0] + *pim * rm[1];
+                        hi += *pr * rp[1] + *pim * rp[0] + *pr * rm[1] - *pim * rm[0];
+                    }
+                    let (kr, ki) = (k_start * psr, k_start * psi_);
+                    yr += kr * hr - ki * hi;
+                    yi += kr * hi + ki * hr;
+                    // A = −m_p/(1 + m_p φ²)·ξ·(z − y), where the coordinate rings and A is not negligible.
+                    let (zr, zi) = (z[0][i] - yr, z[1][i] - yi);
+                    let (xr, xi) = (s.xi[0][m + i], s.xi[1][m + i]);
+                    let ar = ZERO - mcoef1 * (zr * xr - zi * xi);
+                    let aim = ZERO - mcoef1 * (zr * xi + zi * xr);
+                    let keep = V::from_fn(|l| {
+                        let big = ar[l] * ar[l] + aim[l] * aim[l] > floor[l] * floor[l];
+                        if big && ring_test[l] {
+                            on[l]
+                        } else {
+                            0.0
+                        }
+                    });
+                    if keep.0.iter().any(|&x| x != 0.0) {
+                        a.push((i, [ar * keep, aim * keep]));
+                    }
+                }
+                if a.is_empty() {
+                    return None;
+                }
+                let at: [V; 3] = std::array::from_fn(|j| {
+                    let mut acc = ZERO;
+                    for &(i, [ar, ai]) in &a {
+                        let (er, ei) = (kw.e[0][j * m + i], kw.e[1][j * m + i]);
+                        acc += ar * er - ai * ei;
+                    }
+                    acc
+                });
+                Some((a, at))
+            })
+            .flatten();
+        if coupled {
+            ring_live = [false; LANES];
+            for (_, [ar, ai]) in ring.iter().flat_map(|(a, _)| a) {
+                for l in 0..LANES {
+                    ring_live[l] |= ar[l] != 0.0 || ai[l] != 0.0;
+                }
+            }
+        }
+        // The exact integral of the ringing part at fraction THETAS[th], added at out[off..].
+        let add_ring = |th: usize, out: &mut [Vec<V>; 2], off: usize, a: &[(usize, [V; 2])]| {
+            let s = sref.as_ref().expect("loaded step");
+            for k in 0..m {
+                let (mut sr, mut si) = (ZERO, ZERO);
+                for &(i, [ar, ai]) in a {
+                    let idx = ((th * m + k) * mc + i) * 2;
+                    let (upr, upi) = (kw.ring[0][idx], kw.ring[1][idx]);
+                    let (umr, umi) = (kw.ring[0][idx + 1], kw.ring[1][idx + 1]);
+                    // U⁺·A + U⁻·conj(A)
+                    sr += upr * ar - upi * ai + umr * ar + umi * ai;
+                    si += upr * ai + upi * ar - umr * ai + umi * ar;
+                }
+                let (pr, pi) = (s.psi[0][m + k] * 0.5, s.psi[1][m + k] * 0.5);
+                out[0][off + k] += sr * pr - si * pi;
+                if k < mc {
+                    out[1][off + k] += si * pr + sr * pi;
+                }
+            }
+        };
+        if let Some((a, _)) = &ring {
+            for th in 0..3 {
+                add_ring(th, &mut zn, th * m, a);
+            }
+        }
+        let ring_at = ring.as_ref().map(|r| r.1);
         if nonlinear || coupled {
             let mut cor = un;
             for j in 0..3 {
@@ -1190,13 +1366,26 @@ fn run_block_with(
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
                     }
                 }
+                // The nodes take p − p_ring: p = p0 + S·(p − p_ring), S = a − I.
+                if let Some(at) = &ring_at {
+                    for j in 0..3 {
+                        for kk in 0..3 {
+                            let d = if j == kk { 1.0 } else { 0.0 };
+                            cor.p[j] += (a[j][kk] - V::splat(d)) * at[kk];
+                        }
+                    }
+                }
                 cor.p = solve3(&a, &cor.p);
+                let p_rest: [V; 3] = match &ring_at {
+                    Some(at) => std::array::from_fn(|j| cor.p[j] - at[j]),
+                    None => cor.p,
+                };
                 // Node states with the solved reaction.
                 for j in 0..3 {
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
-                            let p = cor.p[kk];
+                            let p = p_rest[kk];
                             ar += kw.w[0][(j * 3 + kk) * m + i] * p * s.psi[0][kk * m + i];
                         }
                         zn[0][j * m + i] += ar;
@@ -1205,7 +1394,7 @@ fn run_block_with(
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let idx = (j * 3 + kk) * m + i;
-                            let p = cor.p[kk];
+                            let p = p_rest[kk];
                             let (tr, ti) = (kw.w[0][idx] * p, kw.w[1][idx] * p);
                             let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
                             ar += tr * pr - ti * pi;
@@ -1218,7 +1407,17 @@ fn run_block_with(
             }
             un = cor;
         }
-        // The step end.
+        // The step end (the nodes' p less the ringing part, which is added exactly).
+        let un_rest = match &ring_at {
+            Some(at) => {
+                let mut u = un;
+                for j in 0..3 {
+                    u.p[j] -= at[j];
+                }
+                u
+            }
+            None => un,
+        };
         advance(
             &mut zend,
             0,
@@ -1228,7 +1427,7 @@ fn run_block_with(
             r,
             sref.as_ref(),
             &kn,
-            &un,
+            &un_rest,
             coupled,
             nonlinear,
             &ctx.psi_end,
@@ -1237,6 +1436,9 @@ fn run_block_with(
         );
         if any_kink && on {
             add_kink(step, 3, &mut zend, 0);
+        }
+        if let Some((a, _)) = &ring {
+            add_ring(3, &mut zend, 0, a);
         }
         std::mem::swap(&mut z, &mut zend);
         let ent_end = sref
@@ -1250,6 +1452,12 @@ fn run_block_with(
             e1.spring_if_active(&u_end[1]),
         ];
         let ue = ev.unknowns_from(&z, 0, &u_end, &springs_end, ent_end, &k_end, on);
+        if let Some(s) = sref.as_ref() {
+            for (i, c) in start_psi.iter_mut().enumerate() {
+                *c = C::new(s.psi[0][3 * m + i], s.psi[1][3 * m + i]);
+            }
+            start_unk = (ue.0, ue.1, ue.2);
+        }
         let s_end = ev.sample_from(
             &dots_end,
             &springs_end,
@@ -1708,6 +1916,21 @@ mod tests {
                 assert!(r(x.rms_defl_m, y.rms_defl_m) < 1e-5, "{name} rms_defl");
                 assert!(r(x.rms_acc_m_s2, y.rms_acc_m_s2) < 1e-2, "{name} rms_acc");
                 assert!(r(x.max_acc_m_s2, y.max_acc_m_s2) < 1e-2, "{name} max_acc");
+            }
+        }
+    }
+
+    #[test]
+    fn the_ringing_split_gives_the_single_run_result() {
+        // At 8 steps per period the highest mode rings in every lane: the lockstep kernel
+        // and the per-run scheme split it off alike (their sums run in other orders).
+        for (name, mut m) in default_cases() {
+            m.solver.rtol = 1.6e-6;
+            let d = Design::new(&m).unwrap();
+            for p in m.pedestrians_at(&[1.5, 1.56, 2.07, 2.6]) {
+                let (a, b) = (d.run(&p), d.run_single_scheme(&p));
+                let (x, y) = (a.responses.max_defl_m, b.responses.max_defl_m);
+                assert!((x - y).abs() < 1e-9 * y, "{name} {}: {x} vs {y}", p.fp_hz);
             }
         }
     }
