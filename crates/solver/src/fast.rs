@@ -693,6 +693,19 @@ pub(crate) fn ring_weight(mu: C, nu: C, hs: f64, th: f64) -> C {
     exp_c(nu * (hs * th)) * p1 * (hs * th)
 }
 
+/// 1/(iω − μ), the periodic response of coordinate μ to a unit forcing e^{iωt}; 0 where
+/// iω is μ (an undamped mode in exact resonance has no periodic response: that harmonic's
+/// response then stays in the ringing part).
+#[inline]
+pub(crate) fn resolvent(om: f64, mu: C) -> C {
+    let d = C::new(0.0, om) - mu;
+    if d.norm() <= 1e-12 * mu.norm() {
+        C::new(0.0, 0.0)
+    } else {
+        d.inv()
+    }
+}
+
 /// The particular solution at a step start of coordinate (μ, ψ at the load, ψ0, ψL at the
 /// ends) under the load K·g(t) (K = W·ramp, `phases` ph_k of g at the step start), the
 /// reaction p and the remainders s0, sL: the load's harmonics exactly,
@@ -999,10 +1012,7 @@ pub(crate) fn integrate(
         .map(|ik| {
             let (i, k) = (ik / nh, ik % nh);
             let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
-            [
-                (C::new(0.0, om) - fs.mu[i]).inv(),
-                (C::new(0.0, -om) - fs.mu[i]).inv(),
-            ]
+            [resolvent(om, fs.mu[i]), resolvent(-om, fs.mu[i])]
         })
         .collect();
     let ring_table = |hs: f64| -> Vec<[C; 2]> {
@@ -1403,6 +1413,16 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn an_undamped_mode_in_exact_resonance_has_no_periodic_response() {
+        let mu = C::new(0.0, 78.8);
+        assert_eq!(resolvent(78.8, mu), C::new(0.0, 0.0));
+        let r = resolvent(-78.8, mu);
+        assert!((r - C::new(0.0, 1.0 / (2.0 * 78.8))).norm() < 1e-15);
+        let damped = C::new(-0.3, 78.8);
+        assert!((resolvent(78.8, damped) - C::new(1.0 / 0.3, 0.0)).norm() < 1e-12);
     }
 
     #[test]

@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, ring_weight, rings,
-    FastSystem, PosEntry, C, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
+    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent,
+    ring_weight, rings, FastSystem, PosEntry, C, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -1069,7 +1069,7 @@ fn run_block_with(
                 for l in 0..LANES {
                     let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * ld(l).fp_hz;
                     let om = if sg == 0 { om } else { -om };
-                    let c = (C::new(0.0, om) - fs.mu[i]).inv();
+                    let c = resolvent(om, fs.mu[i]);
                     o[0][l] = c.re;
                     o[1][l] = c.im;
                 }
