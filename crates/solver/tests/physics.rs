@@ -303,4 +303,15 @@ fn coarse_steps_resonant_with_the_highest_mode_keep_the_peak_under_a_moving_mass
             );
         }
     }
+    // The convective mass runs in the per-run scheme, which splits the ringing alike.
+    let mut m = qzs_beta(0.85, 30.0, 19811.0);
+    m.solver.rtol = 1.6e-6;
+    m.pedestrian.load_model = LoadModel::MassConvective;
+    m.pedestrian.fp_hz = 1.56;
+    let fast = run(&m, Integrator::Fast, m.solver.rtol)
+        .responses
+        .max_defl_m;
+    let reference = run(&m, Integrator::Reference, 1e-11).responses.max_defl_m;
+    let err = (fast - reference).abs() / reference;
+    assert!(err < 2e-6, "convective: {fast} vs {reference} ({err:.2e})");
 }
