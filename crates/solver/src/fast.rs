@@ -1362,22 +1362,39 @@ mod tests {
         assert!((t0 - 0.48).abs() < 1e-12);
     }
 
-    /// ∫₀^{θh} e^{μ(θh−τ)}·ℓ_j(τ/h)·e^{iωτ} dτ by composite 8-point Gauss–Legendre (hp: +ω,
-    /// the weight paired with the phase factor e^{i(ωt₀ + φ)}; hm: −ω).
-    fn weight_by_quadrature(mu: C, h: f64, th: f64, j: usize, om: f64) -> C {
-        let lc = LAGRANGE;
-        let (parts, len) = (64, th * h);
+    /// Eigenvalues the weight tests use: real ones (rigid-body and overdamped: hm is taken
+    /// as conj(hp) there) and complex ones, on both sides of the series' range of the
+    /// φ-functions.
+    const TEST_MU: [C; 4] = [
+        C::new(0.0, 0.0),
+        C::new(-3.2, 0.0),
+        C::new(-0.4, 28.6),
+        C::new(-1.1, -78.8),
+    ];
+
+    /// ∫₀^len f(τ) dτ by composite 8-point Gauss–Legendre on 64 pieces.
+    fn quadrature(len: f64, f: impl Fn(f64) -> C) -> C {
+        let parts = 64;
         let mut acc = C::new(0.0, 0.0);
         for p in 0..parts {
             for &(x, w) in &GL8 {
                 let tau = (p as f64 + x) * len / parts as f64;
-                let s = tau / h;
-                let l = lc[j][0] + lc[j][1] * s + lc[j][2] * s * s;
-                let f = (mu * (len - tau)).exp() * C::new(0.0, om * tau).exp() * l;
-                acc += f * (w * len / parts as f64);
+                acc += f(tau) * (w * len / parts as f64);
             }
         }
         acc
+    }
+
+    /// ∫₀^{θh} e^{μ(θh−τ)}·ℓ_j(τ/h)·e^{iωτ} dτ by [`quadrature`] (hp: +ω, the weight
+    /// paired with the phase factor e^{i(ωt₀ + φ)}; hm: −ω).
+    fn weight_by_quadrature(mu: C, h: f64, th: f64, j: usize, om: f64) -> C {
+        let lc = LAGRANGE;
+        let len = th * h;
+        quadrature(len, |tau| {
+            let s = tau / h;
+            let l = lc[j][0] + lc[j][1] * s + lc[j][2] * s * s;
+            (mu * (len - tau)).exp() * C::new(0.0, om * tau).exp() * l
+        })
     }
 
     #[test]
@@ -1385,26 +1402,13 @@ mod tests {
         // ∫₀^{θh} e^{μ(θh−τ)} e^{ντ} dτ by composite Gauss quadrature, for the pairs the
         // ringing split uses: a coordinate with itself (the resonant, secular term), with
         // its conjugate, and real and complex coordinates with a ringing one.
-        let mu = [
-            C::new(0.0, 0.0),
-            C::new(-3.2, 0.0),
-            C::new(-0.4, 28.6),
-            C::new(-1.1, 78.8),
-        ];
+        let mu = TEST_MU;
         let h = 0.08;
         for &th in &THETAS {
             for &m in &mu {
                 for nu in [mu[3], mu[3].conj(), mu[2]] {
-                    let (parts, len) = (64, th * h);
-                    let mut q = C::new(0.0, 0.0);
-                    for p in 0..parts {
-                        for &(x, w) in &GL8 {
-                            let tau = (p as f64 + x) * len / parts as f64;
-                            q += (m * (len - tau)).exp()
-                                * (nu * tau).exp()
-                                * (w * len / parts as f64);
-                        }
-                    }
+                    let len = th * h;
+                    let q = quadrature(len, |tau| (m * (len - tau)).exp() * (nu * tau).exp());
                     let u = ring_weight(m, nu, h, th);
                     assert!(
                         (u - q).norm() < 1e-12 * (q.norm() + h),
@@ -1470,14 +1474,7 @@ mod tests {
 
     #[test]
     fn step_weights_are_the_integrals_they_stand_for() {
-        // Real eigenvalues (rigid-body and overdamped: hm is taken as conj(hp) there) and
-        // complex ones, on both sides of the series' range of the φ-functions.
-        let mu = [
-            C::new(0.0, 0.0),
-            C::new(-3.2, 0.0),
-            C::new(-0.4, 28.6),
-            C::new(-1.1, -78.8),
-        ];
+        let mu = TEST_MU;
         let (h, fp, nh) = (0.031, 2.2, 3);
         for &th in &THETAS {
             coord_weights_each(&mu, h, fp, nh, th, |i, cw| {
