@@ -1008,13 +1008,6 @@ pub(crate) fn integrate(
     // The ringing split (see `ring_weight`): per loaded kind of step, the weights
     // U±[(θ·m2 + k)·m2 + i] of the ringing coordinates i (empty: none rings).
     let nh = load.harmonics;
-    let inv_res: Vec<[C; 2]> = (0..fs.mc * nh)
-        .map(|ik| {
-            let (i, k) = (ik / nh, ik % nh);
-            let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
-            [resolvent(om, fs.mu[i]), resolvent(-om, fs.mu[i])]
-        })
-        .collect();
     let ring_table = |hs: f64| -> Vec<[C; 2]> {
         if !mass || !(0..fs.mc).any(|i| rings(fs.mu[i], hs)) {
             return Vec::new();
@@ -1034,8 +1027,22 @@ pub(crate) fn integrate(
         tab
     };
     let ring_full = ring_table(h);
-    // g's phase factors at the start of each residue, then of the last step.
-    let ring_phases: Vec<C> = (0..=mm)
+    let ring_last = if last.is_some() {
+        ring_table(h_last)
+    } else {
+        Vec::new()
+    };
+    // Only when some step rings: 1/(±iω_k − μ_i) per complex coordinate and harmonic,
+    // and g's phase factors at the start of each residue, then of the last step.
+    let any_ring = !ring_full.is_empty() || !ring_last.is_empty();
+    let inv_res: Vec<[C; 2]> = (0..if any_ring { fs.mc * nh } else { 0 })
+        .map(|ik| {
+            let (i, k) = (ik / nh, ik % nh);
+            let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
+            [resolvent(om, fs.mu[i]), resolvent(-om, fs.mu[i])]
+        })
+        .collect();
+    let ring_phases: Vec<C> = (0..if any_ring { mm + 1 } else { 0 })
         .flat_map(|r| {
             let t0 = if r < mm {
                 r as f64 * h
@@ -1045,12 +1052,8 @@ pub(crate) fn integrate(
             (0..nh).map(move |k| harmonic_phase(load, k, t0))
         })
         .collect();
-    let ring_last = if last.is_some() {
-        ring_table(h_last)
-    } else {
-        Vec::new()
-    };
-    // The step start's load entry and unknowns (the previous step end's).
+    // The step start's load entry and unknowns (the previous step end's), kept for the
+    // ringing split.
     let mut prev_ent = ent0.clone();
     let mut prev_u = u_start;
     // The ringing part was above the floor in the last loaded step.
@@ -1259,7 +1262,7 @@ pub(crate) fn integrate(
         kink_at(step, 3, &mut zn);
         std::mem::swap(&mut z, &mut zn);
         let (u_end, sample) = eval(&z, t_next, ent_end, k_end);
-        if on {
+        if on && any_ring {
             prev_ent = scratch[3].clone();
             prev_u = u_end;
         }

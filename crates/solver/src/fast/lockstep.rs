@@ -1060,8 +1060,9 @@ fn run_block_with(
     };
     // The ringing split: 1/(±iω_k − μ_i) per lane, complex coordinate and harmonic, and
     // the step start's ψ (complex coordinates) and unknowns (the previous step end's).
-    // At [i·nh + k][sign][re, im].
-    let inv_res: Vec<[[V; 2]; 2]> = (0..mc * nh)
+    // At [i·nh + k][sign][re, im]; empty when no step of the block rings.
+    let any_ring = !full.ring_idx.is_empty() || last.is_some_and(|k| !k.ring_idx.is_empty());
+    let inv_res: Vec<[[V; 2]; 2]> = (0..if any_ring { mc * nh } else { 0 })
         .map(|ik| {
             let (i, k) = (ik / nh, ik % nh);
             std::array::from_fn(|sg| {
