@@ -830,6 +830,17 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
 /// Sub-step fractions where states are formed: the three Gauss nodes and the step end.
 const THETAS: [f64; 4] = [NODES[0], NODES[1], NODES[2], 1.0];
 
+/// The pacing period, s, above which a step no longer grows with the period: slower walkers
+/// take the step of this period (at the default 16 steps per period, h ≤ 0.1 s).
+const SLOWEST_STEPPED_PERIOD_S: f64 = 1.6;
+
+/// Steps per pacing period `tp` at `steps_per_period`: that many, and more where the period
+/// is longer than [`SLOWEST_STEPPED_PERIOD_S`], so that h ≤ 1.6 s / M.
+pub(crate) fn steps_in_period(tp: f64, steps_per_period: usize) -> usize {
+    let h_max = SLOWEST_STEPPED_PERIOD_S / steps_per_period as f64;
+    steps_per_period.max((tp / h_max).ceil() as usize)
+}
+
 /// Integrates one run with the fast scheme; `steps_per_period` sets h = T_p / M.
 pub(crate) fn integrate(
     fs: &FastSystem,
@@ -841,7 +852,7 @@ pub(crate) fn integrate(
     let m2 = fs.m2;
     let n = fs.n;
     let tp = 1.0 / load.fp_hz;
-    let mm = steps_per_period.max((tp / 0.1).ceil() as usize);
+    let mm = steps_in_period(tp, steps_per_period);
     let h = tp / mm as f64;
     let t_cross = load.t_cross_s;
     let n_cross = ((t_cross / h) * (1.0 + 1e-12)).floor() as usize;

@@ -202,7 +202,7 @@ impl StepData {
         steps_per_period: usize,
     ) -> bool {
         let tp = 1.0 / load.fp_hz;
-        let mm = steps_per_period.max((tp / 0.1).ceil() as usize);
+        let mm = super::steps_in_period(tp, steps_per_period);
         if model == LoadModel::MassConvective || mm != steps_per_period {
             return false;
         }
