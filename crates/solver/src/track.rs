@@ -128,6 +128,26 @@ fn unit_quadratic_roots(a: f64, b: f64, c: f64, out: &mut [f64], mut n: usize) -
     n
 }
 
+/// An upper bound of |p(θ)| on [0, 1] for the quintic Hermite interpolant of the end
+/// samples `a`, `b` ([value, rate, second rate], `h` apart): where it is at most the
+/// running maximum, no point of the interpolant can beat it and the interval need not be
+/// searched.
+///
+/// In the Hermite basis, p(θ) = Σ_ends p·H0 ± h·p′·H1 + h²·p″·H2 with H0(θ) = 1 − 10θ³ +
+/// 15θ⁴ − 6θ⁵ in [0, 1] (and H0(θ) + H0(1 − θ) = 1), H1(θ) = θ(1 − θ)³(1 + 3θ), at most
+/// 16/81 (at θ = 1/3), and H2(θ) = θ²(1 − θ)³/2, at most 54/3125 (at θ = 2/5); the bound is
+/// the triangle inequality on that sum, with a margin of 1e-9 for the rounding of the
+/// interpolant's own evaluation.
+#[inline(always)]
+pub(crate) fn hermite_bound(a: &[f64; 3], b: &[f64; 3], h: f64) -> f64 {
+    const H1_MAX: f64 = 16.0 / 81.0;
+    const H2_MAX: f64 = 54.0 / 3125.0;
+    let ends = a[0].abs().max(b[0].abs());
+    let rates = H1_MAX * h * (a[1].abs() + b[1].abs());
+    let curvs = H2_MAX * h * h * (a[2].abs() + b[2].abs());
+    (ends + rates + curvs) * (1.0 + 1e-9)
+}
+
 /// Largest |p(θ)| on [0, 1] of the quintic Hermite interpolant, as (value, θ); only
 /// searched when a cheap bound says it can exceed `beat`. `None` when no interior
 /// stationary point of p rises above both ends (samples the caller has counted).
@@ -137,12 +157,7 @@ fn unit_quadratic_roots(a: f64, b: f64, c: f64, out: &mut [f64], mut n: usize) -
 /// split it into pieces on which p′ is monotone, each holding at most one root of p′,
 /// which safeguarded Newton iteration locates to ~1e-14 in θ.
 pub(crate) fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Option<(f64, f64)> {
-    // |p| ≤ max|p_end| + h/2·max|p'| + h²/8·max|p''| bounds the interior excursion loosely
-    // for a well-resolved interval; search whenever it is not clearly below `beat`.
-    let bound = a[0].abs().max(b[0].abs())
-        + 0.5 * h * a[1].abs().max(b[1].abs())
-        + 0.25 * h * h * a[2].abs().max(b[2].abs());
-    if bound <= beat {
+    if hermite_bound(a, b, h) <= beat {
         return None;
     }
     let q = Quintic::new(a, b, h);
@@ -357,6 +372,42 @@ mod tests {
                 }
                 None => prop_assert!(ends >= scan - 1e-9 * scan.max(1.0), "missed {scan} at {at}"),
             }
+        }
+
+        /// The skip bound is above every point of the interpolant, and it is tight where
+        /// its terms say so: a pure rate or a pure curvature at one end reaches the bound's
+        /// share of that term to within the scan's resolution.
+        #[test]
+        fn hermite_bound_is_above_the_interpolant(
+            a in prop::array::uniform3(-2.0f64..2.0),
+            b in prop::array::uniform3(-2.0f64..2.0),
+            h in 0.01f64..2.0,
+        ) {
+            let bound = hermite_bound(&a, &b, h);
+            let n = 4000;
+            for i in 0..=n {
+                let v = hermite5(&a, &b, h, i as f64 / n as f64).abs();
+                prop_assert!(v <= bound, "{v} above the bound {bound}");
+            }
+        }
+    }
+
+    /// The bound's constants are the largest values of the rate and curvature basis
+    /// functions: a lone unit rate (curvature) at one end peaks at them.
+    #[test]
+    fn hermite_bound_constants_are_the_basis_maxima() {
+        let scan = |a: [f64; 3], b: [f64; 3]| {
+            (0..=30_000)
+                .map(|i| hermite5(&a, &b, 1.0, i as f64 / 30_000.0).abs())
+                .fold(0.0f64, f64::max)
+        };
+        let tight = |v: f64, bound: f64| v <= bound && v > bound * (1.0 - 1e-6);
+        for (a, b) in [([0.0, 1.0, 0.0], [0.0; 3]), ([0.0; 3], [0.0, 1.0, 0.0])] {
+            assert!(tight(scan(a, b), hermite_bound(&a, &b, 1.0)));
+            assert!((hermite_bound(&a, &b, 1.0) / (1.0 + 1e-9) - 16.0 / 81.0).abs() < 1e-15);
+        }
+        for (a, b) in [([0.0, 0.0, 1.0], [0.0; 3]), ([0.0; 3], [0.0, 0.0, 1.0])] {
+            assert!(tight(scan(a, b), hermite_bound(&a, &b, 1.0)));
         }
     }
 

@@ -25,7 +25,7 @@ use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
-use crate::track::interval_peak;
+use crate::track::{hermite_bound, interval_peak};
 
 /// Pacing frequencies integrated together.
 pub(crate) const LANES: usize = 8;
@@ -590,17 +590,15 @@ impl TrackV {
     }
 }
 
-/// False when |p| cannot exceed `beat` inside [a, b] (length h): either the loose
-/// bound of [`interval_peak`] is below it, or p is monotone there (same slope sign
+/// False when |p| cannot exceed `beat` inside [a, b] (length h): either the
+/// interpolant's bound ([`hermite_bound`]) is below it, or p is monotone there (same slope sign
 /// at both ends and too little curvature for the slope to change sign in between),
 /// so its extremes are the end samples, already counted.
 #[inline(always)]
 fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
     let curv = a[2].abs().max(b[2].abs());
-    let bound =
-        a[0].abs().max(b[0].abs()) + 0.5 * h * a[1].abs().max(b[1].abs()) + 0.25 * h * h * curv;
     let monotone = (a[1] * b[1] > 0.0) & (1.5 * curv * h < a[1].abs() + b[1].abs());
-    (bound > beat) & !monotone
+    (hermite_bound(&a, &b, h) > beat) & !monotone
 }
 
 /// Re(row q · z) for output row q of the by-coordinate table (as one row of
