@@ -1122,19 +1122,12 @@ pub(crate) fn integrate(
         };
         let implicit = mass && on || nonlinear;
         let mut un: [Unknowns; 3] = std::array::from_fn(|j| fix(interp(&hist, t + NODES[j] * hs)));
+        // The ringing part of the reaction at the nodes (the history keeps p less it).
+        let mut ring_nodes = [0.0; 3];
         if implicit {
             // Predictor → states at the Gauss nodes → unknowns there. The moving-mass
             // reaction is linear in the node values, so it is solved for exactly (3×3).
             let coupled = mass && on;
-            if coupled {
-                for u in un.iter_mut() {
-                    u.p = 0.0;
-                }
-            }
-            for j in 0..3 {
-                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                kink_at(step, j, &mut znode[j]);
-            }
             // The ringing part of the reaction, Re(A_i e^{μ_i τ}) per ringing coordinate.
             let ring_w = if step < n_cross {
                 &ring_full
@@ -1193,6 +1186,26 @@ pub(crate) fn integrate(
             // Its values at the nodes, which the node quadrature must leave out.
             let ring_at: [f64; 3] =
                 std::array::from_fn(|j| ring.iter().map(|&(i, a)| (a * sw[j].e[i]).re).sum());
+            // The nodes take p̂ less its ringing part (which is added exactly); p itself is
+            // solved for exactly below, and p − p̂ added. Taken without p̂, the node
+            // remainders would miss the reaction's share of the node travel: an O(h²) error
+            // of the whole scheme (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°,
+            // without dashpots).
+            // The predicted reaction p̂: the ringing part (exact) and the predicted rest (the
+            // history holds the nodes' p − p_ring, which is smooth).
+            ring_nodes = ring_at;
+            let mut un_nodes = un;
+            let mut p_hat = [0.0; 3];
+            for j in 0..3 {
+                if !coupled {
+                    un_nodes[j].p = 0.0;
+                }
+                p_hat[j] = un_nodes[j].p + ring_at[j];
+            }
+            for j in 0..3 {
+                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un_nodes);
+                kink_at(step, j, &mut znode[j]);
+            }
             if !ring.is_empty() {
                 for (j, zj) in znode.iter_mut().enumerate() {
                     for (k, zk) in zj.iter_mut().enumerate() {
@@ -1231,13 +1244,11 @@ pub(crate) fn integrate(
                     }
                     b[j] = corrected[j].p;
                 }
-                // The nodes take p − p_ring: p = p0 + S·(p − p_ring), S = a − I.
-                if !ring.is_empty() {
-                    for j in 0..3 {
-                        for k in 0..3 {
-                            let s_jk = a[j][k] - if j == k { 1.0 } else { 0.0 };
-                            b[j] += s_jk * ring_at[k];
-                        }
+                // The nodes took p̂: p = p0 + (I − a)·(p − p̂), so a·p = p0 + (a − I)·p̂.
+                for j in 0..3 {
+                    for k in 0..3 {
+                        let s_jk = a[j][k] - if j == k { 1.0 } else { 0.0 };
+                        b[j] += s_jk * p_hat[k];
                     }
                 }
                 let pj = solve3(a, b);
@@ -1248,7 +1259,7 @@ pub(crate) fn integrate(
                     for i in 0..m2 {
                         let mut dz = C::new(0.0, 0.0);
                         for k in 0..3 {
-                            dz += en[k].psi[i] * sw[j].w[k][i] * (pj[k] - ring_at[k]);
+                            dz += en[k].psi[i] * sw[j].w[k][i] * (pj[k] - p_hat[k]);
                         }
                         znode[j][i] += dz;
                     }
@@ -1277,7 +1288,8 @@ pub(crate) fn integrate(
             prev_ent = scratch[3].clone();
             prev_u = u_end;
         }
-        for u in un {
+        for (mut u, pr) in un.into_iter().zip(ring_nodes) {
+            u.p -= pr;
             hist.push(u);
         }
         if hist.len() > 3 {

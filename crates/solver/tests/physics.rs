@@ -315,3 +315,27 @@ fn coarse_steps_resonant_with_the_highest_mode_keep_the_peak_under_a_moving_mass
     let err = (fast - reference).abs() / reference;
     assert!(err < 2e-6, "convective: {fast} vs {reference} ({err:.2e})");
 }
+
+/// The scheme keeps its order where a strongly nonlinear support meets the moving mass:
+/// the walker's reaction moves the support ends within a step, and remainders taken at
+/// nodes that had not yet felt it left an O(h²) error of the whole scheme (at 90 steps
+/// per period 1.3e-7 of the peak and 5.5e-8 of the RMS on this design, 1.6e-5 of the
+/// peak at the default 16). With the reaction predicted at the nodes the error there is
+/// of the order of the reference's own.
+#[test]
+fn a_stiff_nonlinear_support_under_the_moving_mass_converges_at_the_schemes_order() {
+    let mut m = qzs_beta(0.7, 5.0, 0.0);
+    m.pedestrian.fp_hz = 2.22;
+    for model in [LoadModel::Mass, LoadModel::MassConvective] {
+        m.pedestrian.load_model = model;
+        let reference = run(&m, Integrator::Reference, 1e-11).responses;
+        let fast = run(&m, Integrator::Fast, 1e-10).responses;
+        for (name, f, r) in [
+            ("max_defl_m", fast.max_defl_m, reference.max_defl_m),
+            ("rms_defl_m", fast.rms_defl_m, reference.rms_defl_m),
+        ] {
+            let err = (f - r).abs() / r;
+            assert!(err < 1e-8, "{model:?} {name}: {f} vs {r} ({err:.2e})");
+        }
+    }
+}

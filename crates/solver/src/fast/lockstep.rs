@@ -1195,28 +1195,14 @@ fn run_block_with(
                 }
             }
         }
-        // Node states from the predicted unknowns (p = 0: it is solved for exactly below).
-        for th in 0..3 {
-            advance(
-                &mut zn,
-                th * m,
-                &z,
-                kw,
-                th,
-                r,
-                sref.as_ref(),
-                &kn,
-                &un,
-                false,
-                nonlinear,
-                &ctx.psi_end,
-                mc,
-                m,
-            );
-        }
-        if any_kink && on {
-            for th in 0..3 {
-                add_kink(step, th, &mut zn, th * m);
+        // The predicted reaction less its ringing part (zero without a moving mass): the
+        // history holds the nodes' p − p_ring, which is smooth.
+        if coupled {
+            for j in 0..3 {
+                for k in 0..LANES {
+                    let c = [coef[j][0][k], coef[j][1][k], coef[j][2][k]];
+                    un.p[j][k] = c[0] * hist.p[0][k] + c[1] * hist.p[1][k] + c[2] * hist.p[2][k];
+                }
             }
         }
         // The ringing part of the reaction ([`ring_weight`]): A_i (re, im) per complex
@@ -1316,12 +1302,48 @@ fn run_block_with(
                 }
             }
         };
+        let ring_at = ring.as_ref().map(|r| r.1);
+        // The predicted reaction p̂: the ringing part (exact) and the predicted rest.
+        let mut p_hat = un.p;
+        if let Some(at) = &ring_at {
+            for j in 0..3 {
+                p_hat[j] += at[j];
+            }
+        }
+        // Node states from the predicted unknowns. The nodes take p̂ less its ringing part
+        // (integrated exactly); p itself is solved for exactly below, and p − p̂ added.
+        // (Taken without p̂, the node remainders would miss the reaction's share of the node
+        // travel: an O(h²) error of the whole scheme, 1.6e-5 of the peak at 16 steps on QZS
+        // β_s 0.7, θ0 5° without dashpots.)
+        let un_nodes = un;
+        for th in 0..3 {
+            advance(
+                &mut zn,
+                th * m,
+                &z,
+                kw,
+                th,
+                r,
+                sref.as_ref(),
+                &kn,
+                &un_nodes,
+                coupled,
+                nonlinear,
+                &ctx.psi_end,
+                mc,
+                m,
+            );
+        }
+        if any_kink && on {
+            for th in 0..3 {
+                add_kink(step, th, &mut zn, th * m);
+            }
+        }
         if let Some((a, _)) = &ring {
             for th in 0..3 {
                 add_ring(th, &mut zn, th * m, a);
             }
         }
-        let ring_at = ring.as_ref().map(|r| r.1);
         if nonlinear || coupled {
             let mut cor = un;
             for j in 0..3 {
@@ -1365,21 +1387,16 @@ fn run_block_with(
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
                     }
                 }
-                // The nodes take p − p_ring: p = p0 + S·(p − p_ring), S = a − I.
-                if let Some(at) = &ring_at {
-                    for j in 0..3 {
-                        for kk in 0..3 {
-                            let d = if j == kk { 1.0 } else { 0.0 };
-                            cor.p[j] += (a[j][kk] - V::splat(d)) * at[kk];
-                        }
+                // The nodes took p̂ (less p_ring): p = p0 + (I − a)·(p − p̂), so a·p = p0 + (a − I)·p̂.
+                for j in 0..3 {
+                    for kk in 0..3 {
+                        let d = if j == kk { 1.0 } else { 0.0 };
+                        cor.p[j] += (a[j][kk] - V::splat(d)) * p_hat[kk];
                     }
                 }
                 cor.p = solve3(&a, &cor.p);
-                let p_rest: [V; 3] = match &ring_at {
-                    Some(at) => std::array::from_fn(|j| cor.p[j] - at[j]),
-                    None => cor.p,
-                };
-                // Node states with the solved reaction.
+                let p_rest: [V; 3] = std::array::from_fn(|j| cor.p[j] - p_hat[j]);
+                // Node states with the solved reaction (they took p̂).
                 for j in 0..3 {
                     for i in mc..m {
                         let mut ar = ZERO;
@@ -1528,7 +1545,7 @@ fn run_block_with(
                 live[k] = false;
             }
         }
-        hist = un;
+        hist = un_rest;
     }
     (0..count)
         .map(|k| {
