@@ -424,3 +424,34 @@ pub fn validate(model: &Model) -> Result<(), SolverError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_models::{bench_pacing_hz, default_qzs};
+
+    /// Every pacing frequency of the bench runs in lockstep at every step count the
+    /// tolerance can give, down to the 6 of rtol 5e-6 (a fixed 0.1 s cap on the step sent
+    /// the runs below 1.67 Hz to the per-run scheme there).
+    #[test]
+    fn every_bench_frequency_runs_in_lockstep_at_coarse_steps() {
+        for rtol in [1e-7, 1.6e-6, 2.7e-6, 5e-6, 1e-5] {
+            let mut m = default_qzs();
+            m.solver.rtol = rtol;
+            let d = Design::new(&m).unwrap();
+            let sd = d.steps.as_ref().expect("a step-length walker is tabulated");
+            let mm = steps_per_period(rtol);
+            for p in m.pedestrians_at(&bench_pacing_hz()) {
+                let load = PedestrianLoad::new(&p, m.bridge.length_m, m.bridge.gravity_m_per_s2);
+                assert!(
+                    sd.accepts(&load, LoadModel::Mass, mm),
+                    "rtol {rtol} ({mm} steps): f_p {} falls out of lockstep",
+                    p.fp_hz
+                );
+            }
+        }
+        assert_eq!(steps_per_period(5e-6), 6);
+        assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 6), 6);
+        assert_eq!(crate::fast::steps_in_period(1.0 / 0.5, 16), 20);
+    }
+}
