@@ -1220,7 +1220,8 @@ fn run_block_with(
                 let k_start = ramp_v(&ramp_s, &t) * wn;
                 let mcoef1 = V::from_fn(|l| mp[l] / (1.0 + mp[l] * s.sc[1][0]));
                 let floor = wn * RING_FLOOR;
-                let mut a: Vec<(usize, [V; 2])> = Vec::with_capacity(kw.ring_idx.len());
+                // Allocated only once something rings (most tested steps find nothing).
+                let mut a: Vec<(usize, [V; 2])> = Vec::new();
                 for &i in &kw.ring_idx {
                     let on = kw.ring_on[i];
                     // The particular solution y (fields as `particular_solution`, lane-parallel).
