@@ -1186,13 +1186,12 @@ pub(crate) fn integrate(
             // Its values at the nodes, which the node quadrature must leave out.
             let ring_at: [f64; 3] =
                 std::array::from_fn(|j| ring.iter().map(|&(i, a)| (a * sw[j].e[i]).re).sum());
-            // The nodes take p̂ less its ringing part (which is added exactly); p itself is
-            // solved for exactly below, and p − p̂ added. Taken without p̂, the node
-            // remainders would miss the reaction's share of the node travel: an O(h²) error
-            // of the whole scheme (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°,
-            // without dashpots).
             // The predicted reaction p̂: the ringing part (exact) and the predicted rest (the
-            // history holds the nodes' p − p_ring, which is smooth).
+            // history holds the nodes' p − p_ring, which is smooth). The nodes take p̂ less
+            // its ringing part (which is added exactly); p itself is solved for exactly below,
+            // and p − p̂ added. Taken without p̂, the node remainders would miss the
+            // reaction's share of the node travel: an O(h²) error of the whole scheme
+            // (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°, without dashpots).
             ring_nodes = ring_at;
             let mut un_nodes = un;
             let mut p_hat = [0.0; 3];

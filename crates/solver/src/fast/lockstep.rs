@@ -1316,7 +1316,6 @@ fn run_block_with(
         // (Taken without p̂, the node remainders would miss the reaction's share of the node
         // travel: an O(h²) error of the whole scheme, 1.6e-5 of the peak at 16 steps on QZS
         // β_s 0.7, θ0 5° without dashpots.)
-        let un_nodes = un;
         for th in 0..3 {
             advance(
                 &mut zn,
@@ -1327,7 +1326,7 @@ fn run_block_with(
                 r,
                 sref.as_ref(),
                 &kn,
-                &un_nodes,
+                &un,
                 coupled,
                 nonlinear,
                 &ctx.psi_end,
@@ -1396,13 +1395,13 @@ fn run_block_with(
                     }
                 }
                 cor.p = solve3(&a, &cor.p);
-                let p_rest: [V; 3] = std::array::from_fn(|j| cor.p[j] - p_hat[j]);
                 // Node states with the solved reaction (they took p̂).
+                let dp: [V; 3] = std::array::from_fn(|j| cor.p[j] - p_hat[j]);
                 for j in 0..3 {
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
-                            let p = p_rest[kk];
+                            let p = dp[kk];
                             ar += kw.w[0][(j * 3 + kk) * m + i] * p * s.psi[0][kk * m + i];
                         }
                         zn[0][j * m + i] += ar;
@@ -1411,7 +1410,7 @@ fn run_block_with(
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let idx = (j * 3 + kk) * m + i;
-                            let p = p_rest[kk];
+                            let p = dp[kk];
                             let (tr, ti) = (kw.w[0][idx] * p, kw.w[1][idx] * p);
                             let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
                             ar += tr * pr - ti * pi;
@@ -1546,6 +1545,7 @@ fn run_block_with(
                 live[k] = false;
             }
         }
+        // The predictor's history: the node unknowns, p less its ringing part.
         hist = un_rest;
     }
     (0..count)
