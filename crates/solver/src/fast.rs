@@ -1192,17 +1192,11 @@ pub(crate) fn integrate(
             // and p − p̂ added. Taken without p̂, the node remainders would miss the
             // reaction's share of the node travel: an O(h²) error of the whole scheme
             // (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°, without dashpots).
+            // (Without a moving mass, or off the bridge, the predicted p is zero.)
             ring_nodes = ring_at;
-            let mut un_nodes = un;
-            let mut p_hat = [0.0; 3];
+            let p_hat: [f64; 3] = std::array::from_fn(|j| un[j].p + ring_at[j]);
             for j in 0..3 {
-                if !coupled {
-                    un_nodes[j].p = 0.0;
-                }
-                p_hat[j] = un_nodes[j].p + ring_at[j];
-            }
-            for j in 0..3 {
-                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un_nodes);
+                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
                 kink_at(step, j, &mut znode[j]);
             }
             if !ring.is_empty() {
