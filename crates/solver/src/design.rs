@@ -104,6 +104,12 @@ impl Design {
         &self.model
     }
 
+    /// Steps per pacing period of the fast scheme at the model's `solver.rtol` (periods
+    /// longer than 1.6 s take more, so that a step stays below 1.6 s / M).
+    pub fn steps_per_period(&self) -> usize {
+        steps_per_period(self.model.solver.rtol)
+    }
+
     /// Static results (both supports, natural frequencies, status).
     pub fn statics(&self) -> &Statics {
         &self.statics

@@ -68,6 +68,7 @@ pub fn run(args: Args) -> Result<()> {
         "support": model.left.kind.name(),
         "modes": model.solver.modes,
         "rtol": model.solver.rtol,
+        "steps_per_period": design.steps_per_period(),
         "runs": runs,
         "seconds": secs,
         "runs_per_s_per_core": runs / secs,
@@ -86,6 +87,11 @@ pub fn run(args: Args) -> Result<()> {
             model.left.kind.name(),
             model.pedestrian.load_model.name(),
             model.solver.modes
+        );
+        println!(
+            "  solver       rtol {:e}: {} steps per pacing period",
+            model.solver.rtol,
+            design.steps_per_period()
         );
         println!(
             "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
