@@ -33,9 +33,23 @@ pub struct Design {
     basis_error: Option<String>,
 }
 
-/// Steps per pacing period of the fast scheme for a relative tolerance.
+/// The fewest steps per pacing period the fast scheme takes (any `solver.rtol` from
+/// 7.2e-6 up).
+pub const MIN_STEPS_PER_PERIOD: usize = 5;
+
+/// Steps per pacing period of the fast scheme for a relative tolerance: 16 at the default
+/// 1e-7, scaling with the scheme's fourth order, at least [`MIN_STEPS_PER_PERIOD`].
 pub(crate) fn steps_per_period(rtol: f64) -> usize {
-    (16.0 * (1e-7 / rtol).powf(0.25)).round().max(6.0) as usize
+    (16.0 * (1e-7 / rtol).powf(0.25))
+        .round()
+        .max(MIN_STEPS_PER_PERIOD as f64) as usize
+}
+
+/// The relative tolerance that gives `m` steps per pacing period (the inverse of the
+/// tolerance's step count, for `m` from [`MIN_STEPS_PER_PERIOD`] up), e.g. for a
+/// work-precision benchmark.
+pub fn rtol_for_steps_per_period(m: usize) -> f64 {
+    1e-7 * (16.0 / m as f64).powi(4)
 }
 
 impl Design {
@@ -438,10 +452,10 @@ mod tests {
 
     /// Every pacing frequency of the bench runs in lockstep at every step count the
     /// tolerance can give, down to the 6 of rtol 5e-6 (a fixed 0.1 s cap on the step sent
-    /// the runs below 1.67 Hz to the per-run scheme there).
+    /// the runs below 1.67 Hz to the per-run scheme there), and the 5 of rtol 1e-5.
     #[test]
     fn every_bench_frequency_runs_in_lockstep_at_coarse_steps() {
-        for rtol in [1e-7, 1.6e-6, 2.7e-6, 5e-6, 1e-5] {
+        for rtol in [1e-7, 1.6e-6, 2.7e-6, 5e-6, 1e-5, 1e-2] {
             let mut m = default_qzs();
             m.solver.rtol = rtol;
             let d = Design::new(&m).unwrap();
@@ -457,7 +471,24 @@ mod tests {
             }
         }
         assert_eq!(steps_per_period(5e-6), 6);
+        assert_eq!(steps_per_period(1e-5), 5);
+        assert_eq!(steps_per_period(1e-2), MIN_STEPS_PER_PERIOD);
+        assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 5), 5);
         assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 6), 6);
         assert_eq!(crate::fast::steps_in_period(1.0 / 0.5, 16), 20);
+    }
+
+    /// The tolerance of a step count gives that step count, from the fewest to a fine 60.
+    #[test]
+    fn the_tolerance_of_a_step_count_gives_it() {
+        assert_eq!(rtol_for_steps_per_period(16), 1e-7);
+        for m in MIN_STEPS_PER_PERIOD..=60 {
+            let rtol = rtol_for_steps_per_period(m);
+            assert_eq!(steps_per_period(rtol), m, "rtol {rtol}");
+            // Between two counts' tolerances, one of the two.
+            let between = (rtol * rtol_for_steps_per_period(m + 1)).sqrt();
+            let got = steps_per_period(between);
+            assert!(got == m || got == m + 1, "rtol {between}: {got} steps");
+        }
     }
 }

@@ -31,7 +31,7 @@ pub mod support;
 pub mod test_models;
 mod track;
 
-pub use design::{validate, Design, Integrator};
+pub use design::{rtol_for_steps_per_period, validate, Design, Integrator, MIN_STEPS_PER_PERIOD};
 /// Pacing frequencies the fast scheme integrates together (see [`Design::run_many`]).
 pub const LOCKSTEP_LANES: usize = fast::lockstep::LANES;
 pub use error::SolverError;

@@ -1900,6 +1900,11 @@ mod tests {
         lin.pedestrian.harmonics = 1;
         lin.pedestrian.tail_s = 0.7;
         cases.push(("linear-1-harmonic", lin));
+        // The fewest steps per period (crate::design::MIN_STEPS_PER_PERIOD), where the
+        // highest modes ring.
+        let mut coarse = default_qzs();
+        coarse.solver.rtol = 1e-5;
+        cases.push(("qzs-5-steps", coarse));
         for (name, m) in cases {
             let d = Design::new(&m).unwrap();
             for p in m.pedestrians_at(&[1.5, 2.0, 2.07, 3.0]) {
