@@ -54,12 +54,51 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
 }
 
 #[test]
-fn the_coarse_tolerance_takes_six_steps_and_holds_1e_6() {
-    let j = bench_json(&["--set", "solver.rtol=5e-6"]);
-    assert_eq!(num(&j, "steps_per_period"), 6.0);
-    // README's table: 7.0e-7.
-    let err = num(&j, "peak_rel_err");
-    assert!(err > 1e-7 && err <= 1e-6, "peak_rel_err {err}");
+fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
+    let j = bench_json(&[]);
+    let table = j["work_precision"]
+        .as_array()
+        .expect("work_precision is an array");
+    let steps: Vec<f64> = table.iter().map(|p| num(p, "steps_per_period")).collect();
+    assert_eq!(steps, [16.0, 12.0, 10.0, 8.0, 6.0, 5.0]);
+    for p in table {
+        let (m, rtol) = (num(p, "steps_per_period"), num(p, "rtol"));
+        // Each entry's tolerance is the one that gives its step count (16 at 1e-7, 4th order).
+        assert!(
+            (rtol / (1e-7 * (16.0 / m).powi(4)) - 1.0).abs() < 1e-12,
+            "{p}"
+        );
+        assert!(num(p, "runs_per_s_per_core") > 0.0);
+        let err = num(p, "peak_rel_err");
+        assert!(err > 0.0 && err < 1e-5, "{p}");
+    }
+    // Errors grow as the steps coarsen, from 16 to 6 steps (README: 8.5e-9 to 7.0e-7).
+    let errs: Vec<f64> = table[..5].iter().map(|p| num(p, "peak_rel_err")).collect();
+    assert!(errs.windows(2).all(|w| w[0] < w[1]), "{errs:?}");
+    assert_eq!(num(&j, "target_peak_rel_err"), 1e-6);
+    let best = &j["fastest_within_target"];
+    assert!(num(best, "peak_rel_err") <= 1e-6, "{best}");
+    let best_rate = num(best, "runs_per_s_per_core");
+    for p in table.iter().filter(|p| num(p, "peak_rel_err") <= 1e-6) {
+        assert!(
+            num(p, "runs_per_s_per_core") <= best_rate,
+            "{p} is faster than {best}"
+        );
+    }
+    // A target no step count holds leaves it null.
+    let j = bench_json(&["--target-peak-rel-err", "1e-12"]);
+    assert!(j["fastest_within_target"].is_null(), "{j}");
+}
+
+#[test]
+fn the_coarse_tolerances_take_six_and_five_steps_and_hold_1e_6() {
+    // README's table: 7.0e-7 at 6 steps, 3.9e-7 at 5.
+    for (rtol, steps) in [("5e-6", 6.0), ("1e-5", 5.0), ("0.01", 5.0)] {
+        let j = bench_json(&["--set", &format!("solver.rtol={rtol}")]);
+        assert_eq!(num(&j, "steps_per_period"), steps, "rtol {rtol}");
+        let err = num(&j, "peak_rel_err");
+        assert!(err > 1e-7 && err <= 1e-6, "rtol {rtol}: peak_rel_err {err}");
+    }
 }
 
 #[test]

@@ -1,11 +1,15 @@
 //! `qzs bench`: solver throughput and accuracy on one design at the 51 pacing
 //! frequencies 1.5, 1.53, … 3.0 Hz, on one core, against a tight-tolerance
-//! reference run (adaptive Dormand–Prince on the full equations).
+//! reference run (adaptive Dormand–Prince on the full equations), at the job's
+//! tolerance and, as a work-precision table, at a ladder of step counts.
 
 use anyhow::{Context, Result};
 use qzs_solver::test_models::bench_pacing_hz;
-use qzs_solver::{Design, Integrator};
+use qzs_solver::{rtol_for_steps_per_period, Design, Integrator, Model, Pedestrian, RunResult};
 use std::time::Instant;
+
+/// The step counts per pacing period of the work-precision table, finest first.
+const LADDER_STEPS: [usize; 6] = [16, 12, 10, 8, 6, 5];
 
 /// Arguments of `qzs bench`.
 #[derive(clap::Args)]
@@ -18,15 +22,90 @@ pub struct Args {
     /// Print one JSON object instead of a text report.
     #[arg(long)]
     json: bool,
-    /// Repeat the 51-run sweep this many times for the timing.
+    /// Repeat the 51-run sweep this many times for each timing.
     #[arg(long, default_value_t = 3)]
     repeat: usize,
     /// Relative tolerance of the reference runs.
     #[arg(long, default_value_t = 1e-11)]
     reference_rtol: f64,
+    /// The peak error the work-precision table's `fastest_within_target` must hold.
+    #[arg(long, default_value_t = 1e-6)]
+    target_peak_rel_err: f64,
     /// Skip the reference runs (for profiling the fast path).
     #[arg(long, hide = true)]
     skip_reference: bool,
+}
+
+/// One timing of the design's 51 runs at one tolerance.
+struct Point {
+    rtol: f64,
+    steps_per_period: usize,
+    runs: usize,
+    secs: f64,
+    /// Largest relative `max_defl_m` error against the reference, and its f_p (NaN, NaN
+    /// without reference runs).
+    worst: (f64, f64),
+    worst_case_max_defl_m: f64,
+}
+
+impl Point {
+    fn runs_per_s(&self) -> f64 {
+        self.runs as f64 / self.secs
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "rtol": self.rtol,
+            "steps_per_period": self.steps_per_period,
+            "runs_per_s_per_core": self.runs_per_s(),
+            "us_per_run": 1e6 * self.secs / self.runs as f64,
+            "peak_rel_err": self.worst.0,
+            "peak_rel_err_at_fp_hz": self.worst.1,
+        })
+    }
+}
+
+/// Times `repeat` sweeps of `peds` at `model`'s tolerance (each with its per-design setup)
+/// after a warm-up, on this thread only, and measures the warm-up's errors against `refs`.
+fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]) -> Result<Point> {
+    let design = Design::new(model).context("building the design")?;
+    let fast = design.run_many(peds);
+    let start = Instant::now();
+    let mut sink = 0.0;
+    for _ in 0..repeat {
+        let d = Design::new(model)?; // the per-design setup is part of the cost
+        for r in d.run_many(peds) {
+            sink += r.responses.max_defl_m;
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    std::hint::black_box(sink);
+    let mut worst = (f64::NAN, f64::NAN);
+    if !refs.is_empty() {
+        worst.0 = 0.0;
+        for ((p, f), r) in peds.iter().zip(&fast).zip(refs) {
+            let e =
+                (f.responses.max_defl_m - r.responses.max_defl_m).abs() / r.responses.max_defl_m;
+            // A NaN error (a failed run) counts as the worst.
+            if e.is_nan() || e > worst.0 || worst.1.is_nan() {
+                worst = (e, p.fp_hz);
+            }
+            if e.is_nan() {
+                break; // the worst it can be
+            }
+        }
+    }
+    Ok(Point {
+        rtol: model.solver.rtol,
+        steps_per_period: design.steps_per_period(),
+        runs: repeat * peds.len(),
+        secs,
+        worst,
+        worst_case_max_defl_m: fast
+            .iter()
+            .map(|r| r.responses.max_defl_m)
+            .fold(0.0, f64::max),
+    })
 }
 
 /// Runs `qzs bench`.
@@ -38,71 +117,95 @@ pub fn run(args: Args) -> Result<()> {
     let model = job.model.clone();
     let peds = model.pedestrians_at(&bench_pacing_hz());
     let design = Design::new(&model).context("building the design")?;
-    // Warm up, then time whole sweeps on this thread only.
-    let fast = design.run_many(&peds);
-    let start = Instant::now();
-    let mut sink = 0.0;
-    for _ in 0..args.repeat.max(1) {
-        let d = Design::new(&model)?; // the per-design setup is part of the cost
-        for r in d.run_many(&peds) {
-            sink += r.responses.max_defl_m;
-        }
-    }
-    let secs = start.elapsed().as_secs_f64();
-    let runs = (args.repeat.max(1) * peds.len()) as f64;
-    std::hint::black_box(sink);
+    let repeat = args.repeat.max(1);
     let t_ref = Instant::now();
-    let mut worst = (0.0f64, f64::NAN);
-    for (p, f) in peds.iter().zip(&fast).filter(|_| !args.skip_reference) {
-        let r = design.run_with(p, Integrator::Reference, args.reference_rtol);
-        let e = (f.responses.max_defl_m - r.responses.max_defl_m).abs() / r.responses.max_defl_m;
-        // A NaN error (a failed run) counts as the worst.
-        if e.is_nan() || e > worst.0 {
-            worst = (e, p.fp_hz);
-        }
-    }
+    let refs: Vec<RunResult> = if args.skip_reference {
+        Vec::new()
+    } else {
+        peds.iter()
+            .map(|p| design.run_with(p, Integrator::Reference, args.reference_rtol))
+            .collect()
+    };
     let ref_secs = t_ref.elapsed().as_secs_f64();
-    let out = serde_json::json!({
+    let main = measure(&model, &peds, repeat, &refs)?;
+    // The work-precision table: the same design at a ladder of step counts.
+    let mut ladder = Vec::new();
+    for m in LADDER_STEPS {
+        let mut lm = model.clone();
+        lm.solver.rtol = rtol_for_steps_per_period(m);
+        ladder.push(measure(&lm, &peds, repeat, &refs)?);
+    }
+    let fastest = ladder
+        .iter()
+        .filter(|p| p.worst.0 <= args.target_peak_rel_err)
+        .max_by(|a, b| a.runs_per_s().total_cmp(&b.runs_per_s()));
+    let mut out = main.json();
+    let extra = serde_json::json!({
         "design": "job",
         "load_model": model.pedestrian.load_model.name(),
         "support": model.left.kind.name(),
         "modes": model.solver.modes,
-        "rtol": model.solver.rtol,
-        "steps_per_period": design.steps_per_period(),
-        "runs": runs,
-        "seconds": secs,
-        "runs_per_s_per_core": runs / secs,
-        "us_per_run": 1e6 * secs / runs,
-        "peak_rel_err": worst.0,
-        "peak_rel_err_at_fp_hz": worst.1,
+        "runs": main.runs,
+        "seconds": main.secs,
         "reference_rtol": args.reference_rtol,
         "reference_runs_per_s": peds.len() as f64 / ref_secs,
-        "worst_case_max_defl_m": fast.iter().map(|r| r.responses.max_defl_m).fold(0.0, f64::max),
+        "worst_case_max_defl_m": main.worst_case_max_defl_m,
+        "work_precision": ladder.iter().map(Point::json).collect::<Vec<_>>(),
+        "target_peak_rel_err": args.target_peak_rel_err,
+        "fastest_within_target": fastest.map(Point::json),
     });
+    if let (Some(o), serde_json::Value::Object(e)) = (out.as_object_mut(), extra) {
+        o.extend(e);
+    }
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
-    } else {
+        return Ok(());
+    }
+    println!(
+        "qzs bench: {} support, load model {}, {} modes, 51 pacing frequencies 1.5–3.0 Hz",
+        model.left.kind.name(),
+        model.pedestrian.load_model.name(),
+        model.solver.modes
+    );
+    println!(
+        "  solver       rtol {:e}: {} steps per pacing period",
+        main.rtol, main.steps_per_period
+    );
+    println!(
+        "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
+        main.runs_per_s(),
+        1e6 * main.secs / main.runs as f64,
+        main.runs
+    );
+    println!(
+        "  peak error   {:>10.2e} relative max_defl_m against the reference at rtol {:e} (worst at f_p = {:.2} Hz)",
+        main.worst.0, args.reference_rtol, main.worst.1
+    );
+    println!(
+        "  reference    {:>10.1} runs/s (adaptive Dormand–Prince 5(4))",
+        peds.len() as f64 / ref_secs
+    );
+    println!("  work-precision (the same design at other step counts):");
+    println!("    steps/period        rtol    runs/s per core   µs/run   peak error");
+    for p in &ladder {
+        let mark = if fastest.is_some_and(|f| std::ptr::eq(f, p)) {
+            format!("  <- fastest within {:e}", args.target_peak_rel_err)
+        } else {
+            String::new()
+        };
         println!(
-            "qzs bench: {} support, load model {}, {} modes, 51 pacing frequencies 1.5–3.0 Hz",
-            model.left.kind.name(),
-            model.pedestrian.load_model.name(),
-            model.solver.modes
+            "    {:>12} {:>11.2e} {:>18.0} {:>8.1} {:>12.2e}{mark}",
+            p.steps_per_period,
+            p.rtol,
+            p.runs_per_s(),
+            1e6 * p.secs / p.runs as f64,
+            p.worst.0
         );
+    }
+    if fastest.is_none() {
         println!(
-            "  solver       rtol {:e}: {} steps per pacing period",
-            model.solver.rtol,
-            design.steps_per_period()
-        );
-        println!(
-            "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
-            runs / secs,
-            1e6 * secs / runs,
-            runs
-        );
-        println!("  peak error   {:>10.2e} relative max_defl_m against the reference at rtol {:e} (worst at f_p = {:.2} Hz)", worst.0, args.reference_rtol, worst.1);
-        println!(
-            "  reference    {:>10.1} runs/s (adaptive Dormand–Prince 5(4))",
-            peds.len() as f64 / ref_secs
+            "    (no step count holds {:e} on this design)",
+            args.target_peak_rel_err
         );
     }
     Ok(())
