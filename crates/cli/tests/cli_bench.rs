@@ -115,4 +115,22 @@ fn bad_input_is_exit_2_naming_the_key() {
         assert!(stderr.contains(key), "--set {set}: {stderr}");
         assert!(out.stdout.is_empty(), "--set {set} printed a report");
     }
+    for (flag, value) in [
+        ("--reference-rtol", "1e-6"),
+        ("--reference-rtol", "0"),
+        ("--reference-rtol", "NaN"),
+        ("--target-peak-rel-err", "0"),
+        ("--target-peak-rel-err", "-1e-6"), // given as --target-peak-rel-err=-1e-6
+        ("--target-peak-rel-err", "inf"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let out = qzs(&["bench", "--json", "--repeat", "1", &arg]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}: {stderr}");
+        assert!(
+            stderr.contains(flag) && stderr.contains("allowed"),
+            "{flag} {value}: {stderr}"
+        );
+        assert!(out.stdout.is_empty(), "{flag} {value} printed a report");
+    }
 }

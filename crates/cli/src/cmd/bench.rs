@@ -3,6 +3,7 @@
 //! reference run (adaptive Dormand–Prince on the full equations), at the job's
 //! tolerance and, as a work-precision table, at a ladder of step counts.
 
+use crate::exit::CliError;
 use anyhow::{Context, Result};
 use qzs_solver::test_models::bench_pacing_hz;
 use qzs_solver::{rtol_for_steps_per_period, Design, Integrator, Model, Pedestrian, RunResult};
@@ -110,6 +111,20 @@ fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]
 
 /// Runs `qzs bench`.
 pub fn run(args: Args) -> Result<()> {
+    let r = args.reference_rtol;
+    // The reference integrator takes at most 1e-9 (`Design::run_with`); below 1e-14 its
+    // steps approach the rounding of the time.
+    if !(1e-14..=1e-9).contains(&r) {
+        return Err(CliError::bad_input(format!(
+            "--reference-rtol {r:e}: allowed a number from 1e-14 to 1e-9"
+        )));
+    }
+    let t = args.target_peak_rel_err;
+    if !(t.is_finite() && t > 0.0) {
+        return Err(CliError::bad_input(format!(
+            "--target-peak-rel-err {t:e}: allowed a finite number > 0"
+        )));
+    }
     let job = match &args.job {
         Some(p) => qzs_job::Job::from_path(p, &args.set)?,
         None => qzs_job::Job::parse("", &args.set)?,
