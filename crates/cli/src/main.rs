@@ -32,7 +32,7 @@ enum Command {
     Optimize(cmd::optimize::Args),
     /// Charts from the engine's outputs (SVG or PNG).
     Plot(cmd::plot::Args),
-    /// Solver throughput and accuracy on the default design at 51 pacing frequencies.
+    /// Solver throughput and accuracy on a design at 51 pacing frequencies, with a work-precision table.
     Bench(cmd::bench::Args),
 }
 

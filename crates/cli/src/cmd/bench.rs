@@ -27,10 +27,10 @@ pub struct Args {
     #[arg(long, default_value_t = 3)]
     repeat: usize,
     /// Relative tolerance of the reference runs.
-    #[arg(long, default_value_t = 1e-11)]
+    #[arg(long, default_value = "1e-11")]
     reference_rtol: f64,
     /// The peak error the work-precision table's `fastest_within_target` must hold.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value = "1e-6")]
     target_peak_rel_err: f64,
     /// Skip the reference runs (for profiling the fast path).
     #[arg(long, hide = true)]
