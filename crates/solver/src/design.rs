@@ -37,10 +37,15 @@ pub struct Design {
 /// 7.2e-6 up).
 pub const MIN_STEPS_PER_PERIOD: usize = 5;
 
-/// Steps per pacing period of the fast scheme for a relative tolerance: 16 at the default
-/// 1e-7, scaling with the scheme's fourth order, at least [`MIN_STEPS_PER_PERIOD`].
+/// Steps per pacing period at the tolerance [`RTOL_OF_16_STEPS`] (the default); other
+/// tolerances scale them with the scheme's fourth order.
+const STEPS_AT_RTOL: f64 = 16.0;
+const RTOL_OF_16_STEPS: f64 = 1e-7;
+
+/// Steps per pacing period of the fast scheme for a relative tolerance: 16·(1e-7/rtol)^¼,
+/// rounded, at least [`MIN_STEPS_PER_PERIOD`].
 pub(crate) fn steps_per_period(rtol: f64) -> usize {
-    (16.0 * (1e-7 / rtol).powf(0.25))
+    (STEPS_AT_RTOL * (RTOL_OF_16_STEPS / rtol).powf(0.25))
         .round()
         .max(MIN_STEPS_PER_PERIOD as f64) as usize
 }
@@ -49,7 +54,7 @@ pub(crate) fn steps_per_period(rtol: f64) -> usize {
 /// tolerance's step count, for `m` from [`MIN_STEPS_PER_PERIOD`] up), e.g. for a
 /// work-precision benchmark.
 pub fn rtol_for_steps_per_period(m: usize) -> f64 {
-    1e-7 * (16.0 / m as f64).powi(4)
+    RTOL_OF_16_STEPS * (STEPS_AT_RTOL / m as f64).powi(4)
 }
 
 impl Design {

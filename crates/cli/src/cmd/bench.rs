@@ -38,6 +38,7 @@ pub struct Args {
 }
 
 /// One timing of the design's 51 runs at one tolerance.
+#[derive(Clone)]
 struct Point {
     rtol: f64,
     steps_per_period: usize,
@@ -54,12 +55,16 @@ impl Point {
         self.runs as f64 / self.secs
     }
 
+    fn us_per_run(&self) -> f64 {
+        1e6 * self.secs / self.runs as f64
+    }
+
     fn json(&self) -> serde_json::Value {
         serde_json::json!({
             "rtol": self.rtol,
             "steps_per_period": self.steps_per_period,
             "runs_per_s_per_core": self.runs_per_s(),
-            "us_per_run": 1e6 * self.secs / self.runs as f64,
+            "us_per_run": self.us_per_run(),
             "peak_rel_err": self.worst.0,
             "peak_rel_err_at_fp_hz": self.worst.1,
         })
@@ -81,21 +86,18 @@ fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]
     }
     let secs = start.elapsed().as_secs_f64();
     std::hint::black_box(sink);
-    let mut worst = (f64::NAN, f64::NAN);
-    if !refs.is_empty() {
-        worst.0 = 0.0;
-        for ((p, f), r) in peds.iter().zip(&fast).zip(refs) {
-            let e =
-                (f.responses.max_defl_m - r.responses.max_defl_m).abs() / r.responses.max_defl_m;
-            // A NaN error (a failed run) counts as the worst.
-            if e.is_nan() || e > worst.0 || worst.1.is_nan() {
-                worst = (e, p.fp_hz);
-            }
-            if e.is_nan() {
-                break; // the worst it can be
-            }
-        }
-    }
+    // A NaN error (a failed run) counts as the worst.
+    let rank = |e: f64| if e.is_nan() { f64::INFINITY } else { e };
+    let worst = peds
+        .iter()
+        .zip(&fast)
+        .zip(refs)
+        .map(|((p, f), r)| {
+            let (x, y) = (f.responses.max_defl_m, r.responses.max_defl_m);
+            ((x - y).abs() / y, p.fp_hz)
+        })
+        .max_by(|a, b| rank(a.0).total_cmp(&rank(b.0)))
+        .unwrap_or((f64::NAN, f64::NAN));
     Ok(Point {
         rtol: model.solver.rtol,
         steps_per_period: design.steps_per_period(),
@@ -142,7 +144,6 @@ pub fn run(args: Args) -> Result<()> {
             .collect()
     };
     let ref_secs = t_ref.elapsed().as_secs_f64();
-    let main = measure(&model, &peds, repeat, &refs)?;
     // The work-precision table: the same design at a ladder of step counts.
     let mut ladder = Vec::new();
     for m in LADDER_STEPS {
@@ -150,6 +151,18 @@ pub fn run(args: Args) -> Result<()> {
         lm.solver.rtol = rtol_for_steps_per_period(m);
         ladder.push(measure(&lm, &peds, repeat, &refs)?);
     }
+    // The job's tolerance: its step count alone sets the fast scheme, so an entry of the
+    // table with the same count is the same work (the default 1e-7 is the table's 16).
+    let main = match ladder
+        .iter()
+        .find(|p| p.steps_per_period == design.steps_per_period())
+    {
+        Some(p) => Point {
+            rtol: model.solver.rtol,
+            ..p.clone()
+        },
+        None => measure(&model, &peds, repeat, &refs)?,
+    };
     let fastest = ladder
         .iter()
         .filter(|p| p.worst.0 <= args.target_peak_rel_err)
@@ -189,7 +202,7 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
         main.runs_per_s(),
-        1e6 * main.secs / main.runs as f64,
+        main.us_per_run(),
         main.runs
     );
     println!(
@@ -213,7 +226,7 @@ pub fn run(args: Args) -> Result<()> {
             p.steps_per_period,
             p.rtol,
             p.runs_per_s(),
-            1e6 * p.secs / p.runs as f64,
+            p.us_per_run(),
             p.worst.0
         );
     }
