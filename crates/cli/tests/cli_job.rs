@@ -317,6 +317,51 @@ fn simulate_out_writes_a_parquet_history() {
     }
 }
 
+/// `--out` adds the history (sampled by the reference integrator) but does not change the
+/// printed responses: they stay the fast scheme's, as in a sweep's row of the same run.
+#[test]
+fn simulate_out_prints_the_same_responses_as_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("th.parquet");
+    // A sub-ideal, undamped support, where the two integrators differ visibly.
+    let set = [
+        "--set",
+        "support.beta_s=0.85",
+        "--set",
+        "support.lambda_n_s_per_m=0.0",
+        "--set",
+        "pedestrian.fp_hz=1.86",
+    ];
+    let mut plain = vec!["simulate", "--json"];
+    plain.extend(set);
+    let mut with_out = plain.clone();
+    with_out.extend(["--out", p.to_str().unwrap()]);
+    let (a, b) = (json(&plain), json(&with_out));
+    assert!(p.exists(), "no history written");
+    let names = [
+        "max_defl_m",
+        "t_at_max_s",
+        "max_flex_m",
+        "max_acc_m_s2",
+        "rms_defl_m",
+        "rms_acc_m_s2",
+        "max_stroke_left_m",
+        "max_stroke_right_m",
+        "max_support_force_left_n",
+        "max_support_force_right_n",
+        "status",
+        "speed_m_per_s",
+    ];
+    for name in names {
+        assert!(
+            a[name].is_number() || a[name].is_string(),
+            "{name}: {}",
+            a[name]
+        );
+        assert_eq!(a[name], b[name], "{name} changed with --out");
+    }
+}
+
 #[test]
 fn shipped_jobs_parse_and_default_toml_is_the_default_job() {
     let default = json(&["modes", "--json"]);

@@ -194,7 +194,10 @@ impl Design {
             .collect()
     }
 
-    /// As [`Design::run`], also sampling the time history every `sample_dt_s` seconds.
+    /// Runs the pedestrian across with the reference integrator, sampling the time history
+    /// every `sample_dt_s` seconds. The result is the reference integrator's, which differs
+    /// from [`Design::run`]'s (the fast scheme's, as in a sweep) by that scheme's error; take
+    /// the responses from [`Design::run`] and only the history from here.
     pub fn run_with_history(
         &self,
         pedestrian: &Pedestrian,

@@ -54,27 +54,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.job.load()?;
     let design = Design::new(&job.model)?;
     let pedestrian = &job.model.pedestrian;
-    let result = match &args.out {
-        Some(path) => {
-            let (result, history) = design.run_with_history(pedestrian, args.sample_dt);
-            let meta = qzs_table::Metadata {
-                job_text: job.canonical_text(),
-                job_hash: job.hash(),
-                engine_version: qzs_sweep::ENGINE_VERSION.to_string(),
-                git_commit: qzs_sweep::GIT_COMMIT.to_string(),
-                extra: vec![
-                    ("command".into(), "simulate".into()),
-                    ("source_job_text".into(), job.source_text().to_string()),
-                    ("fp_hz".into(), pedestrian.fp_hz.to_string()),
-                    ("sample_dt_s".into(), args.sample_dt.to_string()),
-                    ("status".into(), result.status.name().to_string()),
-                ],
-            };
-            qzs_table::write_history(path, &history, &meta)?;
-            result
-        }
-        None => design.run(pedestrian),
-    };
+    // The responses are the fast scheme's, as in a sweep's rows, with or without --out;
+    // the history is sampled by the reference integrator.
+    let result = design.run(pedestrian);
+    if let Some(path) = &args.out {
+        let (_, history) = design.run_with_history(pedestrian, args.sample_dt);
+        let meta = qzs_table::Metadata {
+            job_text: job.canonical_text(),
+            job_hash: job.hash(),
+            engine_version: qzs_sweep::ENGINE_VERSION.to_string(),
+            git_commit: qzs_sweep::GIT_COMMIT.to_string(),
+            extra: vec![
+                ("command".into(), "simulate".into()),
+                ("source_job_text".into(), job.source_text().to_string()),
+                ("fp_hz".into(), pedestrian.fp_hz.to_string()),
+                ("sample_dt_s".into(), args.sample_dt.to_string()),
+                ("status".into(), result.status.name().to_string()),
+            ],
+        };
+        qzs_table::write_history(path, &history, &meta)?;
+    }
     if args.json {
         let mut o = statics_json(design.statics());
         o.insert("design_status".into(), o["status"].clone());
