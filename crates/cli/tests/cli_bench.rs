@@ -48,6 +48,28 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
     assert!(err > 0.0 && err < 3e-8, "peak_rel_err {err}");
     let at = num(&j, "peak_rel_err_at_fp_hz");
     assert!((1.5..=3.0).contains(&at), "worst f_p {at}");
+    // Per pacing frequency: the 51 of the issue, and the errors whose worst is the above.
+    let fps: Vec<f64> = j["pacing_hz"]
+        .as_array()
+        .expect("pacing_hz is an array")
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(fps.len(), 51);
+    assert!((fps[0] - 1.5).abs() < 1e-12 && (fps[50] - 3.0).abs() < 1e-12);
+    let by_fp: Vec<f64> = j["peak_rel_err_by_fp"]
+        .as_array()
+        .expect("peak_rel_err_by_fp is an array")
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(by_fp.len(), 51);
+    assert!(by_fp.iter().all(|&e| (0.0..=err).contains(&e)), "{by_fp:?}");
+    let i = by_fp
+        .iter()
+        .position(|&e| e == err)
+        .expect("the worst is one of them");
+    assert_eq!(fps[i], at);
     // The default design sinks ~56 mm under the walker on its zero-stiffness supports.
     let w = num(&j, "worst_case_max_defl_m");
     assert!((0.05..0.06).contains(&w), "worst-case max_defl_m {w}");
@@ -71,6 +93,7 @@ fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
         assert!(num(p, "runs_per_s_per_core") > 0.0);
         let err = num(p, "peak_rel_err");
         assert!(err > 0.0 && err < 1e-5, "{p}");
+        assert_eq!(p["peak_rel_err_by_fp"].as_array().map(Vec::len), Some(51));
     }
     // Errors grow as the steps coarsen, from 16 to 6 steps (README: 8.5e-9 to 7.0e-7).
     let errs: Vec<f64> = table[..5].iter().map(|p| num(p, "peak_rel_err")).collect();

@@ -47,6 +47,9 @@ struct Point {
     /// Largest relative `max_defl_m` error against the reference, and its f_p (NaN, NaN
     /// without reference runs).
     worst: (f64, f64),
+    /// The relative `max_defl_m` error against the reference per pacing frequency, in the
+    /// order of the bench's frequencies (empty without reference runs).
+    errors: Vec<f64>,
     worst_case_max_defl_m: f64,
 }
 
@@ -67,6 +70,7 @@ impl Point {
             "us_per_run": self.us_per_run(),
             "peak_rel_err": self.worst.0,
             "peak_rel_err_at_fp_hz": self.worst.1,
+            "peak_rel_err_by_fp": self.errors,
         })
     }
 }
@@ -86,16 +90,20 @@ fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]
     }
     let secs = start.elapsed().as_secs_f64();
     std::hint::black_box(sink);
+    let errors: Vec<f64> = fast
+        .iter()
+        .zip(refs)
+        .map(|(f, r)| {
+            let (x, y) = (f.responses.max_defl_m, r.responses.max_defl_m);
+            (x - y).abs() / y
+        })
+        .collect();
     // A NaN error (a failed run) counts as the worst.
     let rank = |e: f64| if e.is_nan() { f64::INFINITY } else { e };
-    let worst = peds
+    let worst = errors
         .iter()
-        .zip(&fast)
-        .zip(refs)
-        .map(|((p, f), r)| {
-            let (x, y) = (f.responses.max_defl_m, r.responses.max_defl_m);
-            ((x - y).abs() / y, p.fp_hz)
-        })
+        .zip(peds)
+        .map(|(&e, p)| (e, p.fp_hz))
         .max_by(|a, b| rank(a.0).total_cmp(&rank(b.0)))
         .unwrap_or((f64::NAN, f64::NAN));
     Ok(Point {
@@ -104,6 +112,7 @@ fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]
         runs: repeat * peds.len(),
         secs,
         worst,
+        errors,
         worst_case_max_defl_m: fast
             .iter()
             .map(|r| r.responses.max_defl_m)
@@ -170,6 +179,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut out = main.json();
     let extra = serde_json::json!({
         "design": "job",
+        "pacing_hz": peds.iter().map(|p| p.fp_hz).collect::<Vec<_>>(),
         "load_model": model.pedestrian.load_model.name(),
         "support": model.left.kind.name(),
         "modes": model.solver.modes,
