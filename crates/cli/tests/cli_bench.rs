@@ -29,6 +29,16 @@ fn num(j: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} is not a number in {j}"))
 }
 
+/// The array of numbers at `key`.
+fn numbers(j: &Value, key: &str) -> Vec<f64> {
+    j[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("{key} is not an array: {j}"))
+        .iter()
+        .map(|v| v.as_f64().unwrap_or_else(|| panic!("{key} holds {v}")))
+        .collect()
+}
+
 #[test]
 fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
     let j = bench_json(&[]);
@@ -49,20 +59,10 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
     let at = num(&j, "peak_rel_err_at_fp_hz");
     assert!((1.5..=3.0).contains(&at), "worst f_p {at}");
     // Per pacing frequency: the 51 of the issue, and the errors whose worst is the above.
-    let fps: Vec<f64> = j["pacing_hz"]
-        .as_array()
-        .expect("pacing_hz is an array")
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let fps = numbers(&j, "pacing_hz");
     assert_eq!(fps.len(), 51);
     assert!((fps[0] - 1.5).abs() < 1e-12 && (fps[50] - 3.0).abs() < 1e-12);
-    let by_fp: Vec<f64> = j["peak_rel_err_by_fp"]
-        .as_array()
-        .expect("peak_rel_err_by_fp is an array")
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let by_fp = numbers(&j, "peak_rel_err_by_fp");
     assert_eq!(by_fp.len(), 51);
     assert!(by_fp.iter().all(|&e| (0.0..=err).contains(&e)), "{by_fp:?}");
     let i = by_fp

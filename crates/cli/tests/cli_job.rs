@@ -338,20 +338,10 @@ fn simulate_out_prints_the_same_responses_as_without() {
     with_out.extend(["--out", p.to_str().unwrap()]);
     let (a, b) = (json(&plain), json(&with_out));
     assert!(p.exists(), "no history written");
-    let names = [
-        "max_defl_m",
-        "t_at_max_s",
-        "max_flex_m",
-        "max_acc_m_s2",
-        "rms_defl_m",
-        "rms_acc_m_s2",
-        "max_stroke_left_m",
-        "max_stroke_right_m",
-        "max_support_force_left_n",
-        "max_support_force_right_n",
-        "status",
-        "speed_m_per_s",
-    ];
+    let names = qzs_solver::Responses::NAMES
+        .iter()
+        .copied()
+        .chain(["status", "speed_m_per_s"]);
     for name in names {
         assert!(
             a[name].is_number() || a[name].is_string(),
