@@ -1367,21 +1367,26 @@ fn run_block_with(
                     let phi2 = s.sc[j][0];
                     V::from_fn(|k| mp[k] / (1.0 + mp[k] * phi2))
                 });
+                // Flat slices of known length ([node·m + i], [(node·3 + node)·m + i]), so that
+                // the indices are checked at compile time.
+                let (xi_r, xi_i) = (&s.xi[0][..3 * m], &s.xi[1][..3 * m]);
+                let (ps_r, ps_i) = (&s.psi[0][..3 * m], &s.psi[1][..3 * m]);
+                let (w_r, w_i) = (&kw.w[0][..9 * m], &kw.w[1][..9 * m]);
                 let mut a = [[ZERO; 3]; 3];
                 for j in 0..3 {
                     for kk in 0..3 {
                         let mut acc = ZERO;
                         for i in 0..mc {
                             // χ = ξ_j·ψ_k (shared by the lanes)
-                            let (xr, xi) = (s.xi[0][j * m + i], s.xi[1][j * m + i]);
-                            let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                            let (xr, xi) = (xi_r[j * m + i], xi_i[j * m + i]);
+                            let (pr, pi) = (ps_r[kk * m + i], ps_i[kk * m + i]);
                             let (cr, ci) = (xr * pr - xi * pi, xr * pi + xi * pr);
                             let idx = (j * 3 + kk) * m + i;
-                            acc += kw.w[0][idx] * cr - kw.w[1][idx] * ci;
+                            acc += w_r[idx] * cr - w_i[idx] * ci;
                         }
                         for i in mc..m {
-                            let c = s.xi[0][j * m + i] * s.psi[0][kk * m + i];
-                            acc += kw.w[0][(j * 3 + kk) * m + i] * c;
+                            let c = xi_r[j * m + i] * ps_r[kk * m + i];
+                            acc += w_r[(j * 3 + kk) * m + i] * c;
                         }
                         let delta = if j == kk { 1.0 } else { 0.0 };
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
@@ -1397,27 +1402,31 @@ fn run_block_with(
                 cor.p = solve3(&a, &cor.p);
                 // Node states with the solved reaction (they took p̂).
                 let dp: [V; 3] = std::array::from_fn(|j| cor.p[j] - p_hat[j]);
+                let (zn_r, zn_i) = {
+                    let [a, b] = &mut zn;
+                    (&mut a[..3 * m], &mut b[..3 * m])
+                };
                 for j in 0..3 {
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
                             let p = dp[kk];
-                            ar += kw.w[0][(j * 3 + kk) * m + i] * p * s.psi[0][kk * m + i];
+                            ar += w_r[(j * 3 + kk) * m + i] * p * ps_r[kk * m + i];
                         }
-                        zn[0][j * m + i] += ar;
+                        zn_r[j * m + i] += ar;
                     }
                     for i in 0..mc {
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let idx = (j * 3 + kk) * m + i;
                             let p = dp[kk];
-                            let (tr, ti) = (kw.w[0][idx] * p, kw.w[1][idx] * p);
-                            let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                            let (tr, ti) = (w_r[idx] * p, w_i[idx] * p);
+                            let (pr, pi) = (ps_r[kk * m + i], ps_i[kk * m + i]);
                             ar += tr * pr - ti * pi;
                             ai += ti * pr + tr * pi;
                         }
-                        zn[0][j * m + i] += ar;
-                        zn[1][j * m + i] += ai;
+                        zn_r[j * m + i] += ar;
+                        zn_i[j * m + i] += ai;
                     }
                 }
             }
@@ -1732,26 +1741,24 @@ fn advance(
     m: usize,
 ) {
     let rg = r * 12 * m;
-    // Slices of length m, so that the loop below needs few bounds checks.
+    // Flat slices of a known length (3m: [node·m + i]), so that with the counts constant
+    // the indices below are checked at compile time. An array of slices would hide the
+    // lengths: each access would load its slice and check its index at run time.
     let (e_r, e_i) = (&kw.e[0][th * m..][..m], &kw.e[1][th * m..][..m]);
     let (z_r, z_i) = (&z[0][..m], &z[1][..m]);
-    let w_r: [&[V]; 3] = std::array::from_fn(|kk| &kw.w[0][(th * 3 + kk) * m..][..m]);
-    let w_i: [&[V]; 3] = std::array::from_fn(|kk| &kw.w[1][(th * 3 + kk) * m..][..m]);
-    let g_r: [&[V]; 3] = std::array::from_fn(|kk| {
-        if sref.is_some() {
-            &kw.wg[0][rg + (th * 3 + kk) * m..][..m]
-        } else {
-            &[]
-        }
-    });
-    let g_i: [&[V]; 3] = std::array::from_fn(|kk| {
-        if sref.is_some() {
-            &kw.wg[1][rg + (th * 3 + kk) * m..][..m]
-        } else {
-            &[]
-        }
-    });
-    let pe = psi_end;
+    let w_r = &kw.w[0][th * 3 * m..][..3 * m];
+    let w_i = &kw.w[1][th * 3 * m..][..3 * m];
+    // Without a load (no `sref`) g and ψ are not read; w stands in for g.
+    let (g_r, g_i) = if sref.is_some() {
+        (
+            &kw.wg[0][rg + th * 3 * m..][..3 * m],
+            &kw.wg[1][rg + th * 3 * m..][..3 * m],
+        )
+    } else {
+        (w_r, w_i)
+    };
+    let psi = sref.map(|s| (&s.psi[0][..3 * m], &s.psi[1][..3 * m]));
+    let (pe0, pe1) = (&psi_end[0][..m], &psi_end[1][..m]);
     let (o_r, o_i) = {
         let [a, b] = out;
         (&mut a[off..off + m], &mut b[off..off + m])
@@ -1762,16 +1769,16 @@ fn advance(
         let mut ar = er * zr - ei * zi;
         let mut ai = er * zi + ei * zr;
         for kk in 0..3 {
-            if let Some(s) = sref {
+            if let Some((ps_r, ps_i)) = psi {
                 let kv = kn[kk];
-                let mut tr = g_r[kk][i] * kv;
-                let mut ti = g_i[kk][i] * kv;
+                let mut tr = g_r[kk * m + i] * kv;
+                let mut ti = g_i[kk * m + i] * kv;
                 if use_p {
                     let p = un.p[kk];
-                    tr += w_r[kk][i] * p;
-                    ti += w_i[kk][i] * p;
+                    tr += w_r[kk * m + i] * p;
+                    ti += w_i[kk * m + i] * p;
                 }
-                let (pr, pi) = (s.psi[0][kk * m + i], s.psi[1][kk * m + i]);
+                let (pr, pi) = (ps_r[kk * m + i], ps_i[kk * m + i]);
                 ar += tr * pr - ti * pi;
                 ai += ti * pr + tr * pi;
             }
@@ -1780,14 +1787,14 @@ fn advance(
             // Σ_k w_k·(ψ(0)·s0_k + ψ(L)·sL_k) = ψ(0)·Σ_k w_k s0_k + ψ(L)·Σ_k w_k sL_k
             let (mut s0r, mut s0i, mut slr, mut sli) = (ZERO, ZERO, ZERO, ZERO);
             for kk in 0..3 {
-                let (wr, wi) = (w_r[kk][i], w_i[kk][i]);
+                let (wr, wi) = (w_r[kk * m + i], w_i[kk * m + i]);
                 let (s0, sl) = (un.s0[kk], un.sl[kk]);
                 s0r += wr * s0;
                 s0i += wi * s0;
                 slr += wr * sl;
                 sli += wi * sl;
             }
-            let ([p0r, p0i], [plr, pli]) = (pe[0][i], pe[1][i]);
+            let ([p0r, p0i], [plr, pli]) = (pe0[i], pe1[i]);
             ar -= s0r * p0r - s0i * p0i + slr * plr - sli * pli;
             ai -= s0i * p0r + s0r * p0i + sli * plr + slr * pli;
         }
@@ -1798,21 +1805,21 @@ fn advance(
     for i in mc..m {
         let mut ar = e_r[i] * z_r[i];
         for kk in 0..3 {
-            if let Some(s) = sref {
-                let mut tr = g_r[kk][i] * kn[kk];
+            if let Some((ps_r, _)) = psi {
+                let mut tr = g_r[kk * m + i] * kn[kk];
                 if use_p {
-                    tr += w_r[kk][i] * un.p[kk];
+                    tr += w_r[kk * m + i] * un.p[kk];
                 }
-                ar += tr * s.psi[0][kk * m + i];
+                ar += tr * ps_r[kk * m + i];
             }
         }
         if use_s {
             let (mut s0, mut sl) = (ZERO, ZERO);
             for kk in 0..3 {
-                s0 += w_r[kk][i] * un.s0[kk];
-                sl += w_r[kk][i] * un.sl[kk];
+                s0 += w_r[kk * m + i] * un.s0[kk];
+                sl += w_r[kk * m + i] * un.sl[kk];
             }
-            ar -= s0 * pe[0][i][0] + sl * pe[1][i][0];
+            ar -= s0 * pe0[i][0] + sl * pe1[i][0];
         }
         o_r[i] = ar;
     }
