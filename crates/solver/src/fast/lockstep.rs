@@ -1374,19 +1374,22 @@ fn run_block_with(
                 let (w_r, w_i) = (&kw.w[0][..9 * m], &kw.w[1][..9 * m]);
                 let mut a = [[ZERO; 3]; 3];
                 for j in 0..3 {
+                    let (xr_j, xi_j) = (&xi_r[j * m..][..m], &xi_i[j * m..][..m]);
                     for kk in 0..3 {
+                        let (pr_k, pi_k) = (&ps_r[kk * m..][..m], &ps_i[kk * m..][..m]);
+                        let jk = (j * 3 + kk) * m;
+                        let (wr, wi) = (&w_r[jk..][..m], &w_i[jk..][..m]);
                         let mut acc = ZERO;
                         for i in 0..mc {
                             // χ = ξ_j·ψ_k (shared by the lanes)
-                            let (xr, xi) = (xi_r[j * m + i], xi_i[j * m + i]);
-                            let (pr, pi) = (ps_r[kk * m + i], ps_i[kk * m + i]);
+                            let (xr, xi) = (xr_j[i], xi_j[i]);
+                            let (pr, pi) = (pr_k[i], pi_k[i]);
                             let (cr, ci) = (xr * pr - xi * pi, xr * pi + xi * pr);
-                            let idx = (j * 3 + kk) * m + i;
-                            acc += w_r[idx] * cr - w_i[idx] * ci;
+                            acc += wr[i] * cr - wi[i] * ci;
                         }
                         for i in mc..m {
-                            let c = xi_r[j * m + i] * ps_r[kk * m + i];
-                            acc += w_r[(j * 3 + kk) * m + i] * c;
+                            let c = xr_j[i] * pr_k[i];
+                            acc += wr[i] * c;
                         }
                         let delta = if j == kk { 1.0 } else { 0.0 };
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
@@ -1406,27 +1409,30 @@ fn run_block_with(
                     let [a, b] = &mut zn;
                     (&mut a[..3 * m], &mut b[..3 * m])
                 };
+                // By node: slices of length m ([node·m + i] and [(j·3 + k)·m + i]).
+                let (pr3, pi3) = (thirds(ps_r, m), thirds(ps_i, m));
                 for j in 0..3 {
+                    let (zr_j, zi_j) = (&mut zn_r[j * m..][..m], &mut zn_i[j * m..][..m]);
+                    let (wr3, wi3) = (thirds(&w_r[j * 3 * m..], m), thirds(&w_i[j * 3 * m..], m));
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
                             let p = dp[kk];
-                            ar += w_r[(j * 3 + kk) * m + i] * p * ps_r[kk * m + i];
+                            ar += wr3[kk][i] * p * pr3[kk][i];
                         }
-                        zn_r[j * m + i] += ar;
+                        zr_j[i] += ar;
                     }
                     for i in 0..mc {
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
-                            let idx = (j * 3 + kk) * m + i;
                             let p = dp[kk];
-                            let (tr, ti) = (w_r[idx] * p, w_i[idx] * p);
-                            let (pr, pi) = (ps_r[kk * m + i], ps_i[kk * m + i]);
+                            let (tr, ti) = (wr3[kk][i] * p, wi3[kk][i] * p);
+                            let (pr, pi) = (pr3[kk][i], pi3[kk][i]);
                             ar += tr * pr - ti * pi;
                             ai += ti * pr + tr * pi;
                         }
-                        zn_r[j * m + i] += ar;
-                        zn_i[j * m + i] += ai;
+                        zr_j[i] += ar;
+                        zi_j[i] += ai;
                     }
                 }
             }
@@ -1719,6 +1725,12 @@ impl Eval<'_> {
         s.flex[2] = w2 - (dd0 + ddl) * 0.5;
         s
     }
+}
+
+/// The three consecutive slices of length m at the start of `v`.
+#[inline(always)]
+fn thirds<T>(v: &[T], m: usize) -> [&[T]; 3] {
+    [&v[..m], &v[m..2 * m], &v[2 * m..3 * m]]
 }
 
 /// The state at fraction THETAS[th] of a step from z, written to out[off..off + m].
