@@ -1754,8 +1754,9 @@ fn advance(
 ) {
     let rg = r * 12 * m;
     // Flat slices of a known length (3m: [node·m + i]), so that with the counts constant
-    // the indices below are checked at compile time. An array of slices would hide the
-    // lengths: each access would load its slice and check its index at run time.
+    // the compiler can check the indices below at compile time. (Arrays of slices built by
+    // `std::array::from_fn` kept the lengths in memory: each access loaded its slice and
+    // checked its index at run time.)
     let (e_r, e_i) = (&kw.e[0][th * m..][..m], &kw.e[1][th * m..][..m]);
     let (z_r, z_i) = (&z[0][..m], &z[1][..m]);
     let w_r = &kw.w[0][th * 3 * m..][..3 * m];
