@@ -25,15 +25,7 @@ fn main() {
     let steps = num("STEPS_PER_PERIOD", 16);
     let mut model = Model::default();
     model.solver.rtol = rtol_for_steps_per_period(steps);
-    let peds = model.pedestrian.clone();
-    let peds: Vec<_> = bench_pacing_hz()
-        .into_iter()
-        .map(|fp| {
-            let mut p = peds.clone();
-            p.fp_hz = fp;
-            p
-        })
-        .collect();
+    let peds = model.pedestrians_at(&bench_pacing_hz());
     let mut sum = 0.0;
     for _ in 0..repeats {
         let design = Design::new(&model).expect("the default design builds");

@@ -1367,18 +1367,18 @@ fn run_block_with(
                     let phi2 = s.sc[j][0];
                     V::from_fn(|k| mp[k] / (1.0 + mp[k] * phi2))
                 });
-                // Flat slices of known length ([node·m + i], [(node·3 + node)·m + i]), so that
-                // the indices are checked at compile time.
-                let (xi_r, xi_i) = (&s.xi[0][..3 * m], &s.xi[1][..3 * m]);
-                let (ps_r, ps_i) = (&s.psi[0][..3 * m], &s.psi[1][..3 * m]);
-                let (w_r, w_i) = (&kw.w[0][..9 * m], &kw.w[1][..9 * m]);
+                // Slices of length m per node ([`thirds`]: ξ_j, ψ_k and the weights of node j
+                // from node k), so that the indices are checked at compile time.
+                let (xr3, xi3) = (thirds(s.xi[0], m), thirds(s.xi[1], m));
+                let (pr3, pi3) = (thirds(s.psi[0], m), thirds(s.psi[1], m));
+                let w3 = |c: usize, j: usize| thirds(&kw.w[c][j * 3 * m..], m);
                 let mut a = [[ZERO; 3]; 3];
                 for j in 0..3 {
-                    let (xr_j, xi_j) = (&xi_r[j * m..][..m], &xi_i[j * m..][..m]);
+                    let (xr_j, xi_j) = (xr3[j], xi3[j]);
+                    let (wr3, wi3) = (w3(0, j), w3(1, j));
                     for kk in 0..3 {
-                        let (pr_k, pi_k) = (&ps_r[kk * m..][..m], &ps_i[kk * m..][..m]);
-                        let jk = (j * 3 + kk) * m;
-                        let (wr, wi) = (&w_r[jk..][..m], &w_i[jk..][..m]);
+                        let (pr_k, pi_k) = (pr3[kk], pi3[kk]);
+                        let (wr, wi) = (wr3[kk], wi3[kk]);
                         let mut acc = ZERO;
                         for i in 0..mc {
                             // χ = ξ_j·ψ_k (shared by the lanes)
@@ -1409,11 +1409,9 @@ fn run_block_with(
                     let [a, b] = &mut zn;
                     (&mut a[..3 * m], &mut b[..3 * m])
                 };
-                // By node: slices of length m ([node·m + i] and [(j·3 + k)·m + i]).
-                let (pr3, pi3) = (thirds(ps_r, m), thirds(ps_i, m));
                 for j in 0..3 {
                     let (zr_j, zi_j) = (&mut zn_r[j * m..][..m], &mut zn_i[j * m..][..m]);
-                    let (wr3, wi3) = (thirds(&w_r[j * 3 * m..], m), thirds(&w_i[j * 3 * m..], m));
+                    let (wr3, wi3) = (w3(0, j), w3(1, j));
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
