@@ -651,6 +651,7 @@ struct StepRef<'a> {
 }
 
 impl<'a> StepRef<'a> {
+    #[inline(always)]
     fn new(sd: &'a StepData, n: usize) -> StepRef<'a> {
         let m = sd.m;
         let r = |v: &'a Vec<f64>, len: usize| -> &'a [f64] {
@@ -1162,7 +1163,12 @@ fn run_block_with(
             coef_key = Some(key);
         }
         prev_kind = kind;
-        let sref = on.then(|| StepRef::new(sd, step));
+        // (Not `on.then(..)`: that closure was not inlined, and it borrowed `step`.)
+        let sref = if on {
+            Some(StepRef::new(sd, step))
+        } else {
+            None
+        };
         let g = |slot: usize| -> V {
             match kind {
                 Kind::Full => g_full[r * 4 + slot],
