@@ -1041,6 +1041,8 @@ fn run_block_with(
     let mut z: [Vec<V>; 2] = [vec![ZERO; m], vec![ZERO; m]];
     let mut zn: [Vec<V>; 2] = [vec![ZERO; 3 * m], vec![ZERO; 3 * m]];
     let mut zend: [Vec<V>; 2] = [vec![ZERO; m], vec![ZERO; m]];
+    // The moving mass's χ = ξ_j·ψ_k of a step, at [(j·3 + k)·m + i] (re, im).
+    let mut chi_buf: [Vec<f64>; 2] = [vec![0.0; 9 * m], vec![0.0; 9 * m]];
     let mut live = [false; LANES];
     for (k, l) in live.iter_mut().enumerate() {
         *l = k < count;
@@ -1398,29 +1400,42 @@ fn run_block_with(
                     let phi2 = s.sc[j][0];
                     V::from_fn(|k| mp[k] / (1.0 + mp[k] * phi2))
                 });
-                // Slices of length m per node ([`thirds`]: ξ_j, ψ_k and the weights of node j
-                // from node k), so that the indices are checked at compile time.
-                let (xr3, xi3) = (thirds(s.xi[0], m), thirds(s.xi[1], m));
-                let (pr3, pi3) = (thirds(s.psi[0], m), thirds(s.psi[1], m));
-                let w3 = move |c: usize, j: usize| thirds(&kw.w[c][j * 3 * m..], m);
-                let mut a = [[ZERO; 3]; 3];
+                // Flat slices of known lengths (as in [`advance`]), so that the indices are
+                // checked at compile time: w at [(j·3 + k)·m + i], ξ and ψ at [j·m + i]. (Arrays
+                // of per-node slices kept their lengths in memory where the loop over the nodes
+                // was not unrolled: each access loaded and checked one.)
+                let (xr, xi) = (&s.xi[0][..3 * m], &s.xi[1][..3 * m]);
+                let (pr, pi) = (&s.psi[0][..3 * m], &s.psi[1][..3 * m]);
+                let (wr, wi) = (&kw.w[0][..9 * m], &kw.w[1][..9 * m]);
+                // χ = ξ_j·ψ_k per coordinate: shared by the lanes, so formed once.
+                let (chr, chi) = {
+                    let [a, b] = &mut chi_buf;
+                    (&mut a[..9 * m], &mut b[..9 * m])
+                };
                 for j in 0..3 {
-                    let (xr_j, xi_j) = (xr3[j], xi3[j]);
-                    let (wr3, wi3) = (w3(0, j), w3(1, j));
                     for kk in 0..3 {
-                        let (pr_k, pi_k) = (pr3[kk], pi3[kk]);
-                        let (wr, wi) = (wr3[kk], wi3[kk]);
-                        let mut acc = ZERO;
+                        let o = (j * 3 + kk) * m;
                         for i in 0..mc {
-                            // χ = ξ_j·ψ_k (shared by the lanes)
-                            let (xr, xi) = (xr_j[i], xi_j[i]);
-                            let (pr, pi) = (pr_k[i], pi_k[i]);
-                            let (cr, ci) = (xr * pr - xi * pi, xr * pi + xi * pr);
-                            acc += wr[i] * cr - wi[i] * ci;
+                            let (x_r, x_i) = (xr[j * m + i], xi[j * m + i]);
+                            let (p_r, p_i) = (pr[kk * m + i], pi[kk * m + i]);
+                            chr[o + i] = x_r * p_r - x_i * p_i;
+                            chi[o + i] = x_r * p_i + x_i * p_r;
                         }
                         for i in mc..m {
-                            let c = xr_j[i] * pr_k[i];
-                            acc += wr[i] * c;
+                            chr[o + i] = xr[j * m + i] * pr[kk * m + i];
+                        }
+                    }
+                }
+                let mut a = [[ZERO; 3]; 3];
+                for j in 0..3 {
+                    for kk in 0..3 {
+                        let o = (j * 3 + kk) * m;
+                        let mut acc = ZERO;
+                        for i in 0..mc {
+                            acc += wr[o + i] * chr[o + i] - wi[o + i] * chi[o + i];
+                        }
+                        for i in mc..m {
+                            acc += wr[o + i] * chr[o + i];
                         }
                         let delta = if j == kk { 1.0 } else { 0.0 };
                         a[j][kk] = V::splat(delta) + mcoef[j] * acc;
@@ -1442,12 +1457,11 @@ fn run_block_with(
                 };
                 for j in 0..3 {
                     let (zr_j, zi_j) = (&mut zn_r[j * m..][..m], &mut zn_i[j * m..][..m]);
-                    let (wr3, wi3) = (w3(0, j), w3(1, j));
                     for i in mc..m {
                         let mut ar = ZERO;
                         for kk in 0..3 {
                             let p = dp[kk];
-                            ar += wr3[kk][i] * p * pr3[kk][i];
+                            ar += wr[(j * 3 + kk) * m + i] * p * pr[kk * m + i];
                         }
                         zr_j[i] += ar;
                     }
@@ -1455,10 +1469,11 @@ fn run_block_with(
                         let (mut ar, mut ai) = (ZERO, ZERO);
                         for kk in 0..3 {
                             let p = dp[kk];
-                            let (tr, ti) = (wr3[kk][i] * p, wi3[kk][i] * p);
-                            let (pr, pi) = (pr3[kk][i], pi3[kk][i]);
-                            ar += tr * pr - ti * pi;
-                            ai += ti * pr + tr * pi;
+                            let o = (j * 3 + kk) * m + i;
+                            let (tr, ti) = (wr[o] * p, wi[o] * p);
+                            let (p_r, p_i) = (pr[kk * m + i], pi[kk * m + i]);
+                            ar += tr * p_r - ti * p_i;
+                            ai += ti * p_r + tr * p_i;
                         }
                         zr_j[i] += ar;
                         zi_j[i] += ai;
@@ -1754,12 +1769,6 @@ impl Eval<'_> {
         s.flex[2] = w2 - (dd0 + ddl) * 0.5;
         s
     }
-}
-
-/// The three consecutive slices of length m at the start of `v`.
-#[inline(always)]
-fn thirds<T>(v: &[T], m: usize) -> [&[T]; 3] {
-    [&v[..m], &v[m..2 * m], &v[2 * m..3 * m]]
 }
 
 /// The state at fraction THETAS[th] of a step from z, written to out[off..off + m].
