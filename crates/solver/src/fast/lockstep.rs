@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    coord_weights_each, harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent,
-    ring_weight, rings, FastSystem, PosEntry, C, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
+    harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent, ring_weight, rings,
+    FastSystem, PosEntry, C, MAX_HARMONICS, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -26,6 +26,9 @@ use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
 use crate::track::{hermite_bound, interval_peak};
+
+mod weights;
+use weights::{coord_weights_v, Rotations};
 
 /// Pacing frequencies integrated together.
 pub(crate) const LANES: usize = 8;
@@ -244,7 +247,9 @@ impl KindW {
     /// step). `phases[r·nh + k]` (re, im per lane) are the phase factors of harmonic k + 1 at
     /// residue r, from which the harmonic weights of the `residues` step starts are combined
     /// lane-parallel.
+    /// (Inlined, so that its lane-parallel arithmetic gets the kernel's instruction set.)
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn fill<'l>(
         &mut self,
         fs: &FastSystem,
@@ -302,37 +307,36 @@ impl KindW {
                 }
             }
         }
-        // Lanes from `count` on pad the block: they copy the last real lane.
-        for l in 0..count {
-            let ld = load(l);
-            let nh_l = nh.min(ld.harmonics);
-            for (th, &theta) in THETAS.iter().enumerate() {
-                coord_weights_each(&fs.mu, hs[l], ld.fp_hz, nh_l, theta, |i, cw| {
-                    self.e[0][th * m + i][l] = cw.e.re;
-                    self.e[1][th * m + i][l] = cw.e.im;
-                    for j in 0..3 {
-                        let idx = (th * 3 + j) * m + i;
-                        self.w[0][idx][l] = cw.w[j].re;
-                        self.w[1][idx][l] = cw.w[j].im;
-                        for (k, (a, b)) in cw.harm.iter().enumerate().take(nh_l) {
-                            let hidx = ((th * nh + k) * 3 + j) * m + i;
-                            let (a, b) = (a[j], b[j]);
-                            self.sums[0][hidx][l] = a.re + b.re;
-                            self.sums[1][hidx][l] = a.im - b.im;
-                            self.sums[2][hidx][l] = a.im + b.im;
-                            self.sums[3][hidx][l] = a.re - b.re;
-                        }
+        // The weights of every lane at once (padding lanes from `count` on have the last
+        // real lane's load and steps, so they get its weights); harmonics beyond a lane's
+        // own stay zero.
+        let fp = V::from_fn(|l| load(l.min(count - 1)).fp_hz);
+        let has: [[bool; LANES]; MAX_HARMONICS] =
+            std::array::from_fn(|k| std::array::from_fn(|l| k < load(l.min(count - 1)).harmonics));
+        for (th, &theta) in THETAS.iter().enumerate() {
+            let rot = Rotations::new(hs, &fp, nh, theta);
+            for (i, &mu) in fs.mu.iter().enumerate() {
+                let cw = coord_weights_v(mu, &rot);
+                self.e[0][th * m + i] = cw.e.re;
+                self.e[1][th * m + i] = cw.e.im;
+                for j in 0..3 {
+                    let idx = (th * 3 + j) * m + i;
+                    self.w[0][idx] = cw.w[j].re;
+                    self.w[1][idx] = cw.w[j].im;
+                    for (k, (a, b)) in cw.harm.iter().enumerate().take(nh) {
+                        let hidx = ((th * nh + k) * 3 + j) * m + i;
+                        let (a, b) = (a[j], b[j]);
+                        let on = &has[k];
+                        self.sums[0][hidx] = (a.re + b.re).select(on, ZERO);
+                        self.sums[1][hidx] = (a.im - b.im).select(on, ZERO);
+                        self.sums[2][hidx] = (a.im + b.im).select(on, ZERO);
+                        self.sums[3][hidx] = (a.re - b.re).select(on, ZERO);
                     }
-                });
+                }
             }
         }
-        for v in self
-            .e
-            .iter_mut()
-            .chain(&mut self.w)
-            .chain(&mut self.sums)
-            .chain(&mut self.ring)
-        {
+        // The ringing split's padding lanes copy the last real lane.
+        for v in self.ring.iter_mut() {
             for x in v.iter_mut() {
                 for l in count..LANES {
                     x[l] = x[count - 1];
@@ -959,6 +963,7 @@ fn run_block_with(
     // Per lane: the step where its entry ramp ends, and what the scheme misses there.
     let kinks: Vec<Option<(usize, [Vec<C>; 4])>> = {
         // A copy to borrow (see the top of this function).
+        #[allow(clippy::redundant_locals)] // the copy is the point
         let m = m;
         (0..LANES)
             .map(|k| {
@@ -1239,6 +1244,7 @@ fn run_block_with(
             }
             {
                 // A copy for the closures below to borrow (see the top of this function).
+                #[allow(clippy::redundant_locals)] // the copy is the point
                 let m = m;
                 let s = sref.as_ref().expect("loaded step");
                 // g's phases at the step start: those of the weights' residue.
