@@ -267,13 +267,15 @@ impl KindW {
             v.clear();
             v.resize(len, ZERO);
         };
+        // e, w, wg and the sums are written in full below: they need the length only.
+        let fit = |v: &mut Vec<V>, len: usize| v.resize(len, ZERO);
         for c in 0..2 {
-            size(&mut self.e[c], 4 * m);
-            size(&mut self.w[c], 12 * m);
-            size(&mut self.wg[c], residues * 12 * m);
+            fit(&mut self.e[c], 4 * m);
+            fit(&mut self.w[c], 12 * m);
+            fit(&mut self.wg[c], residues * 12 * m);
         }
         for c in 0..4 {
-            size(&mut self.sums[c], 4 * nh * 3 * m);
+            fit(&mut self.sums[c], 4 * nh * 3 * m);
         }
         // The ringing split, in the lanes (and coordinates) where a step spans half a period.
         let rings_at = |i: usize, l: usize| rings(fs.mu[i], hs[l.min(count - 1)]);
@@ -910,18 +912,24 @@ fn run_block_with(
         .fill(fs, &h_full, &ld, count, nh, mm, &full_phases, ctx.mass);
     let full = &scratch.full;
     let last_phases = phases(&|l, _| sd.n_cross as f64 * lanes[l].h, 1);
-    let last = sd.has_last.then(|| {
+    // (`if`, not `bool::then`: a fill inside a closure ran without the kernel's
+    // instruction set.)
+    let last = if sd.has_last {
         scratch
             .last
             .fill(fs, &h_last_v, &ld, count, nh, 1, &last_phases, ctx.mass);
-        &scratch.last
-    });
+        Some(&scratch.last)
+    } else {
+        None
+    };
     let max_tail = lanes.iter().map(|l| l.n_tail).max().unwrap_or(0);
-    let tailw = (max_tail > 0).then(|| {
+    let tailw = if max_tail > 0 {
         let h = V::from_fn(|k| lanes[k].h_tail.max(f64::MIN_POSITIVE));
         scratch.tail.fill(fs, &h, &ld, count, 0, 0, &[], false);
-        &scratch.tail
-    });
+        Some(&scratch.tail)
+    } else {
+        None
+    };
     // Harmonic factors g at the sub-step fractions, per residue (full) and for the last step.
     // g((r + θ)h) = 1 + Σ_k 2·Re(ph_k(r)·e^{iω_k θh}) from the phase factors of the weights.
     let rot: Vec<[V; 2]> = (0..nh)
