@@ -686,11 +686,20 @@ pub(crate) fn rings(mu: C, hs: f64) -> bool {
 /// A_i = −m_p/(1 + m_p φ²)·ξ_i·ζ_i taken at the middle node: p_ring is integrated against
 /// each coordinate's kernel exactly (with ψ_k at the middle node, these weights), and
 /// only the rest, smooth, by the nodes.
+///
+/// `e_nu` is e^{νθh} ([`ring_rotation`]), which does not depend on μ: callers form it once
+/// for all the coordinates.
 #[inline]
-pub(crate) fn ring_weight(mu: C, nu: C, hs: f64, th: f64) -> C {
+pub(crate) fn ring_weight(mu: C, nu: C, hs: f64, th: f64, e_nu: C) -> C {
     let z = (mu - nu) * (hs * th);
     let [p1, _, _] = phi123_with_exp(z, || exp_c(z));
-    exp_c(nu * (hs * th)) * p1 * (hs * th)
+    e_nu * p1 * (hs * th)
+}
+
+/// e^{νθh}, the factor of [`ring_weight`] common to every coordinate.
+#[inline]
+pub(crate) fn ring_rotation(nu: C, hs: f64, th: f64) -> C {
+    exp_c(nu * (hs * th))
 }
 
 /// 1/(iω − μ), the periodic response of coordinate μ to a unit forcing e^{iωt}; 0 where
@@ -1025,12 +1034,13 @@ pub(crate) fn integrate(
         }
         let mut tab = vec![[C::new(0.0, 0.0); 2]; 4 * m2 * m2];
         for (th, &theta) in THETAS.iter().enumerate() {
-            for k in 0..m2 {
-                for i in (0..fs.mc).filter(|&i| rings(fs.mu[i], hs)) {
-                    let mu = fs.mu[i];
+            for i in (0..fs.mc).filter(|&i| rings(fs.mu[i], hs)) {
+                let mu = fs.mu[i];
+                let rot = [mu, mu.conj()].map(|nu| ring_rotation(nu, hs, theta));
+                for k in 0..m2 {
                     tab[(th * m2 + k) * m2 + i] = [
-                        ring_weight(fs.mu[k], mu, hs, theta),
-                        ring_weight(fs.mu[k], mu.conj(), hs, theta),
+                        ring_weight(fs.mu[k], mu, hs, theta, rot[0]),
+                        ring_weight(fs.mu[k], mu.conj(), hs, theta, rot[1]),
                     ];
                 }
             }
@@ -1428,7 +1438,7 @@ mod tests {
                 for nu in [mu[3], mu[3].conj(), mu[2]] {
                     let len = th * h;
                     let q = quadrature(len, |tau| (m * (len - tau)).exp() * (nu * tau).exp());
-                    let u = ring_weight(m, nu, h, th);
+                    let u = ring_weight(m, nu, h, th, ring_rotation(nu, h, th));
                     assert!(
                         (u - q).norm() < 1e-12 * (q.norm() + h),
                         "{m} {nu} θ {th}: {u} vs {q}"

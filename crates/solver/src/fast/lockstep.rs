@@ -17,8 +17,8 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent, ring_weight, rings,
-    FastSystem, PosEntry, C, MAX_HARMONICS, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
+    harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent, ring_rotation, ring_weight,
+    rings, FastSystem, PosEntry, C, MAX_HARMONICS, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
 };
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
@@ -295,11 +295,13 @@ impl KindW {
             }
             for l in 0..count {
                 for (th, &theta) in THETAS.iter().enumerate() {
-                    for k in 0..m {
-                        for i in (0..mc).filter(|&i| rings_at(i, l)) {
-                            let mu = fs.mu[i];
-                            for (sg, nu) in [mu, mu.conj()].into_iter().enumerate() {
-                                let u = ring_weight(fs.mu[k], nu, hs[l], theta);
+                    for i in (0..mc).filter(|&i| rings_at(i, l)) {
+                        let mu = fs.mu[i];
+                        for (sg, nu) in [mu, mu.conj()].into_iter().enumerate() {
+                            // e^{νθh} once for all the coordinates k.
+                            let e_nu = ring_rotation(nu, hs[l], theta);
+                            for k in 0..m {
+                                let u = ring_weight(fs.mu[k], nu, hs[l], theta, e_nu);
                                 let idx = ((th * m + k) * mc + i) * 2 + sg;
                                 self.ring[0][idx][l] = u.re;
                                 self.ring[1][idx][l] = u.im;
@@ -484,8 +486,10 @@ struct SampleV {
 
 /// Lane-parallel running maxima and integrals (as [`crate::track::Tracker`]).
 #[derive(Default)]
+///
+/// It holds no copy of the previous sample: [`TrackV::push`] is handed it (the kernel keeps
+/// its samples in place, so a 704-byte copy per sample is saved).
 struct TrackV {
-    prev: SampleV,
     max_defl: V,
     t_at_max: V,
     max_flex: V,
@@ -499,10 +503,7 @@ struct TrackV {
 
 impl TrackV {
     fn new(start: &SampleV, live: &[bool; LANES]) -> TrackV {
-        let mut t = TrackV {
-            prev: *start,
-            ..TrackV::default()
-        };
+        let mut t = TrackV::default();
         t.take_maxima(start, live);
         t
     }
@@ -527,11 +528,11 @@ impl TrackV {
         }
     }
 
-    /// Takes sample `s` after the previous one: its maxima, then the peaks between the two.
+    /// Takes sample `s` after `p`, the one pushed before it (or the start): its maxima, then
+    /// the peaks between the two.
     #[inline(always)]
-    fn push(&mut self, s: &SampleV, live: &[bool; LANES]) {
+    fn push(&mut self, p: &SampleV, s: &SampleV, live: &[bool; LANES]) {
         self.take_maxima(s, live);
-        let p = &self.prev;
         // Which lanes may hold a new peak inside the interval (lane-parallel test).
         let mut need_w = [false; LANES];
         let mut need_f = [false; LANES];
@@ -576,7 +577,6 @@ impl TrackV {
                 }
             }
         }
-        self.prev = *s;
     }
 
     fn responses(&self, k: usize, t_cross_s: f64) -> Responses {
@@ -1081,6 +1081,10 @@ fn run_block_with(
         (&u_start.0, &u_start.1, &u_start.2),
     );
     let mut tr = TrackV::new(&s_start, &live);
+    // The samples of the step ends, the start's at [step % 2], and of the nodes: written in
+    // place, step by step, each handed to the tracker with the one before it.
+    let mut ends = [s_start, SampleV::default()];
+    let mut nodes = [SampleV::default(); 3];
     let mut hist = Unk {
         p: [u_start.0; 3],
         s0: [u_start.1; 3],
@@ -1547,7 +1551,8 @@ fn run_block_with(
             }
             start_unk = (ue.0, ue.1, ue.2);
         }
-        let s_end = ev.sample_from(
+        let (cur, nxt) = (step % 2, (step + 1) % 2);
+        ends[nxt] = ev.sample_from(
             &dots_end,
             &springs_end,
             t_next,
@@ -1555,6 +1560,7 @@ fn run_block_with(
             &k_end,
             (&ue.0, &ue.1, &ue.2),
         );
+        let s_end = &ends[nxt];
         // Divergence and stroke limits at the step end.
         for k in 0..LANES {
             if !live[k] {
@@ -1580,14 +1586,16 @@ fn run_block_with(
         for j in 0..3 {
             let tj: V = V::from_fn(|k| t[k] + NODES[j] * hs[k]);
             let sc = sref.as_ref().map(|s| s.sc[j]);
-            let s = ev.sample(&zn, j * m, tj, sc, &gk[j], (&un.p[j], &un.s0[j], &un.sl[j]));
+            nodes[j] = ev.sample(&zn, j * m, tj, sc, &gk[j], (&un.p[j], &un.s0[j], &un.sl[j]));
+            let s = &nodes[j];
             for k in 0..LANES {
                 wsum[k] += GAUSS_W[j] * s.w[0][k] * s.w[0][k];
                 asum[k] += GAUSS_W[j] * s.w[2][k] * s.w[2][k];
             }
-            tr.push(&s, &live);
+            let before = if j == 0 { &ends[cur] } else { &nodes[j - 1] };
+            tr.push(before, s, &live);
         }
-        tr.push(&s_end, &live);
+        tr.push(&nodes[2], s_end, &live);
         for k in 0..LANES {
             if live[k] && crossing[k] {
                 tr.int_w2[k] += wsum[k] * hs[k];
