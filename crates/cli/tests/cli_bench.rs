@@ -53,6 +53,11 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
         (num(&j, "runs_per_s_per_core") * num(&j, "us_per_run") - 1e6).abs() < 1.0,
         "runs/s and µs per run disagree: {j}"
     );
+    // One timed sweep per step count here: its median, fastest and mean are the same.
+    assert_eq!(num(&j, "sweeps"), 1.0);
+    for key in ["best_runs_per_s_per_core", "mean_runs_per_s_per_core"] {
+        assert_eq!(num(&j, key), num(&j, "runs_per_s_per_core"), "{key}: {j}");
+    }
     // README's table: 8.5e-9 at the default tolerance.
     let err = num(&j, "peak_rel_err");
     assert!(err > 0.0 && err < 3e-8, "peak_rel_err {err}");
@@ -111,6 +116,32 @@ fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
     // A target no step count holds leaves it null.
     let j = bench_json(&["--target-peak-rel-err", "1e-12"]);
     assert!(j["fastest_within_target"].is_null(), "{j}");
+}
+
+#[test]
+fn the_timings_are_the_median_fastest_and_mean_of_the_sweeps() {
+    let out = qzs(&["bench", "--json", "--repeat", "4", "--skip-reference"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(num(&j, "sweeps"), 4.0);
+    assert_eq!(num(&j, "runs"), 4.0 * 51.0);
+    let (median, best, mean) = (
+        num(&j, "runs_per_s_per_core"),
+        num(&j, "best_runs_per_s_per_core"),
+        num(&j, "mean_runs_per_s_per_core"),
+    );
+    assert!(best >= median && best >= mean, "{j}");
+    // The mean rate is the runs over the total seconds.
+    let total = num(&j, "seconds");
+    assert!((mean * total / (4.0 * 51.0) - 1.0).abs() < 1e-9, "{j}");
+    for p in j["work_precision"].as_array().expect("an array") {
+        assert_eq!(num(p, "sweeps"), 4.0, "{p}");
+        assert!(num(p, "best_runs_per_s_per_core") >= num(p, "runs_per_s_per_core"));
+    }
 }
 
 #[test]

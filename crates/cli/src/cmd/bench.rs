@@ -2,6 +2,12 @@
 //! frequencies 1.5, 1.53, … 3.0 Hz, on one core, against a tight-tolerance
 //! reference run (adaptive Dormand–Prince on the full equations), at the job's
 //! tolerance and, as a work-precision table, at a ladder of step counts.
+//!
+//! Timings: every sweep (the design's setup and its 51 runs) is timed on its own, the
+//! step counts of the table in turn within each repeat, so that a burst of load from
+//! elsewhere on a shared machine falls on all of them alike, and the figure reported is
+//! the median sweep (with the fastest and the mean beside it), which such a burst moves
+//! least.
 
 use crate::exit::CliError;
 use anyhow::{Context, Result};
@@ -23,8 +29,8 @@ pub struct Args {
     /// Print one JSON object instead of a text report.
     #[arg(long)]
     json: bool,
-    /// Repeat the 51-run sweep this many times for each timing.
-    #[arg(long, default_value_t = 3)]
+    /// Time the 51-run sweep this many times per step count (the median is reported).
+    #[arg(long, default_value_t = 9)]
     repeat: usize,
     /// Relative tolerance of the reference runs.
     #[arg(long, default_value = "1e-11")]
@@ -42,8 +48,10 @@ pub struct Args {
 struct Point {
     rtol: f64,
     steps_per_period: usize,
+    /// Runs per sweep.
     runs: usize,
-    secs: f64,
+    /// Each timed sweep's seconds, in the order they ran.
+    sweeps: Vec<f64>,
     /// Largest relative `max_defl_m` error against the reference, and its f_p (NaN, NaN
     /// without reference runs).
     worst: (f64, f64),
@@ -54,20 +62,45 @@ struct Point {
 }
 
 impl Point {
+    /// The median sweep's seconds.
+    fn median_secs(&self) -> f64 {
+        let mut s = self.sweeps.clone();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        }
+    }
+
+    fn best_secs(&self) -> f64 {
+        self.sweeps.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    fn total_secs(&self) -> f64 {
+        self.sweeps.iter().sum()
+    }
+
+    /// Runs per second of the median sweep.
     fn runs_per_s(&self) -> f64 {
-        self.runs as f64 / self.secs
+        self.runs as f64 / self.median_secs()
     }
 
     fn us_per_run(&self) -> f64 {
-        1e6 * self.secs / self.runs as f64
+        1e6 * self.median_secs() / self.runs as f64
     }
 
     fn json(&self) -> serde_json::Value {
+        let n = self.sweeps.len() as f64;
         serde_json::json!({
             "rtol": self.rtol,
             "steps_per_period": self.steps_per_period,
             "runs_per_s_per_core": self.runs_per_s(),
             "us_per_run": self.us_per_run(),
+            "best_runs_per_s_per_core": self.runs as f64 / self.best_secs(),
+            "mean_runs_per_s_per_core": n * self.runs as f64 / self.total_secs(),
+            "sweeps": self.sweeps.len(),
             "peak_rel_err": self.worst.0,
             "peak_rel_err_at_fp_hz": self.worst.1,
             "peak_rel_err_by_fp": self.errors,
@@ -75,21 +108,16 @@ impl Point {
     }
 }
 
-/// Times `repeat` sweeps of `peds` at `model`'s tolerance (each with its per-design setup)
-/// after a warm-up, on this thread only, and measures the warm-up's errors against `refs`.
-fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]) -> Result<Point> {
+/// A tolerance to time: its model, design (for the errors) and the sweeps' seconds so far.
+struct Entry {
+    model: Model,
+    point: Point,
+}
+
+/// Builds the entry of `model` (its warm-up run's errors against `refs`, no timings yet).
+fn entry(model: &Model, peds: &[Pedestrian], refs: &[RunResult]) -> Result<Entry> {
     let design = Design::new(model).context("building the design")?;
     let fast = design.run_many(peds);
-    let start = Instant::now();
-    let mut sink = 0.0;
-    for _ in 0..repeat {
-        let d = Design::new(model)?; // the per-design setup is part of the cost
-        for r in d.run_many(peds) {
-            sink += r.responses.max_defl_m;
-        }
-    }
-    let secs = start.elapsed().as_secs_f64();
-    std::hint::black_box(sink);
     let errors: Vec<f64> = fast
         .iter()
         .zip(refs)
@@ -106,18 +134,39 @@ fn measure(model: &Model, peds: &[Pedestrian], repeat: usize, refs: &[RunResult]
         .map(|(&e, p)| (e, p.fp_hz))
         .max_by(|a, b| rank(a.0).total_cmp(&rank(b.0)))
         .unwrap_or((f64::NAN, f64::NAN));
-    Ok(Point {
-        rtol: model.solver.rtol,
-        steps_per_period: design.steps_per_period(),
-        runs: repeat * peds.len(),
-        secs,
-        worst,
-        errors,
-        worst_case_max_defl_m: fast
-            .iter()
-            .map(|r| r.responses.max_defl_m)
-            .fold(0.0, f64::max),
+    Ok(Entry {
+        model: model.clone(),
+        point: Point {
+            rtol: model.solver.rtol,
+            steps_per_period: design.steps_per_period(),
+            runs: peds.len(),
+            sweeps: Vec::new(),
+            worst,
+            errors,
+            worst_case_max_defl_m: fast
+                .iter()
+                .map(|r| r.responses.max_defl_m)
+                .fold(0.0, f64::max),
+        },
     })
+}
+
+/// Times `repeat` sweeps of `peds` per entry (each with its per-design setup), on this
+/// thread only, the entries in turn within each repeat.
+fn time_sweeps(entries: &mut [Entry], peds: &[Pedestrian], repeat: usize) -> Result<()> {
+    let mut sink = 0.0;
+    for _ in 0..repeat {
+        for e in entries.iter_mut() {
+            let start = Instant::now();
+            let d = Design::new(&e.model)?; // the per-design setup is part of the cost
+            for r in d.run_many(peds) {
+                sink += r.responses.max_defl_m;
+            }
+            e.point.sweeps.push(start.elapsed().as_secs_f64());
+        }
+    }
+    std::hint::black_box(sink);
+    Ok(())
 }
 
 /// Runs `qzs bench`.
@@ -153,25 +202,31 @@ pub fn run(args: Args) -> Result<()> {
             .collect()
     };
     let ref_secs = t_ref.elapsed().as_secs_f64();
-    // The work-precision table: the same design at a ladder of step counts.
-    let mut ladder = Vec::new();
+    // The work-precision table: the same design at a ladder of step counts, and the job's
+    // tolerance. Its step count alone sets the fast scheme, so an entry of the table with
+    // the same count is the same work (the default 1e-7 is the table's 16).
+    let mut entries = Vec::new();
     for m in LADDER_STEPS {
         let mut lm = model.clone();
         lm.solver.rtol = rtol_for_steps_per_period(m);
-        ladder.push(measure(&lm, &peds, repeat, &refs)?);
+        entries.push(entry(&lm, &peds, &refs)?);
     }
-    // The job's tolerance: its step count alone sets the fast scheme, so an entry of the
-    // table with the same count is the same work (the default 1e-7 is the table's 16).
-    let main = match ladder
+    let in_ladder = entries
         .iter()
-        .find(|p| p.steps_per_period == design.steps_per_period())
-    {
-        Some(p) => Point {
+        .position(|e| e.point.steps_per_period == design.steps_per_period());
+    if in_ladder.is_none() {
+        entries.push(entry(&model, &peds, &refs)?);
+    }
+    time_sweeps(&mut entries, &peds, repeat)?;
+    let mut points: Vec<Point> = entries.into_iter().map(|e| e.point).collect();
+    let main = match in_ladder {
+        Some(i) => Point {
             rtol: model.solver.rtol,
-            ..p.clone()
+            ..points[i].clone()
         },
-        None => measure(&model, &peds, repeat, &refs)?,
+        None => points.pop().expect("the job's entry"),
     };
+    let ladder = points;
     let fastest = ladder
         .iter()
         .filter(|p| p.worst.0 <= args.target_peak_rel_err)
@@ -183,8 +238,9 @@ pub fn run(args: Args) -> Result<()> {
         "load_model": model.pedestrian.load_model.name(),
         "support": model.left.kind.name(),
         "modes": model.solver.modes,
-        "runs": main.runs,
-        "seconds": main.secs,
+        "runs": main.runs * main.sweeps.len(),
+        "seconds": main.total_secs(),
+        "timing": "median of the sweeps (each the design's setup and its 51 runs)",
         "reference_rtol": args.reference_rtol,
         "reference_runs_per_s": peds.len() as f64 / ref_secs,
         "worst_case_max_defl_m": main.worst_case_max_defl_m,
@@ -210,10 +266,12 @@ pub fn run(args: Args) -> Result<()> {
         main.rtol, main.steps_per_period
     );
     println!(
-        "  throughput   {:>10.0} runs/s per core ({:.1} µs per run, {} runs)",
+        "  throughput   {:>10.0} runs/s per core ({:.1} µs per run; median of {} sweeps of {} runs, fastest {:.0} runs/s)",
         main.runs_per_s(),
         main.us_per_run(),
-        main.runs
+        main.sweeps.len(),
+        main.runs,
+        main.runs as f64 / main.best_secs()
     );
     println!(
         "  peak error   {:>10.2e} relative max_defl_m against the reference at rtol {:e} (worst at f_p = {:.2} Hz)",
@@ -224,7 +282,9 @@ pub fn run(args: Args) -> Result<()> {
         peds.len() as f64 / ref_secs
     );
     println!("  work-precision (the same design at other step counts):");
-    println!("    steps/period        rtol    runs/s per core   µs/run   peak error");
+    println!(
+        "    steps/period        rtol    runs/s per core   µs/run   fastest sweep   peak error"
+    );
     for p in &ladder {
         let mark = if fastest.is_some_and(|f| std::ptr::eq(f, p)) {
             format!("  <- fastest within {:e}", args.target_peak_rel_err)
@@ -232,11 +292,12 @@ pub fn run(args: Args) -> Result<()> {
             String::new()
         };
         println!(
-            "    {:>12} {:>11.2e} {:>18.0} {:>8.1} {:>12.2e}{mark}",
+            "    {:>12} {:>11.2e} {:>18.0} {:>8.1} {:>15.0} {:>12.2e}{mark}",
             p.steps_per_period,
             p.rtol,
             p.runs_per_s(),
             p.us_per_run(),
+            p.runs as f64 / p.best_secs(),
             p.worst.0
         );
     }
