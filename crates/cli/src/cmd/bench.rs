@@ -301,7 +301,9 @@ pub fn run(args: Args) -> Result<()> {
             p.worst.0
         );
     }
-    if fastest.is_none() {
+    if args.skip_reference {
+        println!("    (no reference runs: the errors were not measured)");
+    } else if fastest.is_none() {
         println!(
             "    (no step count holds {:e} on this design)",
             args.target_peak_rel_err
