@@ -87,6 +87,11 @@ impl Point {
         self.runs as f64 / self.median_secs()
     }
 
+    /// Runs per second of the fastest sweep.
+    fn best_runs_per_s(&self) -> f64 {
+        self.runs as f64 / self.best_secs()
+    }
+
     fn us_per_run(&self) -> f64 {
         1e6 * self.median_secs() / self.runs as f64
     }
@@ -98,7 +103,7 @@ impl Point {
             "steps_per_period": self.steps_per_period,
             "runs_per_s_per_core": self.runs_per_s(),
             "us_per_run": self.us_per_run(),
-            "best_runs_per_s_per_core": self.runs as f64 / self.best_secs(),
+            "best_runs_per_s_per_core": self.best_runs_per_s(),
             "mean_runs_per_s_per_core": n * self.runs as f64 / self.total_secs(),
             "sweeps": self.sweeps.len(),
             "peak_rel_err": self.worst.0,
@@ -108,7 +113,7 @@ impl Point {
     }
 }
 
-/// A tolerance to time: its model, design (for the errors) and the sweeps' seconds so far.
+/// A tolerance to time: its model, and its point (errors, and the sweeps' seconds so far).
 struct Entry {
     model: Model,
     point: Point,
@@ -271,7 +276,7 @@ pub fn run(args: Args) -> Result<()> {
         main.us_per_run(),
         main.sweeps.len(),
         main.runs,
-        main.runs as f64 / main.best_secs()
+        main.best_runs_per_s()
     );
     println!(
         "  peak error   {:>10.2e} relative max_defl_m against the reference at rtol {:e} (worst at f_p = {:.2} Hz)",
@@ -297,7 +302,7 @@ pub fn run(args: Args) -> Result<()> {
             p.rtol,
             p.runs_per_s(),
             p.us_per_run(),
-            p.runs as f64 / p.best_secs(),
+            p.best_runs_per_s(),
             p.worst.0
         );
     }

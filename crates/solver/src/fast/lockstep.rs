@@ -485,10 +485,10 @@ struct SampleV {
 }
 
 /// Lane-parallel running maxima and integrals (as [`crate::track::Tracker`]).
-#[derive(Default)]
 ///
 /// It holds no copy of the previous sample: [`TrackV::push`] is handed it (the kernel keeps
 /// its samples in place, so a 704-byte copy per sample is saved).
+#[derive(Default)]
 struct TrackV {
     max_defl: V,
     t_at_max: V,
