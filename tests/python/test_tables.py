@@ -38,7 +38,7 @@ JOBS = {
     "fp_last": (
         """
 [pedestrian]
-entry_ramp_s = 0.5
+transfer_s = 0.5
 [grid]
 "support.theta0_deg" = [30.0, 42.5]
 "support.beta_s" = [0.8, 1.0]
@@ -50,7 +50,7 @@ entry_ramp_s = 0.5
     "fp_first": (
         """
 [pedestrian]
-entry_ramp_s = 0.5
+transfer_s = 0.5
 [grid]
 "pedestrian.fp_hz" = [1.8, 2.0, 2.2]
 "support.theta0_deg" = [30.0, 42.5]

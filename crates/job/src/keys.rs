@@ -4,7 +4,7 @@
 use crate::JobError;
 use qzs_solver::{
     Bridge, HorizontalStiffness, LoadModel, Model, Pedestrian, SolverOptions, Speed, Support,
-    SupportKind, VerticalStiffness,
+    SupportKind, Transfer, VerticalStiffness,
 };
 use toml::Value;
 
@@ -26,7 +26,7 @@ pub(crate) const PEDESTRIAN_KEYS: [&str; 9] = [
     "step_length_m",
     "speed_m_per_s",
     "tail_s",
-    "entry_ramp_s",
+    "transfer_s",
 ];
 /// Keys of `[support]`, `[support.left]` and `[support.right]`.
 pub(crate) const SUPPORT_KEYS: [&str; 11] = [
@@ -129,7 +129,7 @@ pub(crate) enum Field {
     PedStepLength,
     PedSpeed,
     PedTail,
-    PedRamp,
+    PedTransfer,
     Support(End, SupportField),
     SolverModes,
     SolverRtol,
@@ -154,7 +154,7 @@ impl Field {
             ("pedestrian", "step_length_m") => PedStepLength,
             ("pedestrian", "speed_m_per_s") => PedSpeed,
             ("pedestrian", "tail_s") => PedTail,
-            ("pedestrian", "entry_ramp_s") => PedRamp,
+            ("pedestrian", "transfer_s") => PedTransfer,
             ("solver", "modes") => SolverModes,
             ("solver", "rtol") => SolverRtol,
             ("support", rest) => {
@@ -188,7 +188,7 @@ impl Field {
             PedStepLength => "pedestrian.step_length_m",
             PedSpeed => "pedestrian.speed_m_per_s",
             PedTail => "pedestrian.tail_s",
-            PedRamp => "pedestrian.entry_ramp_s",
+            PedTransfer => "pedestrian.transfer_s",
             SolverModes => "solver.modes",
             SolverRtol => "solver.rtol",
             Support(end, f) => {
@@ -290,8 +290,23 @@ pub(crate) fn suggest(key: &str) -> Option<String> {
     (d <= limit).then(|| best.clone())
 }
 
-/// An unknown-key error with its suggestion.
+/// What `pedestrian.transfer_s` takes.
+const TRANSFER_ALLOWED: &str =
+    "\"step\" (one step, 1/fp_hz), or a finite number of seconds ≥ 0 (0: sudden arrival and departure)";
+
+/// An unknown-key error with its suggestion, or the replacement of a key an older engine had.
 pub(crate) fn unknown(key: &str) -> JobError {
+    if key == "pedestrian.entry_ramp_s" || key == "entry_ramp_s" {
+        return JobError::Replaced {
+            key: key.to_string(),
+            replacement: "pedestrian.transfer_s".to_string(),
+            since: "0.6".to_string(),
+            note: format!(
+                "the walker's load now rises smoothly after entry and falls before exit over \
+                 transfer_s, MODEL.md §4; it takes {TRANSFER_ALLOWED}"
+            ),
+        };
+    }
     JobError::UnknownKey {
         key: key.to_string(),
         suggestion: suggest(key),
@@ -451,7 +466,13 @@ pub(crate) fn set_field(
         PedStepLength => s.pedestrian.speed = Speed::StepLength(number(key, v)?),
         PedSpeed => s.pedestrian.speed = Speed::Constant(number(key, v)?),
         PedTail => s.pedestrian.tail_s = number(key, v)?,
-        PedRamp => s.pedestrian.entry_ramp_s = number(key, v)?,
+        PedTransfer => {
+            s.pedestrian.transfer = match v {
+                Value::String(t) if t == "step" => Transfer::Step,
+                Value::Float(_) | Value::Integer(_) => Transfer::Seconds(number(key, v)?),
+                _ => return Err(wrong_type(key, TRANSFER_ALLOWED, v)),
+            }
+        }
         SolverModes => {
             let m = integer(key, v)?;
             s.solver.modes = usize::try_from(m).unwrap_or(0);
@@ -694,12 +715,10 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
             ),
         },
         PedTail => rule(k, p.tail_s, p.tail_s >= 0.0, "a finite number ≥ 0 (s)"),
-        PedRamp => rule(
-            k,
-            p.entry_ramp_s,
-            p.entry_ramp_s >= 0.0,
-            "a finite number ≥ 0 (s)",
-        ),
+        PedTransfer => match p.transfer {
+            Transfer::Step => Ok(()),
+            Transfer::Seconds(x) => rule(k, x, x >= 0.0, TRANSFER_ALLOWED),
+        },
         SolverModes => {
             if (1..=60).contains(&s.solver.modes) {
                 Ok(())
@@ -772,7 +791,7 @@ pub(crate) fn validate(s: &Settings) -> Result<(), JobError> {
         PedPhases,
         PedSpeed,
         PedTail,
-        PedRamp,
+        PedTransfer,
         SolverModes,
         SolverRtol,
     ] {

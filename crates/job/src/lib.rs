@@ -26,7 +26,7 @@ mod keys;
 pub use grid::{Axis, AxisValue, Grid};
 
 use keys::{set_field, unknown, End, Field, Settings, SupportSettings};
-use qzs_solver::{HorizontalStiffness, Model, SolverError, Speed, VerticalStiffness};
+use qzs_solver::{HorizontalStiffness, Model, SolverError, Speed, Transfer, VerticalStiffness};
 use sha2::{Digest, Sha256};
 use std::path::Path;
 use thiserror::Error;
@@ -58,6 +58,18 @@ pub enum JobError {
         key: String,
         /// The nearest known key, if one is near.
         suggestion: Option<String>,
+    },
+    /// A key of an older engine that a new one replaced.
+    #[error("{key} is gone since engine {since}: use {replacement} ({note})")]
+    Replaced {
+        /// The old dotted key as written.
+        key: String,
+        /// The key that replaces it.
+        replacement: String,
+        /// The engine version that replaced it.
+        since: String,
+        /// What the new key means and takes.
+        note: String,
     },
     /// A value of the wrong type.
     #[error("{key} = {found}: expected {expected}")]
@@ -484,7 +496,6 @@ impl Job {
 
         let p = &s.pedestrian;
         let mut t = Table::new();
-        t.insert("entry_ramp_s".into(), float(p.entry_ramp_s));
         t.insert("fp_hz".into(), float(p.fp_hz));
         t.insert("harmonics".into(), Value::Integer(i64::from(p.harmonics)));
         t.insert(
@@ -501,6 +512,13 @@ impl Job {
             Speed::StepLength(l) => t.insert("step_length_m".into(), float(l)),
         };
         t.insert("tail_s".into(), float(p.tail_s));
+        t.insert(
+            "transfer_s".into(),
+            match p.transfer {
+                Transfer::Step => Value::String("step".into()),
+                Transfer::Seconds(x) => float(x),
+            },
+        );
         root.insert("pedestrian".into(), Value::Table(sorted(&t)));
 
         let mut t = Table::new();

@@ -40,7 +40,7 @@ phases_rad = [0.0, 0.0, 0.0, 0.0]
 load_model = "mass"
 step_length_m = 0.75
 tail_s = 2.0
-entry_ramp_s = 0.0
+transfer_s = "step"
 
 [support]
 kind = "qzs"
@@ -87,7 +87,7 @@ phases_rad = [0.0, 0.1]
 load_model = "mass-convective"
 speed_m_per_s = 1.3
 tail_s = 3.0
-entry_ramp_s = 0.5
+transfer_s = 0.5
 
 [support]
 kind = "qzs"
@@ -123,7 +123,7 @@ rtol = 1e-6
     assert_eq!(p.load_model, LoadModel::MassConvective);
     assert_eq!(p.speed, Speed::Constant(1.3));
     assert_eq!(p.tail_s, 3.0);
-    assert_eq!(p.entry_ramp_s, 0.5);
+    assert_eq!(p.transfer, qzs_solver::Transfer::Seconds(0.5));
     let l = &m.left;
     assert_eq!(l.kind, SupportKind::Qzs);
     assert_eq!(l.k_v, VerticalStiffness::Value(3.5e5));

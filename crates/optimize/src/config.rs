@@ -28,7 +28,7 @@ pub const KEYS: [&str; 15] = [
 ];
 
 /// Responses that can be the objective or a constraint (MODEL.md §6, all but `t_at_max_s`).
-pub const RESPONSES: [&str; 9] = {
+pub const RESPONSES: [&str; 10] = {
     const fn same(a: &str, b: &str) -> bool {
         let (a, b) = (a.as_bytes(), b.as_bytes());
         if a.len() != b.len() {
@@ -44,7 +44,7 @@ pub const RESPONSES: [&str; 9] = {
         true
     }
     let all = qzs_solver::Responses::NAMES;
-    let mut out = [""; 9];
+    let mut out = [""; 10];
     let (mut i, mut k) = (0, 0);
     while i < all.len() {
         if !same(all[i], "t_at_max_s") {

@@ -304,7 +304,7 @@ const AXIS_NAMES: [&str; 16] = [
     "step_length_m",
     "speed_m_per_s",
     "tail_s",
-    "entry_ramp_s",
+    "transfer_s",
     "damping_ratio",
     "length_m",
     "mass_per_length_kg_per_m",

@@ -14,7 +14,7 @@ fn main() {
             model.pedestrian.load_model = lm;
             print_runs(&format!("{name} {lm:?}"), &model, &fps);
         }
-        // The per-run scheme, and lockstep with an entry ramp ending inside a step.
+        // The per-run scheme, and lockstep with a transfer ending inside a step.
         let few = [1.5, 1.83, 2.2, 2.71, 3.0];
         let mut m = model.clone();
         m.pedestrian.load_model = LoadModel::Mass;
@@ -24,8 +24,8 @@ fn main() {
         print_runs(&format!("{name} convective"), &m, &few);
         let mut m = model.clone();
         m.pedestrian.load_model = LoadModel::Mass;
-        m.pedestrian.entry_ramp_s = 0.43;
-        print_runs(&format!("{name} ramp"), &m, &few);
+        m.pedestrian.transfer = qzs_solver::Transfer::Seconds(0.43);
+        print_runs(&format!("{name} transfer"), &m, &few);
     }
 }
 
@@ -44,6 +44,7 @@ fn print_bits(label: &str, f: f64, r: &RunResult) {
         x.t_at_max_s,
         x.max_flex_m,
         x.max_acc_m_s2,
+        x.mtvv_acc_m_s2,
         x.rms_defl_m,
         x.rms_acc_m_s2,
         x.max_stroke_left_m,

@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release -p qzs-solver --example step_study -- [--rtol 1e-7,1.6e-6]
-//!     [--case NAME] [--modes N] [--ramp SECONDS] [--speed M_PER_S] [--force] [--per-fp]
+//!     [--case NAME] [--modes N] [--transfer SECONDS] [--speed M_PER_S] [--force] [--per-fp]
 //! ```
 //! rtol 1e-7, 3.3e-7, 6.5e-7 and 1.6e-6 mean 16, 12, 10 and 8 steps per period.
 
@@ -23,7 +23,7 @@ fn main() {
             "--rtol" => rtols = val().split(',').map(|s| num(s.to_string())).collect(),
             "--case" => case = Some(val()),
             "--modes" => modes = Some(num(val()) as usize),
-            "--ramp" => ramp = Some(num(val())),
+            "--transfer" => ramp = Some(num(val())),
             "--speed" => speed = Some(num(val())),
             "--force" => force = true,
             "--per-fp" => per_fp = true,
@@ -39,7 +39,7 @@ fn main() {
             model.solver.modes = n;
         }
         if let Some(r) = ramp {
-            model.pedestrian.entry_ramp_s = r;
+            model.pedestrian.transfer = qzs_solver::Transfer::Seconds(r);
         }
         if let Some(v) = speed {
             model.pedestrian.speed = Speed::Constant(v);

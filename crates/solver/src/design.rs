@@ -413,7 +413,9 @@ fn validate_pedestrian(p: &Pedestrian, s: &str) -> Result<(), SolverError> {
         Speed::Constant(v) => positive(&format!("{s}.speed_m_per_s"), v)?,
     }
     non_negative(&format!("{s}.tail_s"), p.tail_s)?;
-    non_negative(&format!("{s}.entry_ramp_s"), p.entry_ramp_s)?;
+    if let crate::model::Transfer::Seconds(t) = p.transfer {
+        non_negative(&format!("{s}.transfer_s"), t)?;
+    }
     Ok(())
 }
 

@@ -194,7 +194,7 @@ impl<'a> Rhs<'a> {
             for r in 0..n {
                 acc[r] += self.phi_p[r] * g;
             }
-            let mp = self.load.mass_kg;
+            let mp = self.load.mass_on_deck_kg(t);
             match self.model {
                 LoadModel::Force => {}
                 LoadModel::Mass | LoadModel::MassConvective => {

@@ -64,48 +64,74 @@ const GL8: [(f64, f64); 8] = [
     (0.980_144_928_248_768_1, 0.050_614_268_145_188_13),
 ];
 
-/// The fractions of a step at which [`ramp_kink_correction`] takes ψ.
-pub(crate) const KINK_PSI_AT: [f64; 5] = [0.0, NODES[0], NODES[1], NODES[2], 1.0];
+/// The fractions of a step at which [`transfer_correction`] takes ψ.
+pub(crate) const CORRECTION_PSI_AT: [f64; 5] = [0.0, NODES[0], NODES[1], NODES[2], 1.0];
 
-/// The step (index, start, length) in which the entry ramp ends strictly inside, if any:
-/// `n_cross` full steps of length `h`, then a last step of `h_last` (0: none).
-pub(crate) fn ramp_kink_step(
+/// Transfers (MODEL.md §4) shorter than this many steps are not followed by the node
+/// quadratic of a step; the steps they touch take [`transfer_correction`].
+const TRANSFER_RESOLVED_STEPS: f64 = 4.0;
+
+/// The loaded steps (index, start, length) whose node quadratic cannot follow the transfer
+/// envelope: every step that a short transfer touches (one of fewer than
+/// [`TRANSFER_RESOLVED_STEPS`] steps), and otherwise the steps that hold one of the
+/// envelope's joins strictly inside (where its second derivative jumps: the end of the
+/// rise, the start of the fall). `n_cross` full steps of length `h`, then a last step of
+/// `h_last` (0: none); empty for a sudden transfer (0).
+pub(crate) fn transfer_steps(
     load: &PedestrianLoad,
     h: f64,
     n_cross: usize,
     h_last: f64,
-) -> Option<(usize, f64, f64)> {
-    let tr = load.entry_ramp_s;
-    if tr <= 0.0 || tr >= load.t_cross_s {
-        return None;
+) -> Vec<(usize, f64, f64)> {
+    let tau = load.transfer_s;
+    if tau <= 0.0 {
+        return Vec::new();
     }
-    let n = (tr / h).floor() as usize;
-    let (t0, hs) = if n < n_cross {
-        (n as f64 * h, h)
-    } else {
-        (n_cross as f64 * h, h_last)
+    let t_cross = load.t_cross_s;
+    let steps = n_cross + usize::from(h_last > 0.0);
+    let step = |n: usize| -> (usize, f64, f64) {
+        if n < n_cross {
+            (n, n as f64 * h, h)
+        } else {
+            (n, n_cross as f64 * h, h_last)
+        }
     };
-    let inside = tr - t0;
-    (hs > 0.0 && inside > 1e-9 * hs && inside < (1.0 - 1e-9) * hs).then_some((
-        n.min(n_cross),
-        t0,
-        hs,
-    ))
+    let index_of = |t: f64| ((t / h).floor().max(0.0) as usize).min(steps.saturating_sub(1));
+    if tau < TRANSFER_RESOLVED_STEPS * h {
+        let rise_end = ((tau / h).ceil() as usize).min(steps);
+        let fall_start = index_of(t_cross - tau);
+        return (0..rise_end)
+            .chain(fall_start.max(rise_end)..steps)
+            .map(step)
+            .collect();
+    }
+    let mut out: Vec<(usize, f64, f64)> = load
+        .envelope_breaks()
+        .into_iter()
+        .map(|b| step(index_of(b)))
+        .filter(|&(_, t0, hs)| {
+            let inside = |b: f64| b - t0 > 1e-9 * hs && t0 + hs - b > 1e-9 * hs;
+            load.envelope_breaks().into_iter().any(inside)
+        })
+        .collect();
+    out.dedup_by_key(|s| s.0);
+    out
 }
 
-/// What the step scheme misses of the load in the step where the entry ramp ends.
+/// What the step scheme misses of the load in a step that a short transfer touches.
 ///
 /// The scheme integrates g(τ)·Σ_k ℓ_k(τ/h)·ψ_k·K_k (the product ψ·K interpolated at the
-/// nodes, the harmonic factor g exactly). K = W·ramp has a kink at the ramp's end, which
-/// no quadratic follows, so in that one step the state at each fraction θ of `THETAS`
-/// gets J_i(θ) = ∫₀^{θh} e^{μ_i(θh−τ)} g(τ)·[ψ_i(τ)·K(τ) − Σ_k ℓ_k ψ_ik K_k] dτ added:
-/// Gauss–Legendre on the pieces either side of the kink and between the fractions, with
-/// ψ(τ) the quartic through `psi` (ψ at the fractions [`KINK_PSI_AT`]).
+/// nodes, the harmonic factor g exactly), with K = W·e the load under the transfer
+/// envelope e (MODEL.md §4). Where e rises or falls within a few steps no quadratic
+/// follows it, so the state at each fraction θ of `THETAS` gets
+/// J_i(θ) = ∫₀^{θh} e^{μ_i(θh−τ)} g(τ)·[ψ_i(τ)·K(τ) − Σ_k ℓ_k ψ_ik K_k] dτ added:
+/// Gauss–Legendre on the pieces between the fractions and the envelope's joins, with
+/// ψ(τ) the quartic through `psi` (ψ at the fractions [`CORRECTION_PSI_AT`]).
 ///
-/// With a moving mass the reaction's direct part −m_p φ²·(K + p) is kinked too; the
-/// kinked sum is then K/(1 + m_p φ²), which takes K's place (φ² = `phi2` at the same
+/// With a moving mass the reaction's direct part −m_p·e·φ²·(K + p) follows e too; the
+/// sum is then K/(1 + m_p·e·φ²), which takes K's place (φ² = `phi2` at the same
 /// fractions; `mass_kg` 0 for the force model).
-pub(crate) fn ramp_kink_correction(
+pub(crate) fn transfer_correction(
     mu: &[C],
     load: &PedestrianLoad,
     t0: f64,
@@ -116,25 +142,26 @@ pub(crate) fn ramp_kink_correction(
 ) -> [Vec<C>; 4] {
     let m2 = mu.len();
     let lc = LAGRANGE;
-    let tr = load.entry_ramp_s - t0;
-    let kn: [f64; 3] = std::array::from_fn(|k| {
-        load.weight_n * load.ramp(t0 + NODES[k] * hs) / (1.0 + mass_kg * phi2[k + 1])
-    });
+    let k_eff = |t: f64, phi2: f64| {
+        let e = load.envelope(t);
+        load.weight_n * e / (1.0 + mass_kg * e * phi2)
+    };
+    let kn: [f64; 3] = std::array::from_fn(|k| k_eff(t0 + NODES[k] * hs, phi2[k + 1]));
     // The integrand's coordinate values at τ.
     let integrand = |tau: f64, out: &mut [C]| {
         let th = tau / hs;
         let l5: [f64; 5] = std::array::from_fn(|q| {
             let mut c = 1.0;
-            for (r, &x) in KINK_PSI_AT.iter().enumerate() {
+            for (r, &x) in CORRECTION_PSI_AT.iter().enumerate() {
                 if r != q {
-                    c *= (th - x) / (KINK_PSI_AT[q] - x);
+                    c *= (th - x) / (CORRECTION_PSI_AT[q] - x);
                 }
             }
             c
         });
         let l3: [f64; 3] = std::array::from_fn(|k| lc[k][0] + th * (lc[k][1] + th * lc[k][2]));
         let phi2_tau: f64 = (0..5).map(|q| phi2[q] * l5[q]).sum();
-        let k_true = load.weight_n * load.ramp(t0 + tau) / (1.0 + mass_kg * phi2_tau);
+        let k_true = k_eff(t0 + tau, phi2_tau);
         let g = load.harmonic_factor(t0 + tau);
         for (i, o) in out.iter_mut().enumerate() {
             let mut psi_tau = C::new(0.0, 0.0);
@@ -148,10 +175,15 @@ pub(crate) fn ramp_kink_correction(
             *o = (psi_tau * k_true - interp) * g;
         }
     };
-    // Pieces between the kink and the fractions.
+    // Pieces between the fractions and the envelope's joins inside the step.
     let mut cuts: Vec<f64> = THETAS.iter().map(|&th| th * hs).collect();
-    cuts.push(tr);
     cuts.push(0.0);
+    cuts.extend(
+        load.envelope_breaks()
+            .into_iter()
+            .map(|b| b - t0)
+            .filter(|&b| b > 0.0 && b < hs),
+    );
     cuts.sort_by(f64::total_cmp);
     let mut out: [Vec<C>; 4] = std::array::from_fn(|_| vec![C::new(0.0, 0.0); m2]);
     let mut f = vec![C::new(0.0, 0.0); m2];
@@ -885,7 +917,6 @@ pub(crate) fn integrate(
     let mass = load_model != LoadModel::Force;
     let convective = load_model == LoadModel::MassConvective;
     let nonlinear = sys.ends.iter().any(|e| e.active && !e.is_linear());
-    let mp = load.mass_kg;
     let v = load.speed_m_per_s;
     let w_n = load.weight_n;
     let mut buf = vec![0.0; n];
@@ -907,7 +938,8 @@ pub(crate) fn integrate(
             if convective {
                 num += 2.0 * v * re(&en.xi1, z) + v * v * re(&en.xi2, z);
             }
-            p = -mp * num / (1.0 + mp * en.phi2);
+            let mpt = load.mass_on_deck_kg(t);
+            p = -mpt * num / (1.0 + mpt * en.phi2);
         }
         Unknowns { t, p, s0, sl }
     };
@@ -981,7 +1013,7 @@ pub(crate) fn integrate(
     let g_tab: Vec<f64> = (0..mm)
         .flat_map(|r| THETAS.map(|th| load.harmonic_factor((r as f64 + th) * h)))
         .collect();
-    let mut tracker = Tracker::new(t_cross);
+    let mut tracker = Tracker::with_step_rule(t_cross);
     let mut z = vec![C::new(0.0, 0.0); m2];
     let mut zn = z.clone();
     let mut znode: [Vec<C>; 3] = std::array::from_fn(|_| z.clone());
@@ -990,38 +1022,40 @@ pub(crate) fn integrate(
     let (u_start, s_start) = eval(&z, 0.0, Some(&ent0), load.force_n(0.0));
     hist.push(u_start);
     tracker.push(s_start);
+    tracker.acc.observe(s_start.w[2]);
+    let mut acc_start = s_start.w[2];
     let limit = 10.0 * sys.length_m;
     let mut status = Status::Ok;
     let mut error = None;
     let total = n_cross + usize::from(last.is_some()) + n_tail;
-    // The step where the entry ramp ends, and what the scheme misses of the load there.
-    let kink = ramp_kink_step(load, h, n_cross, if last.is_some() { h_last } else { 0.0 }).map(
-        |(step, t0, hs)| {
-            let ents: Vec<PosEntry> = KINK_PSI_AT
-                .iter()
-                .map(|th| {
-                    let x = (v * (t0 + th * hs)).min(sys.length_m);
-                    fs.entry(sys, x, false, &mut buf)
-                })
-                .collect();
-            let j = ramp_kink_correction(
-                &fs.mu,
-                load,
-                t0,
-                hs,
-                std::array::from_fn(|q| &ents[q].psi[..]),
-                std::array::from_fn(|q| ents[q].phi2),
-                if mass { mp } else { 0.0 },
-            );
-            (step, j)
-        },
-    );
-    let kink_at = |step: usize, th: usize, z: &mut [C]| {
-        if let Some((s, j)) = &kink {
-            if *s == step {
-                for (zi, ji) in z.iter_mut().zip(&j[th]) {
-                    *zi += ji;
-                }
+    // The steps a short transfer touches, and what the scheme misses of the load there.
+    let corrections: Vec<(usize, [Vec<C>; 4])> =
+        transfer_steps(load, h, n_cross, if last.is_some() { h_last } else { 0.0 })
+            .into_iter()
+            .map(|(step, t0, hs)| {
+                let ents: Vec<PosEntry> = CORRECTION_PSI_AT
+                    .iter()
+                    .map(|th| {
+                        let x = (v * (t0 + th * hs)).min(sys.length_m);
+                        fs.entry(sys, x, false, &mut buf)
+                    })
+                    .collect();
+                let j = transfer_correction(
+                    &fs.mu,
+                    load,
+                    t0,
+                    hs,
+                    std::array::from_fn(|q| &ents[q].psi[..]),
+                    std::array::from_fn(|q| ents[q].phi2),
+                    if mass { load.mass_kg } else { 0.0 },
+                );
+                (step, j)
+            })
+            .collect();
+    let correct_at = |step: usize, th: usize, z: &mut [C]| {
+        if let Some((_, j)) = corrections.iter().find(|(s, _)| *s == step) {
+            for (zi, ji) in z.iter_mut().zip(&j[th]) {
+                *zi += ji;
             }
         }
     };
@@ -1104,7 +1138,7 @@ pub(crate) fn integrate(
         let ents: Option<[&PosEntry; 3]> = on.then(|| std::array::from_fn(entry_at));
         let kn: [f64; 3] = std::array::from_fn(|j| {
             if on {
-                w_n * load.ramp(t + NODES[j] * hs)
+                w_n * load.envelope(t + NODES[j] * hs)
             } else {
                 0.0
             }
@@ -1120,7 +1154,7 @@ pub(crate) fn integrate(
         let g_node = |j: usize| if on { kn[j] * g_at(j) } else { 0.0 };
         let ent_end = on.then(|| entry_at(3));
         let k_end = if on {
-            w_n * load.ramp(t_next) * g_at(3)
+            w_n * load.envelope(t_next) * g_at(3)
         } else {
             0.0
         };
@@ -1153,8 +1187,9 @@ pub(crate) fn integrate(
                 } else {
                     &ring_phases[mm * nh..]
                 };
-                let k_start = w_n * load.ramp(t);
-                let mcoef = mp / (1.0 + mp * en[1].phi2);
+                let k_start = w_n * load.envelope(t);
+                let mp1 = load.mass_on_deck_kg(t + NODES[1] * hs);
+                let mcoef = mp1 / (1.0 + mp1 * en[1].phi2);
                 (0..fs.mc)
                     .filter(|&i| rings(fs.mu[i], hs))
                     .map(|i| {
@@ -1207,7 +1242,7 @@ pub(crate) fn integrate(
             let p_hat: [f64; 3] = std::array::from_fn(|j| un[j].p + ring_at[j]);
             for j in 0..3 {
                 advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                kink_at(step, j, &mut znode[j]);
+                correct_at(step, j, &mut znode[j]);
             }
             if !ring.is_empty() {
                 for (j, zj) in znode.iter_mut().enumerate() {
@@ -1232,7 +1267,8 @@ pub(crate) fn integrate(
                 let mut a = [[0.0f64; 3]; 3];
                 let mut b = [0.0f64; 3];
                 for j in 0..3 {
-                    let f = -mp / (1.0 + mp * en[j].phi2);
+                    let mpj = load.mass_on_deck_kg(t + NODES[j] * hs);
+                    let f = -mpj / (1.0 + mpj * en[j].phi2);
                     for k in 0..3 {
                         let mut acc = 0.0;
                         for i in 0..m2 {
@@ -1284,7 +1320,7 @@ pub(crate) fn integrate(
         } else {
             advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
         }
-        kink_at(step, 3, &mut zn);
+        correct_at(step, 3, &mut zn);
         std::mem::swap(&mut z, &mut zn);
         let (u_end, sample) = eval(&z, t_next, ent_end, k_end);
         if on && any_ring {
@@ -1305,30 +1341,45 @@ pub(crate) fn integrate(
             error = Some(format!("non-finite or runaway state at t = {t_next:.6} s"));
             break;
         }
-        // Peaks are located on the Gauss-node samples too wherever one may lie in this step.
-        if tracker.candidate(&sample) {
+        // The node samples: every step's acceleration piece takes them, and the deflection
+        // peaks are located on them too wherever one may lie in this step.
+        if !implicit {
             for j in 0..3 {
-                if !implicit {
-                    advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                    kink_at(step, j, &mut znode[j]);
-                }
-                let smp = sample_at(
-                    &znode[j],
-                    t + NODES[j] * hs,
-                    ents.as_ref().map(|e| e[j]),
-                    g_node(j),
-                    &un[j],
-                );
+                advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
+                correct_at(step, j, &mut znode[j]);
+            }
+        }
+        let node_samples: [Sample; 3] = std::array::from_fn(|j| {
+            sample_at(
+                &znode[j],
+                t + NODES[j] * hs,
+                ents.as_ref().map(|e| e[j]),
+                g_node(j),
+                &un[j],
+            )
+        });
+        tracker.acc.push_step(
+            t,
+            hs,
+            &[
+                acc_start,
+                node_samples[0].w[2],
+                node_samples[1].w[2],
+                node_samples[2].w[2],
+                sample.w[2],
+            ],
+        );
+        acc_start = sample.w[2];
+        if on {
+            tracker.add_step_w2(t_next, hs, std::array::from_fn(|j| node_samples[j].w[0]));
+        }
+        if tracker.candidate(&sample) {
+            for smp in node_samples {
                 tracker.push(smp);
             }
-        } else if implicit {
-            for j in 0..3 {
-                tracker.observe_acc(acc_at(
-                    &znode[j],
-                    ents.as_ref().map(|e| e[j]),
-                    g_node(j),
-                    &un[j],
-                ));
+        } else {
+            for smp in &node_samples {
+                tracker.observe_supports(smp);
             }
         }
         tracker.push(sample);
@@ -1368,27 +1419,6 @@ mod tests {
             let exact = 1.0 / (deg + 1) as f64;
             assert!((q - exact).abs() < 1e-15, "degree {deg}: {q} vs {exact}");
         }
-    }
-
-    #[test]
-    fn the_ramp_kink_is_corrected_only_strictly_inside_a_loaded_step() {
-        let mut p = crate::model::Model::default().pedestrian;
-        let load = |p: &crate::model::Pedestrian| PedestrianLoad::new(p, 50.0, 9.81);
-        // No ramp, or one that ends after the crossing: nothing to correct.
-        assert_eq!(ramp_kink_step(&load(&p), 0.03, 1000, 0.01), None);
-        p.entry_ramp_s = 1e6;
-        assert_eq!(ramp_kink_step(&load(&p), 0.03, 1000, 0.01), None);
-        // On a step boundary: the quadratics on either side are exact.
-        p.entry_ramp_s = 0.5;
-        assert_eq!(ramp_kink_step(&load(&p), 0.025, 1000, 0.01), None);
-        // Inside step 16 of 0.03 s.
-        let (n, t0, hs) = ramp_kink_step(&load(&p), 0.03, 1000, 0.01).unwrap();
-        assert_eq!((n, hs), (16, 0.03));
-        assert!((t0 - 0.48).abs() < 1e-12);
-        // Inside the last, shorter step.
-        let (n, t0, hs) = ramp_kink_step(&load(&p), 0.03, 16, 0.05).unwrap();
-        assert_eq!((n, hs), (16, 0.05));
-        assert!((t0 - 0.48).abs() < 1e-12);
     }
 
     /// Eigenvalues the weight tests use: real ones (rigid-body and overdamped: hm is taken

@@ -17,6 +17,7 @@
 // is the deliberate NaN-rejecting form of a range check.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod acc;
 pub mod design;
 mod dynamics;
 pub mod error;

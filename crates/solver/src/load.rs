@@ -13,7 +13,31 @@ pub fn dynamic_load_factors(fp_hz: f64) -> [f64; 4] {
     ]
 }
 
-/// The resolved load of one run: G(t) = W·ramp(t)·(1 + Σ η_k cos(2π k f_p t + φ_k)) while 0 ≤ t ≤ L/v.
+/// The raised-cosine step s(u) = (1 − cos(π·clamp(u, 0, 1)))/2 of MODEL.md §4.
+#[inline(always)]
+fn smooth_step(u: f64) -> f64 {
+    if u >= 1.0 {
+        1.0
+    } else if u <= 0.0 {
+        0.0
+    } else {
+        0.5 * (1.0 - (PI * u).cos())
+    }
+}
+
+/// The walker's transfer envelope e(t) = s(t/τ)·s((T − t)/τ) (MODEL.md §4) for a crossing
+/// that ends at T = `t_cross_s`; 1 throughout when τ = `transfer_s` is 0 (the study's
+/// sudden arrival and departure). e and its derivative are continuous.
+#[inline(always)]
+pub fn envelope(t_s: f64, transfer_s: f64, t_cross_s: f64) -> f64 {
+    if transfer_s <= 0.0 || (t_s >= transfer_s && t_s <= t_cross_s - transfer_s) {
+        return 1.0;
+    }
+    smooth_step(t_s / transfer_s) * smooth_step((t_cross_s - t_s) / transfer_s)
+}
+
+/// The resolved load of one run: G(t) = W·e(t)·(1 + Σ η_k cos(2π k f_p t + φ_k)) while
+/// 0 ≤ t ≤ L/v, with the walker's mass m_p·e(t) on the deck (MODEL.md §4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PedestrianLoad {
     /// Weight W = m_p·g, N.
@@ -30,8 +54,8 @@ pub struct PedestrianLoad {
     pub harmonics: usize,
     /// Walking speed v, m/s.
     pub speed_m_per_s: f64,
-    /// Entry ramp time, s.
-    pub entry_ramp_s: f64,
+    /// Transfer time τ of the envelope e(t), s (0: sudden arrival and departure).
+    pub transfer_s: f64,
     /// Time the pedestrian leaves, L/v, s.
     pub t_cross_s: f64,
     /// End of the simulation, L/v + tail, s.
@@ -59,20 +83,35 @@ impl PedestrianLoad {
             phase_rad,
             harmonics,
             speed_m_per_s: v,
-            entry_ramp_s: p.entry_ramp_s,
+            transfer_s: p.transfer.seconds(p.fp_hz),
             t_cross_s,
             t_end_s: t_cross_s + p.tail_s,
         }
     }
 
-    /// Ramp factor in [0, 1] at time t.
+    /// The transfer envelope e(t) in [0, 1] ([`envelope`]).
     #[inline]
-    pub fn ramp(&self, t_s: f64) -> f64 {
-        if self.entry_ramp_s > 0.0 {
-            (t_s / self.entry_ramp_s).clamp(0.0, 1.0)
-        } else {
-            1.0
-        }
+    pub fn envelope(&self, t_s: f64) -> f64 {
+        envelope(t_s, self.transfer_s, self.t_cross_s)
+    }
+
+    /// The walker's mass on the deck at time t, m_p·e(t), kg.
+    #[inline]
+    pub fn mass_on_deck_kg(&self, t_s: f64) -> f64 {
+        self.mass_kg * self.envelope(t_s)
+    }
+
+    /// The times at which the envelope's second derivative jumps inside the crossing
+    /// (where the transfer ends and where it begins again), in order.
+    pub fn envelope_breaks(&self) -> Vec<f64> {
+        let tau = self.transfer_s;
+        let mut b: Vec<f64> = [tau, self.t_cross_s - tau]
+            .into_iter()
+            .filter(|&t| tau > 0.0 && t > 0.0 && t < self.t_cross_s)
+            .collect();
+        b.sort_by(f64::total_cmp);
+        b.dedup();
+        b
     }
 
     /// Harmonic factor g(t) = 1 + Σ η_k cos(2π k f_p t + φ_k).
@@ -92,7 +131,7 @@ impl PedestrianLoad {
         if !(0.0..=self.t_cross_s).contains(&t_s) {
             return 0.0;
         }
-        self.weight_n * self.ramp(t_s) * self.harmonic_factor(t_s)
+        self.weight_n * self.envelope(t_s) * self.harmonic_factor(t_s)
     }
 
     /// Position x_p = v·t, m (only meaningful while on the bridge).
@@ -131,23 +170,64 @@ mod tests {
         assert_relative_eq!(l.weight_n, 73.85 * 9.81);
         assert_relative_eq!(l.t_cross_s, 50.0 / 1.5);
         assert_relative_eq!(l.t_end_s, 50.0 / 1.5 + 2.0);
-        let sum: f64 = 1.0 + l.eta.iter().sum::<f64>();
-        assert_relative_eq!(l.force_n(0.0), l.weight_n * sum);
+        // The default transfer is one step: nothing at entry and exit, all of it between.
+        assert_relative_eq!(l.transfer_s, 0.5);
+        assert_eq!(l.force_n(0.0), 0.0);
+        assert_eq!(l.force_n(l.t_cross_s), 0.0);
         assert_eq!(l.force_n(l.t_cross_s + 1e-9), 0.0);
+        let sum: f64 = 1.0 + l.eta.iter().sum::<f64>();
+        assert_relative_eq!(l.force_n(1.0), l.weight_n * sum);
+        assert_eq!(l.envelope_breaks(), vec![0.5, l.t_cross_s - 0.5]);
+        // The study's sudden arrival: the whole load from t = 0.
+        let sudden = Pedestrian {
+            transfer: crate::model::Transfer::Seconds(0.0),
+            ..Pedestrian::default()
+        };
+        let l = PedestrianLoad::new(&sudden, 50.0, 9.81);
+        assert_relative_eq!(l.force_n(0.0), l.weight_n * sum);
+        assert!(l.envelope_breaks().is_empty());
+    }
+
+    /// e rises from 0 to 1 over τ and falls back over the last τ, with a continuous
+    /// derivative (one-sided differences agree at the joins), also when 2τ > T.
+    #[test]
+    fn envelope_is_smooth_and_symmetric() {
+        for (tau, t_cross) in [(0.5, 33.3), (2.0, 3.0), (0.25, 10.0)] {
+            let e = |t: f64| envelope(t, tau, t_cross);
+            assert_eq!(e(0.0), 0.0);
+            assert_eq!(e(t_cross), 0.0);
+            for i in 0..=200 {
+                let t = t_cross * i as f64 / 200.0;
+                assert!((0.0..=1.0).contains(&e(t)));
+                assert_relative_eq!(e(t), e(t_cross - t), epsilon = 1e-12);
+            }
+            let d = 1e-6;
+            for join in [tau.min(t_cross), (t_cross - tau).max(0.0)] {
+                let left = (e(join) - e(join - d)) / d;
+                let right = (e(join + d) - e(join)) / d;
+                assert!(
+                    (left - right).abs() < 1e-4,
+                    "kink at {join}: {left} vs {right}"
+                );
+            }
+        }
+        assert_eq!(envelope(0.0, 0.0, 5.0), 1.0);
     }
 
     #[test]
-    fn ramp_and_phases() {
+    fn transfer_and_phases() {
         let p = Pedestrian {
-            entry_ramp_s: 1.0,
+            transfer: crate::model::Transfer::Seconds(1.0),
             harmonics: 1,
             phases_rad: vec![PI / 2.0],
             ..Pedestrian::default()
         };
         let l = PedestrianLoad::new(&p, 50.0, 9.81);
+        // Half-way through the rise the envelope is one half.
         assert_relative_eq!(
             l.force_n(0.5),
-            0.5 * l.weight_n * (1.0 + l.eta[0] * (2.0 * PI * 2.0 * 0.5 + PI / 2.0).cos())
+            0.5 * l.weight_n * (1.0 + l.eta[0] * (2.0 * PI * 2.0 * 0.5 + PI / 2.0).cos()),
+            max_relative = 1e-15
         );
         assert_eq!(l.harmonics, 1);
         assert_eq!(l.eta[1], 0.0);

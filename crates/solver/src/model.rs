@@ -168,8 +168,28 @@ pub struct Pedestrian {
     pub speed: Speed,
     /// Time simulated after the pedestrian leaves, s.
     pub tail_s: f64,
-    /// Time over which the load rises linearly after entry, s (0: a step).
-    pub entry_ramp_s: f64,
+    /// How the walker steps on and off the deck (MODEL.md §4).
+    pub transfer: Transfer,
+}
+
+/// The time τ over which a walker's load rises after entry and falls before exit
+/// (MODEL.md §4: the raised-cosine envelope e(t)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Transfer {
+    /// One step, τ = 1/f_p (the default).
+    Step,
+    /// τ in seconds; 0 is the study's sudden arrival and departure.
+    Seconds(f64),
+}
+
+impl Transfer {
+    /// τ in seconds for a walker at pacing frequency `fp_hz`.
+    pub fn seconds(self, fp_hz: f64) -> f64 {
+        match self {
+            Transfer::Step => 1.0 / fp_hz,
+            Transfer::Seconds(s) => s,
+        }
+    }
 }
 
 impl Default for Pedestrian {
@@ -182,7 +202,7 @@ impl Default for Pedestrian {
             load_model: LoadModel::Mass,
             speed: Speed::StepLength(0.75),
             tail_s: 2.0,
-            entry_ramp_s: 0.0,
+            transfer: Transfer::Step,
         }
     }
 }

@@ -111,10 +111,8 @@ pub(crate) fn integrate_from(
         load_n: g,
     });
     // Breakpoints where the forcing is not smooth.
-    let mut breaks = vec![load.t_cross_s, t_end];
-    if load.entry_ramp_s > 0.0 && load.entry_ramp_s < load.t_cross_s {
-        breaks.insert(0, load.entry_ramp_s);
-    }
+    let mut breaks = load.envelope_breaks();
+    breaks.extend([load.t_cross_s, t_end]);
     let mut next_break = 0;
     let w_max = sys
         .omega
@@ -193,6 +191,7 @@ pub(crate) fn integrate_from(
                     load_n: g,
                 });
                 g = deriv(&mut rhs, t * (1.0 + 1e-15) + 1e-300, &y, &mut k[0]);
+                rec.restart_acc(t, &k[0][n..]);
             } else {
                 k.swap(0, 6);
                 rec.push(&StepPoint {

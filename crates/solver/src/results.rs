@@ -105,8 +105,11 @@ pub struct Responses {
     pub t_at_max_s: f64,
     /// max |w(L/2) − (w(0) + w(L))/2| (bending only), m.
     pub max_flex_m: f64,
-    /// max |w_tt(L/2, t)|, m/s².
+    /// max |w_tt(L/2, t)|, m/s² (located between samples).
     pub max_acc_m_s2: f64,
+    /// The maximum transient vibration value: max over t of the 1 s running RMS of
+    /// w_tt(L/2, t) (ISO 2631-1, unweighted), m/s².
+    pub mtvv_acc_m_s2: f64,
     /// RMS of w(L/2, t) over the crossing 0 ≤ t ≤ L/v, m.
     pub rms_defl_m: f64,
     /// RMS of w_tt(L/2, t) over the crossing, m/s².
@@ -128,6 +131,7 @@ impl Responses {
         t_at_max_s: f64::NAN,
         max_flex_m: f64::NAN,
         max_acc_m_s2: f64::NAN,
+        mtvv_acc_m_s2: f64::NAN,
         rms_defl_m: f64::NAN,
         rms_acc_m_s2: f64::NAN,
         max_stroke_left_m: f64::NAN,
@@ -137,11 +141,12 @@ impl Responses {
     };
 
     /// The names of the responses (MODEL.md §6), in the documented order.
-    pub const NAMES: [&'static str; 10] = [
+    pub const NAMES: [&'static str; 11] = [
         "max_defl_m",
         "t_at_max_s",
         "max_flex_m",
         "max_acc_m_s2",
+        "mtvv_acc_m_s2",
         "rms_defl_m",
         "rms_acc_m_s2",
         "max_stroke_left_m",
@@ -150,13 +155,31 @@ impl Responses {
         "max_support_force_right_n",
     ];
 
+    /// The responses from their values in the order of [`Responses::NAMES`].
+    pub fn from_values(v: [f64; 11]) -> Responses {
+        Responses {
+            max_defl_m: v[0],
+            t_at_max_s: v[1],
+            max_flex_m: v[2],
+            max_acc_m_s2: v[3],
+            mtvv_acc_m_s2: v[4],
+            rms_defl_m: v[5],
+            rms_acc_m_s2: v[6],
+            max_stroke_left_m: v[7],
+            max_stroke_right_m: v[8],
+            max_support_force_left_n: v[9],
+            max_support_force_right_n: v[10],
+        }
+    }
+
     /// (name, value) of every response, in the order of [`Responses::NAMES`].
-    pub fn named(&self) -> [(&'static str, f64); 10] {
+    pub fn named(&self) -> [(&'static str, f64); 11] {
         let v = [
             self.max_defl_m,
             self.t_at_max_s,
             self.max_flex_m,
             self.max_acc_m_s2,
+            self.mtvv_acc_m_s2,
             self.rms_defl_m,
             self.rms_acc_m_s2,
             self.max_stroke_left_m,
@@ -196,6 +219,6 @@ pub struct History {
     pub u_right_m: Vec<f64>,
     /// Pedestrian position x_p, m (clamped to [0, L]; L after leaving).
     pub x_p_m: Vec<f64>,
-    /// Pedestrian vertical force G(t) (ramped), N; 0 after leaving.
+    /// Pedestrian vertical force e(t)·G(t) (with the transfer envelope), N; 0 after leaving.
     pub load_n: Vec<f64>,
 }

@@ -1,6 +1,7 @@
 //! Turns integrator step points into responses, stop conditions and an optional
 //! sampled time history; shared by every integrator.
 
+use crate::acc::PointPieces;
 use crate::dynamics::System;
 use crate::load::PedestrianLoad;
 use crate::results::{History, Responses, Status};
@@ -34,6 +35,8 @@ pub(crate) struct Recorder<'a> {
     hist: Option<(f64, History)>,
     last: Option<[f64; 8]>,
     runaway_m: f64,
+    /// The mid-span acceleration's points, turned into pieces for the tracker.
+    acc_pieces: PointPieces,
 }
 
 impl<'a> Recorder<'a> {
@@ -46,6 +49,7 @@ impl<'a> Recorder<'a> {
             hist: history_dt.map(|dt| (dt, History::default())),
             last: None,
             runaway_m: 10.0 * sys.length_m,
+            acc_pieces: PointPieces::default(),
         }
     }
 
@@ -101,6 +105,7 @@ impl<'a> Recorder<'a> {
                 ));
             }
         }
+        self.acc_pieces.push(p.t, w[2], &mut self.tracker.acc);
         self.tracker.push(Sample {
             t_s: p.t,
             w,
@@ -155,13 +160,21 @@ impl<'a> Recorder<'a> {
         self.last = Some(cur);
     }
 
+    /// Restarts the acceleration's interpolation at a breakpoint of the forcing, where
+    /// q̈ jumps: `acc` is its right limit at the time of the last point.
+    pub fn restart_acc(&mut self, t: f64, acc: &[f64]) {
+        let a = System::dot(&self.sys.phi_mid, acc);
+        self.acc_pieces.push(t, a, &mut self.tracker.acc);
+    }
+
     /// The stop status, if a limit was crossed.
     pub fn stop(&self) -> Option<Status> {
         self.stop.as_ref().map(|s| s.0)
     }
 
     /// Finishes the run with the integrator's status (a recorded stop takes precedence).
-    pub fn finish(self, status: Status) -> (Outcome, Option<History>) {
+    pub fn finish(mut self, status: Status) -> (Outcome, Option<History>) {
+        self.acc_pieces.flush(&mut self.tracker.acc);
         let (status, error) = match self.stop {
             Some((s, msg)) => (s, Some(msg)),
             None if status == Status::Ok => (Status::Ok, None),

@@ -1,7 +1,7 @@
 //! Cases with known answers or fixed roles, shared by tests and benchmarks.
 
 use crate::model::{
-    HorizontalStiffness, LoadModel, Model, Speed, Support, SupportKind, VerticalStiffness,
+    HorizontalStiffness, LoadModel, Model, Speed, Support, SupportKind, Transfer, VerticalStiffness,
 };
 
 /// The study's footbridge on the default (ideal, β_s = 1) QZS supports with dashpots, moving mass, f_p = 2 Hz.
@@ -49,8 +49,10 @@ pub fn rigid() -> Model {
     m
 }
 
-/// A constant moving force (no harmonics) at constant speed `v_m_per_s`.
+/// A constant moving force (no harmonics) at constant speed `v_m_per_s`, on the deck
+/// all at once from entry to exit (no transfer: the closed forms' load).
 pub fn constant_force(mut m: Model, v_m_per_s: f64) -> Model {
+    m.pedestrian.transfer = Transfer::Seconds(0.0);
     m.pedestrian.harmonics = 0;
     m.pedestrian.load_model = LoadModel::Force;
     m.pedestrian.speed = Speed::Constant(v_m_per_s);

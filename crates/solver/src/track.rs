@@ -1,7 +1,9 @@
 //! Accumulates the responses of MODEL.md §6 from a stream of samples; peaks of
 //! the mid-span deflection and bending deflection are located between samples
-//! by quintic Hermite interpolation (value, slope and curvature at both ends).
+//! by quintic Hermite interpolation (value, slope and curvature at both ends), and
+//! the acceleration's responses by [`AccTrack`] from the integrator's pieces.
 
+use crate::acc::AccTrack;
 use crate::results::Responses;
 
 /// One sample of the mid-span and support quantities at time `t_s`.
@@ -74,7 +76,12 @@ impl Quintic {
 /// The root in [lo, hi] of a function monotone there, with f(lo) and f(hi) of opposite
 /// signs: Newton steps from the midpoint, replaced by bisection whenever they would
 /// leave the shrinking bracket. `f` returns (value, derivative).
-fn bracketed_root(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, f_lo: f64) -> f64 {
+pub(crate) fn bracketed_root(
+    f: impl Fn(f64) -> (f64, f64),
+    mut lo: f64,
+    mut hi: f64,
+    f_lo: f64,
+) -> f64 {
     let rising = f_lo < 0.0;
     let mut x = 0.5 * (lo + hi);
     for _ in 0..80 {
@@ -104,7 +111,7 @@ fn bracketed_root(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, f_lo:
 
 /// The roots inside (0, 1) of a·θ² + b·θ + c, in no particular order, into `out` from
 /// `n` on; returns the new count.
-fn unit_quadratic_roots(a: f64, b: f64, c: f64, out: &mut [f64], mut n: usize) -> usize {
+pub(crate) fn unit_quadratic_roots(a: f64, b: f64, c: f64, out: &mut [f64], mut n: usize) -> usize {
     let mut push = |t: f64, n: &mut usize| {
         if t > 0.0 && t < 1.0 {
             out[*n] = t;
@@ -208,12 +215,15 @@ pub(crate) struct Tracker {
     max_defl: f64,
     t_at_max: f64,
     max_flex: f64,
-    max_acc: f64,
     int_w2: f64,
-    int_a2: f64,
     max_u: [f64; 2],
     max_force: [f64; 2],
     t_last: f64,
+    /// ∫ w² is fed per step by the integrator ([`Tracker::add_step_w2`]) instead of taken
+    /// from the Hermite interpolant between pushed samples.
+    step_rule: bool,
+    /// The acceleration's responses, fed by the integrator piece by piece.
+    pub acc: AccTrack,
 }
 
 impl Tracker {
@@ -225,17 +235,44 @@ impl Tracker {
             max_defl: 0.0,
             t_at_max: 0.0,
             max_flex: 0.0,
-            max_acc: 0.0,
             int_w2: 0.0,
-            int_a2: 0.0,
             max_u: [0.0; 2],
             max_force: [0.0; 2],
             t_last: 0.0,
+            step_rule: false,
+            acc: AccTrack::new(t_cross_s),
+        }
+    }
+
+    /// A tracker whose ∫ w² the integrator feeds step by step ([`Tracker::add_step_w2`]).
+    pub fn with_step_rule(t_cross_s: f64) -> Tracker {
+        Tracker {
+            step_rule: true,
+            ..Tracker::new(t_cross_s)
+        }
+    }
+
+    /// Adds a step of length `h_s` to ∫ w² over the crossing by the step's 3-point
+    /// Gauss–Legendre rule on the node samples `w` (when the step ends inside the crossing).
+    pub fn add_step_w2(&mut self, t_end_s: f64, h_s: f64, w: [f64; 3]) {
+        if t_end_s <= self.t_cross_s * (1.0 + 1e-12) {
+            const WT: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+            let s: f64 = (0..3).map(|k| WT[k] * w[k] * w[k]).sum();
+            self.int_w2 += s * h_s;
+        }
+    }
+
+    /// Takes the support travels and forces of a sample that is not pushed into the
+    /// interpolation chain into their maxima.
+    pub fn observe_supports(&mut self, s: &Sample) {
+        for e in 0..2 {
+            self.max_u[e] = self.max_u[e].max(s.u[e].abs());
+            self.max_force[e] = self.max_force[e].max(s.force[e].abs());
         }
     }
 
     /// True when the interval from the last sample to `next` may hold a new peak of the
-    /// deflection, the bending deflection or the acceleration (then push samples inside it first).
+    /// deflection or the bending deflection (then push samples inside it first).
     pub fn candidate(&self, next: &Sample) -> bool {
         let Some(p) = &self.prev else { return true };
         let h = next.t_s - p.t_s;
@@ -244,14 +281,7 @@ impl Tracker {
                 + 0.5 * h * a[1].abs().max(b[1].abs())
                 + 0.25 * h * h * a[2].abs().max(b[2].abs())
         };
-        bound(&p.w, &next.w) > self.max_defl
-            || bound(&p.flex, &next.flex) > self.max_flex
-            || p.w[2].abs().max(next.w[2].abs()) > 0.7 * self.max_acc
-    }
-
-    /// Takes an acceleration sample that is not part of the interpolation chain into the maximum.
-    pub fn observe_acc(&mut self, acc_m_s2: f64) {
-        self.max_acc = self.max_acc.max(acc_m_s2.abs());
+        bound(&p.w, &next.w) > self.max_defl || bound(&p.flex, &next.flex) > self.max_flex
     }
 
     /// Adds the next sample (times must increase; a sample at exactly t_cross should be pushed).
@@ -261,7 +291,6 @@ impl Tracker {
             self.t_at_max = s.t_s;
         }
         self.max_flex = self.max_flex.max(s.flex[0].abs());
-        self.max_acc = self.max_acc.max(s.w[2].abs());
         for e in 0..2 {
             self.max_u[e] = self.max_u[e].max(s.u[e].abs());
             self.max_force[e] = self.max_force[e].max(s.force[e].abs());
@@ -278,8 +307,8 @@ impl Tracker {
                 if let Some((v, _)) = interval_peak(&p.flex, &s.flex, h, self.max_flex) {
                     self.max_flex = self.max_flex.max(v);
                 }
-                if s.t_s <= self.t_cross_s * (1.0 + 1e-12) {
-                    // ∫ w² by 3-point Gauss–Legendre on the quintic interpolant; ∫ a² by trapezoid.
+                if !self.step_rule && s.t_s <= self.t_cross_s * (1.0 + 1e-12) {
+                    // ∫ w² by 3-point Gauss–Legendre on the quintic interpolant.
                     const X: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
                     const WT: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
                     let mut acc = 0.0;
@@ -288,7 +317,6 @@ impl Tracker {
                         acc += WT[k] * w * w;
                     }
                     self.int_w2 += acc * h;
-                    self.int_a2 += 0.5 * h * (p.w[2] * p.w[2] + s.w[2] * s.w[2]);
                 }
             }
         }
@@ -303,9 +331,10 @@ impl Tracker {
             max_defl_m: self.max_defl,
             t_at_max_s: self.t_at_max,
             max_flex_m: self.max_flex,
-            max_acc_m_s2: self.max_acc,
+            max_acc_m_s2: self.acc.max_acc(),
+            mtvv_acc_m_s2: self.acc.mtvv(),
             rms_defl_m: (self.int_w2 / span).sqrt(),
-            rms_acc_m_s2: (self.int_a2 / span).sqrt(),
+            rms_acc_m_s2: self.acc.rms_acc(),
             max_stroke_left_m: self.max_u[0],
             max_stroke_right_m: self.max_u[1],
             max_support_force_left_n: self.max_force[0],

@@ -127,7 +127,7 @@ fn quasi_static_limit_gives_static_deflection_line() {
             724.4835 * 50f64.powi(3) / (48.0 * 5.1e9) + 724.4835 / (2.0 * 490.5e3),
         ),
     ] {
-        m.pedestrian.entry_ramp_s = 20.0;
+        m.pedestrian.transfer = qzs_solver::Transfer::Seconds(20.0);
         m.pedestrian.tail_s = 0.0;
         m.bridge.damping_ratio = 0.05;
         m.solver.modes = 12;
@@ -231,20 +231,20 @@ fn ideal_qzs_sags_under_the_walkers_weight() {
 }
 
 #[test]
-fn an_entry_ramp_ending_inside_a_step_matches_the_reference_integrator() {
-    // MODEL.md §4: the ramp's end is a kink in the load, and with elastic supports a
-    // large one (the whole weight arrives on the support spring). A step that holds it
-    // takes what its node quadratic misses of the load exactly; without that the peak
-    // was off by up to 1.3e-4 on linear springs. Step-length walkers run in lockstep,
-    // constant-speed ones on the per-run scheme: both are held to the reference, for
-    // the moving force and the moving mass, on supports where the kink matters.
+fn a_transfer_ending_inside_a_step_matches_the_reference_integrator() {
+    // MODEL.md §4: the envelope's second derivative jumps where the transfer ends and
+    // where it begins again before exit; a transfer in seconds puts both inside steps
+    // (also inside the crossing's last, shorter step). Step-length walkers run in
+    // lockstep, constant-speed ones on the per-run scheme: both are held to the
+    // reference, for the moving force and the moving mass, on supports where the
+    // arrival on the support spring matters.
     let cases = [
         ("linear-490kN", linear(490.5e3, 19811.0)),
         ("qzs-0.85", qzs_beta(0.85, 30.0, 19811.0)),
         ("rigid", rigid()),
     ];
     for (name, mut m) in cases {
-        m.pedestrian.entry_ramp_s = 0.5;
+        m.pedestrian.transfer = qzs_solver::Transfer::Seconds(0.43);
         for lm in [LoadModel::Force, LoadModel::Mass] {
             for speed in [None, Some(1.4)] {
                 let mut m = m.clone();
@@ -256,19 +256,27 @@ fn an_entry_ramp_ending_inside_a_step_matches_the_reference_integrator() {
                 for fp in [1.56, 1.95] {
                     let mut p = m.pedestrian.clone();
                     p.fp_hz = fp;
+                    // The bound: 1e-6, but for a walker and their mass that arrive within a
+                    // fraction of one step (the reaction then changes faster than the node
+                    // quadratic follows: 2.4e-6 on the linear springs).
+                    let mut bound = 1e-6;
                     if fp > 1.9 && speed.is_none() {
-                        // This one ends its ramp inside the crossing's last, shorter step.
+                        // This one begins its departure inside the crossing's last step: a
+                        // transfer shorter than a step, corrected in every step it touches.
                         let (h, t_cross) = (1.0 / (16.0 * fp), 50.0 / (0.75 * fp));
                         let h_last = t_cross - (t_cross / h).floor() * h;
                         assert!(h_last > 0.1 * h, "pick another f_p: last step {h_last} s");
-                        p.entry_ramp_s = t_cross - 0.5 * h_last;
+                        p.transfer = qzs_solver::Transfer::Seconds(0.5 * h_last);
+                        if lm == LoadModel::Mass {
+                            bound = 5e-6;
+                        }
                     }
                     let fast = d.run_many(std::slice::from_ref(&p)).pop().unwrap();
                     let reference = d.run_with(&p, Integrator::Reference, TIGHT);
                     let rel = (fast.responses.max_defl_m - reference.responses.max_defl_m).abs()
                         / reference.responses.max_defl_m;
                     assert!(
-                        rel < 1e-6,
+                        rel < bound,
                         "{name} {lm:?} speed {speed:?} f_p {fp}: fast vs reference {rel:e}"
                     );
                 }

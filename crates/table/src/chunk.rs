@@ -624,18 +624,9 @@ fn read_rows(
             result: RunResult {
                 status: status[i],
                 speed_m_per_s: nan_or(speed, i),
-                responses: Responses {
-                    max_defl_m: r[0],
-                    t_at_max_s: r[1],
-                    max_flex_m: r[2],
-                    max_acc_m_s2: r[3],
-                    rms_defl_m: r[4],
-                    rms_acc_m_s2: r[5],
-                    max_stroke_left_m: r[6],
-                    max_stroke_right_m: r[7],
-                    max_support_force_left_n: r[8],
-                    max_support_force_right_n: r[9],
-                },
+                responses: Responses::from_values(
+                    r.try_into().expect("one value per response column"),
+                ),
                 error: (!error.is_null(i)).then(|| error.value(i).to_string()),
             },
         });

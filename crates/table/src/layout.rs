@@ -6,14 +6,15 @@ use std::collections::HashSet;
 use std::sync::Arc;
 
 /// The responses of MODEL.md §6, in column order (all f64, null where not computed).
-pub const RESPONSES: [&str; 10] = qzs_solver::Responses::NAMES;
+pub const RESPONSES: [&str; 11] = qzs_solver::Responses::NAMES;
 
 /// The responses whose worst case over f_p is in `designs.parquet`:
 /// (response column, stem of the `fp_at_worst_<stem>_hz` column).
-pub const WORST: [(&str, &str); 9] = [
+pub const WORST: [(&str, &str); 10] = [
     ("max_defl_m", "max_defl"),
     ("max_flex_m", "max_flex"),
     ("max_acc_m_s2", "max_acc"),
+    ("mtvv_acc_m_s2", "mtvv_acc"),
     ("rms_defl_m", "rms_defl"),
     ("rms_acc_m_s2", "rms_acc"),
     ("max_stroke_left_m", "max_stroke_left"),
@@ -93,6 +94,8 @@ pub(crate) fn design_worst_fields() -> Vec<Field> {
             true,
         ));
     }
+    // The comfort class of the worst peak acceleration (MODEL.md §6).
+    f.push(Field::new("comfort_class", DataType::Utf8, true));
     for name in COUNT_COLUMNS {
         f.push(Field::new(name, DataType::UInt32, false));
     }

@@ -366,6 +366,7 @@ pub(crate) fn designs_batch(
     let mut floats = vec![Vec::new(); 8];
     let mut freqs = Vec::new();
     let mut worst = vec![Vec::new(); 2 * WORST.len()];
+    let mut comfort: Vec<Option<&'static str>> = Vec::new();
     let mut counts = vec![Vec::new(); COUNT_COLUMNS.len()];
     let mut all_ok = Vec::new();
     for d in designs {
@@ -397,6 +398,9 @@ pub(crate) fn designs_batch(
         }
         freqs.push(f.clone());
         for (i, (w, fp)) in worst_case(d).into_iter().enumerate() {
+            if WORST[i].0 == "max_acc_m_s2" {
+                comfort.push(w.and_then(qzs_solver::acc::comfort_class));
+            }
             worst[2 * i].push(w);
             worst[2 * i + 1].push(fp);
         }
@@ -424,6 +428,7 @@ pub(crate) fn designs_batch(
     }
     cols.push(list_array(&freqs));
     cols.extend(worst.into_iter().map(f64_array));
+    cols.push(Arc::new(StringArray::from(comfort)));
     for c in counts {
         cols.push(Arc::new(UInt32Array::from(c)));
     }

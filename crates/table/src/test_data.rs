@@ -91,6 +91,7 @@ pub fn design(grid: &Grid, id: u64) -> DesignOutput {
                 t_at_max_s: 10.0 + f as f64,
                 max_flex_m: 0.9 * x,
                 max_acc_m_s2: 0.1 * fp * (id as f64 + 1.0),
+                mtvv_acc_m_s2: 0.04 * fp * (id as f64 + 1.0),
                 rms_defl_m: 0.3 * x,
                 rms_acc_m_s2: if f == 1 { f64::NAN } else { 0.05 * fp },
                 max_stroke_left_m: 0.01 * x,

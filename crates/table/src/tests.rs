@@ -227,7 +227,7 @@ fn check_reduce(fp_position: usize) {
         ] {
             assert!(kv.contains_key(k), "{k}");
         }
-        assert_eq!(kv["schema_version"], "1");
+        assert_eq!(kv["schema_version"], crate::SCHEMA_VERSION.to_string());
         assert_eq!(kv["job_hash"], "0123abcd");
     }
     assert_eq!(kv["row_count"], "48");

@@ -2,11 +2,13 @@
 //!
 //! JSON output: the fields of `qzs modes --json` (the design's own status as
 //! `design_status`), `speed_m_per_s`, `fp_hz`, every response of MODEL.md §6,
-//! the run's `status` and `error`, and the Sétra comfort class. Non-finite
+//! the run's `status` and `error`, and the comfort class of the peak acceleration
+//! (`comfort_class`, MODEL.md §6). Non-finite
 //! numbers are `null`.
 
 use super::modes::{num, show, statics_json, statics_text, JobArgs};
 use crate::exit::CliError;
+use qzs_solver::acc::comfort_class;
 use qzs_solver::{Design, RunResult};
 use serde_json::Value;
 use std::path::PathBuf;
@@ -26,21 +28,6 @@ pub struct Args {
     /// Sampling interval of the time history written by --out, s.
     #[arg(long, value_name = "S", default_value_t = 0.005)]
     sample_dt: f64,
-}
-
-/// Sétra (2006) comfort class of a peak vertical acceleration, m/s²: CL1 ≤ 0.5, CL2 ≤ 1.0, CL3 ≤ 2.5, CL4 above.
-pub(crate) fn comfort_class(max_acc_m_s2: f64) -> Option<&'static str> {
-    if !max_acc_m_s2.is_finite() {
-        None
-    } else if max_acc_m_s2 <= 0.5 {
-        Some("CL1")
-    } else if max_acc_m_s2 <= 1.0 {
-        Some("CL2")
-    } else if max_acc_m_s2 <= 2.5 {
-        Some("CL3")
-    } else {
-        Some("CL4")
-    }
 }
 
 /// Runs `qzs simulate`.
@@ -135,9 +122,13 @@ fn summary(design: &Design, r: &RunResult, fp_hz: f64) -> String {
         mm(x.rms_defl_m)
     ));
     s.push_str(&format!(
-        "max mid-span acceleration        {} m/s² (comfort class {}, Sétra 2006)\n",
+        "max mid-span acceleration        {} m/s² (comfort class {}, Sétra 2006 / HiVoSS)\n",
         show(x.max_acc_m_s2, 1.0, 4),
         comfort_class(x.max_acc_m_s2).unwrap_or("-")
+    ));
+    s.push_str(&format!(
+        "MTVV (max 1 s running RMS)       {} m/s²\n",
+        show(x.mtvv_acc_m_s2, 1.0, 4)
     ));
     s.push_str(&format!(
         "rms mid-span acceleration        {} m/s²\n",
@@ -156,19 +147,4 @@ fn summary(design: &Design, r: &RunResult, fp_hz: f64) -> String {
     s.push('\n');
     s.push_str(&statics_text(design.statics()));
     s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::comfort_class;
-
-    #[test]
-    fn comfort_classes_follow_setra() {
-        assert_eq!(comfort_class(0.5), Some("CL1"));
-        assert_eq!(comfort_class(0.51), Some("CL2"));
-        assert_eq!(comfort_class(1.0), Some("CL2"));
-        assert_eq!(comfort_class(2.5), Some("CL3"));
-        assert_eq!(comfort_class(2.6), Some("CL4"));
-        assert_eq!(comfort_class(f64::NAN), None);
-    }
 }

@@ -17,9 +17,11 @@
 //! about a quarter step, and the RMS integrals use the Gauss rule of the step.
 
 use super::{
-    harmonic_phase, ramp_kink_correction, ramp_kink_step, resolvent, ring_rotation, ring_weight,
-    rings, FastSystem, PosEntry, C, MAX_HARMONICS, NODES, RING_FLOOR, RING_TEST_EVERY, THETAS,
+    harmonic_phase, resolvent, ring_rotation, ring_weight, rings, transfer_correction,
+    transfer_steps, FastSystem, PosEntry, C, MAX_HARMONICS, NODES, RING_FLOOR, RING_TEST_EVERY,
+    THETAS,
 };
+use crate::acc::AccTrack;
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
@@ -493,19 +495,50 @@ struct TrackV {
     max_defl: V,
     t_at_max: V,
     max_flex: V,
-    max_acc: V,
     int_w2: V,
-    int_a2: V,
     max_u: [V; 2],
     max_force: [V; 2],
     t_last: V,
+    /// The acceleration's responses per lane, fed step by step ([`TrackV::push_acc`]).
+    acc: Vec<AccTrack>,
 }
 
 impl TrackV {
-    fn new(start: &SampleV, live: &[bool; LANES]) -> TrackV {
-        let mut t = TrackV::default();
+    fn new(start: &SampleV, live: &[bool; LANES], t_cross_s: &V) -> TrackV {
+        let mut t = TrackV {
+            acc: (0..LANES).map(|k| AccTrack::new(t_cross_s[k])).collect(),
+            ..TrackV::default()
+        };
         t.take_maxima(start, live);
+        for k in 0..LANES {
+            t.acc[k].observe(start.w[2][k]);
+        }
         t
+    }
+
+    /// The acceleration piece of the step from `start` over the `nodes` to `end` in the
+    /// live lanes (length `hs`).
+    #[inline(always)]
+    fn push_acc(
+        &mut self,
+        start: &SampleV,
+        nodes: &[SampleV; 3],
+        end: &SampleV,
+        hs: &V,
+        live: &[bool; LANES],
+    ) {
+        for k in 0..LANES {
+            if live[k] {
+                let a = [
+                    start.w[2][k],
+                    nodes[0].w[2][k],
+                    nodes[1].w[2][k],
+                    nodes[2].w[2][k],
+                    end.w[2][k],
+                ];
+                self.acc[k].push_step(start.t[k], hs[k], &a);
+            }
+        }
     }
 
     /// Maxima at the samples themselves.
@@ -517,8 +550,6 @@ impl TrackV {
         self.t_at_max = s.t.select(&up, self.t_at_max);
         let f = s.flex[0].abs();
         self.max_flex = f.select(&f.gt_live(&self.max_flex, live), self.max_flex);
-        let c = s.w[2].abs();
-        self.max_acc = c.select(&c.gt_live(&self.max_acc, live), self.max_acc);
         self.t_last = s.t.select(live, self.t_last);
         for e in 0..2 {
             let u = s.u[e].abs();
@@ -585,9 +616,10 @@ impl TrackV {
             max_defl_m: self.max_defl[k],
             t_at_max_s: self.t_at_max[k],
             max_flex_m: self.max_flex[k],
-            max_acc_m_s2: self.max_acc[k],
+            max_acc_m_s2: self.acc[k].max_acc(),
+            mtvv_acc_m_s2: self.acc[k].mtvv(),
             rms_defl_m: (self.int_w2[k] / span).sqrt(),
-            rms_acc_m_s2: (self.int_a2[k] / span).sqrt(),
+            rms_acc_m_s2: self.acc[k].rms_acc(),
             max_stroke_left_m: self.max_u[0][k],
             max_stroke_right_m: self.max_u[1][k],
             max_support_force_left_n: self.max_force[0][k],
@@ -968,56 +1000,63 @@ fn run_block_with(
             ld(k).harmonic_factor(t + THETAS[s] * lanes[k].h_last)
         })
     });
-    // Per lane: the step where its entry ramp ends, and what the scheme misses there.
-    let kinks: Vec<Option<(usize, [Vec<C>; 4])>> = {
+    // Per lane: the steps a short transfer touches, and what the scheme misses there.
+    let kinks: Vec<Vec<(usize, [Vec<C>; 4])>> = {
         // A copy to borrow (see the top of this function).
         #[allow(clippy::redundant_locals)] // the copy is the point
         let m = m;
         (0..LANES)
             .map(|k| {
                 let h_last = if sd.has_last { lanes[k].h_last } else { 0.0 };
-                let (n, t0, hs) = ramp_kink_step(ld(k), lanes[k].h, sd.n_cross, h_last)?;
-                let at = |q: usize| -> (Vec<C>, f64) {
-                    // ψ and φ² at fraction KINK_PSI_AT[q] of step n (its start: the previous end).
-                    let (idx, entry) = match q {
-                        0 if n == 0 => (None, Some(&sd.start)),
-                        0 => (Some((n - 1) * 4 + 3), None),
-                        _ => (Some(n * 4 + q - 1), None),
-                    };
-                    match (idx, entry) {
-                        (Some(ix), _) => (
-                            (0..m)
-                                .map(|i| C::new(sd.psi[0][ix * m + i], sd.psi[1][ix * m + i]))
-                                .collect(),
-                            sd.sc[ix][0],
-                        ),
-                        (None, Some(e)) => (e.psi.clone(), e.phi2),
-                        _ => unreachable!(),
-                    }
-                };
-                let pts: Vec<(Vec<C>, f64)> = (0..5).map(at).collect();
-                let j = ramp_kink_correction(
-                    &fs.mu,
-                    ld(k),
-                    t0,
-                    hs,
-                    std::array::from_fn(|q| &pts[q].0[..]),
-                    std::array::from_fn(|q| pts[q].1),
-                    if ctx.mass { ld(k).mass_kg } else { 0.0 },
-                );
-                Some((n, j))
+                let steps = transfer_steps(ld(k), lanes[k].h, sd.n_cross, h_last);
+                steps
+                    .into_iter()
+                    .map(|(n, t0, hs)| {
+                        let at = |q: usize| -> (Vec<C>, f64) {
+                            // ψ and φ² at fraction CORRECTION_PSI_AT[q] of step n (its start: the previous end).
+                            let (idx, entry) = match q {
+                                0 if n == 0 => (None, Some(&sd.start)),
+                                0 => (Some((n - 1) * 4 + 3), None),
+                                _ => (Some(n * 4 + q - 1), None),
+                            };
+                            match (idx, entry) {
+                                (Some(ix), _) => (
+                                    (0..m)
+                                        .map(|i| {
+                                            C::new(sd.psi[0][ix * m + i], sd.psi[1][ix * m + i])
+                                        })
+                                        .collect(),
+                                    sd.sc[ix][0],
+                                ),
+                                (None, Some(e)) => (e.psi.clone(), e.phi2),
+                                _ => unreachable!(),
+                            }
+                        };
+                        let pts: Vec<(Vec<C>, f64)> = (0..5).map(at).collect();
+                        let j = transfer_correction(
+                            &fs.mu,
+                            ld(k),
+                            t0,
+                            hs,
+                            std::array::from_fn(|q| &pts[q].0[..]),
+                            std::array::from_fn(|q| pts[q].1),
+                            if ctx.mass { ld(k).mass_kg } else { 0.0 },
+                        );
+                        (n, j)
+                    })
+                    .collect()
             })
             .collect()
     };
-    let any_kink = kinks.iter().any(|x| x.is_some());
-    // Adds lane k's kink correction at fraction THETAS[th] to the state at `off`.
+    let any_kink = kinks.iter().any(|x| !x.is_empty());
+    // Adds each lane's transfer correction at fraction THETAS[th] to the state at `off`.
     // A `move` closure: it takes copies of the counts (see the top of this function).
     let add_kink = {
         let kinks = &kinks;
         move |step: usize, th: usize, out: &mut [Vec<V>; 2], off: usize| {
             for (k, kink) in kinks.iter().enumerate() {
-                if let Some((n, j)) = kink {
-                    if *n == step {
+                if let Some((_, j)) = kink.iter().find(|(n, _)| *n == step) {
+                    {
                         for i in 0..m {
                             out[0][off + i][k] += j[th][i].re;
                             if i < mc {
@@ -1031,8 +1070,8 @@ fn run_block_with(
     };
     let wn = vec_of(&|k| ld(k).weight_n);
     let mp = vec_of(&|k| ld(k).mass_kg);
-    let ramp_s = vec_of(&|k| ld(k).entry_ramp_s);
-    let ramp = |t: &V| -> V { ramp_v(&ramp_s, t) };
+    let tau_v = vec_of(&|k| ld(k).transfer_s);
+    let env = |t: &V| -> V { envelope_v(&tau_v, &t_cross_v, t) };
     let [e0, e1] = ctx.ends;
     let d = fs.dots;
     let mass = ctx.mass;
@@ -1044,7 +1083,6 @@ fn run_block_with(
         e1,
         d,
         rows_t: &ctx.rows_t,
-        mp,
         m,
         mc,
         mass,
@@ -1071,7 +1109,8 @@ fn run_block_with(
         st.xi.iter().map(|c| c.re).collect::<Vec<_>>(),
         st.xi.iter().map(|c| c.im).collect(),
     ];
-    let u_start = ev.unknowns(&z, 0, Some((&xi0[0], &xi0[1], start_sc)), &k0, true);
+    let mp0: V = vec_of(&|k| ld(k).mass_on_deck_kg(0.0));
+    let u_start = ev.unknowns(&z, 0, Some((&xi0[0], &xi0[1], start_sc)), &k0, &mp0, true);
     let s_start = ev.sample(
         &z,
         0,
@@ -1080,7 +1119,7 @@ fn run_block_with(
         &k0,
         (&u_start.0, &u_start.1, &u_start.2),
     );
-    let mut tr = TrackV::new(&s_start, &live);
+    let mut tr = TrackV::new(&s_start, &live, &t_cross_v);
     // The samples of the step ends, the start's at [step % 2], and of the nodes: written in
     // place, step by step, each handed to the tracker with the one before it.
     let mut ends = [s_start, SampleV::default()];
@@ -1195,24 +1234,27 @@ fn run_block_with(
                 Kind::Tail => ZERO,
             }
         };
-        // Load amplitudes K_j = W·ramp at the nodes, and the loads K_j·g_j.
-        let kn: [V; 3] = std::array::from_fn(|j| {
+        // The transfer envelope e at the nodes; the load amplitudes K_j = W·e_j and the
+        // walker's mass m_p·e_j there, and the loads K_j·g_j.
+        let en: [V; 3] = std::array::from_fn(|j| {
             if on {
                 let tj: V = V::from_fn(|k| t[k] + NODES[j] * hs[k]);
-                let rj = ramp(&tj);
-                V::from_fn(|k| wn[k] * rj[k])
+                env(&tj)
             } else {
                 ZERO
             }
         });
+        let kn: [V; 3] = std::array::from_fn(|j| V::from_fn(|k| wn[k] * en[j][k]));
+        let mpn: [V; 3] = std::array::from_fn(|j| V::from_fn(|k| mp[k] * en[j][k]));
         let gk: [V; 3] = std::array::from_fn(|j| {
             let gj = g(j);
             V::from_fn(|k| kn[j][k] * gj[k])
         });
+        let e_end = if on { env(&t_next) } else { ZERO };
+        let mp_end = V::from_fn(|k| mp[k] * e_end[k]);
         let k_end: V = if on {
-            let re = ramp(&t_next);
             let ge = g(3);
-            V::from_fn(|k| wn[k] * re[k] * ge[k])
+            V::from_fn(|k| wn[k] * e_end[k] * ge[k])
         } else {
             ZERO
         };
@@ -1264,8 +1306,9 @@ fn run_block_with(
                     Kind::Full => &full_phases[r * nh..(r + 1) * nh],
                     _ => &last_phases[..nh],
                 };
-                let k_start = ramp_v(&ramp_s, &t) * wn;
-                let mcoef1 = V::from_fn(|l| mp[l] / (1.0 + mp[l] * s.sc[1][0]));
+                let k_start = env(&t) * wn;
+                let mp1 = &mpn[1];
+                let mcoef1 = V::from_fn(|l| mp1[l] / (1.0 + mp1[l] * s.sc[1][0]));
                 let floor = wn * RING_FLOOR;
                 // Allocated only once something rings (most tested steps find nothing).
                 let mut a: Vec<(usize, [V; 2])> = Vec::new();
@@ -1405,7 +1448,7 @@ fn run_block_with(
                         s.sc[j],
                     )
                 });
-                let (p, s0, sl) = ev.unknowns(&zn, j * m, ent, &gk[j], on);
+                let (p, s0, sl) = ev.unknowns(&zn, j * m, ent, &gk[j], &mpn[j], on);
                 cor.p[j] = p;
                 cor.s0[j] = s0;
                 cor.sl[j] = sl;
@@ -1416,7 +1459,8 @@ fn run_block_with(
                 // m_p / (1 + m_p φ_j²) per node.
                 let mcoef: [V; 3] = std::array::from_fn(|j| {
                     let phi2 = s.sc[j][0];
-                    V::from_fn(|k| mp[k] / (1.0 + mp[k] * phi2))
+                    let mpj = &mpn[j];
+                    V::from_fn(|k| mpj[k] / (1.0 + mpj[k] * phi2))
                 });
                 // Flat slices of known lengths (as in [`advance`]), so that the indices are
                 // checked at compile time: w at [(j·3 + k)·m + i], ξ and ψ at [j·m + i]. (Arrays
@@ -1544,7 +1588,7 @@ fn run_block_with(
             e0.spring_if_active(&u_end[0]),
             e1.spring_if_active(&u_end[1]),
         ];
-        let ue = ev.unknowns_from(&z, 0, &u_end, &springs_end, ent_end, &k_end, on);
+        let ue = ev.unknowns_from(&z, 0, &u_end, &springs_end, ent_end, &k_end, &mp_end, on);
         if let Some(s) = sref.as_ref() {
             for (i, c) in start_psi.iter_mut().enumerate() {
                 *c = C::new(s.psi[0][3 * m + i], s.psi[1][3 * m + i]);
@@ -1582,7 +1626,6 @@ fn run_block_with(
             t_next[k] <= lanes[k].t_cross * (1.0 + 1e-12)
         });
         let mut wsum = ZERO;
-        let mut asum = ZERO;
         for j in 0..3 {
             let tj: V = V::from_fn(|k| t[k] + NODES[j] * hs[k]);
             let sc = sref.as_ref().map(|s| s.sc[j]);
@@ -1590,16 +1633,15 @@ fn run_block_with(
             let s = &nodes[j];
             for k in 0..LANES {
                 wsum[k] += GAUSS_W[j] * s.w[0][k] * s.w[0][k];
-                asum[k] += GAUSS_W[j] * s.w[2][k] * s.w[2][k];
             }
             let before = if j == 0 { &ends[cur] } else { &nodes[j - 1] };
             tr.push(before, s, &live);
         }
         tr.push(&nodes[2], s_end, &live);
+        tr.push_acc(&ends[cur], &nodes, s_end, &hs, &live);
         for k in 0..LANES {
             if live[k] && crossing[k] {
                 tr.int_w2[k] += wsum[k] * hs[k];
-                tr.int_a2[k] += asum[k] * hs[k];
             }
         }
         for k in 0..LANES {
@@ -1640,14 +1682,13 @@ fn run_block_with(
         .collect()
 }
 
-/// The entry ramp factor per lane (1 without a ramp).
+/// The transfer envelope e(t) per lane ([`crate::load::envelope`], the same bits): 1
+/// outside the transfers, so the cosines are taken only in the steps of a transfer.
 #[inline(always)]
-fn ramp_v(ramp_s: &V, t: &V) -> V {
+fn envelope_v(tau: &V, t_cross: &V, t: &V) -> V {
     let mut r = V::splat(1.0);
     for k in 0..LANES {
-        if ramp_s[k] > 0.0 {
-            r[k] = (t[k] / ramp_s[k]).clamp(0.0, 1.0);
-        }
+        r[k] = crate::load::envelope(t[k], tau[k], t_cross[k]);
     }
     r
 }
@@ -1658,7 +1699,6 @@ struct Eval<'a> {
     e1: EndLaw,
     d: [f64; 5],
     rows_t: &'a [[f64; 18]],
-    mp: V,
     m: usize,
     /// Coordinates from `mc` on are real.
     mc: usize,
@@ -1674,6 +1714,7 @@ impl Eval<'_> {
         off: usize,
         ent: Option<(&[f64], &[f64], [f64; 4])>,
         kload: &V,
+        mp: &V,
         on: bool,
     ) -> (V, V, V) {
         let rows = &self.rows_t[..self.m];
@@ -1685,7 +1726,7 @@ impl Eval<'_> {
             self.e0.spring_if_active(&u[0]),
             self.e1.spring_if_active(&u[1]),
         ];
-        self.unknowns_from(z, off, &u, &springs, ent, kload, on)
+        self.unknowns_from(z, off, &u, &springs, ent, kload, mp, on)
     }
 
     /// As [`Self::unknowns`], with the end travels `u` and their springs already evaluated.
@@ -1699,9 +1740,9 @@ impl Eval<'_> {
         springs: &[V; 2],
         ent: Option<(&[f64], &[f64], [f64; 4])>,
         kload: &V,
+        mp: &V,
         on: bool,
     ) -> (V, V, V) {
-        let mp = &self.mp;
         let s0 = self.e0.remainder_from(&springs[0], &u[0]);
         let sl = self.e1.remainder_from(&springs[1], &u[1]);
         let mut p = ZERO;
@@ -1968,14 +2009,21 @@ mod tests {
 
     #[test]
     fn lockstep_matches_the_single_run_scheme() {
-        // The per-run fast integrator (same mathematics, peaks searched differently), on
-        // the default cases and on walkers with an entry ramp, phases and fewer harmonics.
+        // The per-run fast integrator (the same mathematics, written for one run), on the
+        // default cases and on walkers with a short and a long transfer, the study's sudden
+        // one, phases and fewer harmonics: every response agrees.
         let mut cases = default_cases();
         let mut ramped = default_qzs();
-        ramped.pedestrian.entry_ramp_s = 1.5;
+        ramped.pedestrian.transfer = crate::model::Transfer::Seconds(1.5);
         ramped.pedestrian.harmonics = 3;
         ramped.pedestrian.phases_rad = vec![0.3, -1.2, 2.0];
         cases.push(("qzs-ramped-phased", ramped));
+        let mut short = crate::test_models::linear(490.5e3, 19811.0);
+        short.pedestrian.transfer = crate::model::Transfer::Seconds(0.05);
+        cases.push(("linear-short-transfer", short));
+        let mut sudden = crate::test_models::qzs_beta(0.85, 30.0, 0.0);
+        sudden.pedestrian.transfer = crate::model::Transfer::Seconds(0.0);
+        cases.push(("qzs-sudden", sudden));
         let mut lin = crate::test_models::linear(490.5e3, 19811.0);
         lin.pedestrian.harmonics = 1;
         lin.pedestrian.tail_s = 0.7;
@@ -1992,32 +2040,13 @@ mod tests {
                 let b = d.run_single_scheme(&p);
                 assert_eq!(a.status, b.status);
                 let r = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-300);
-                let (x, y) = (&a.responses, &b.responses);
-                assert!(
-                    r(x.max_defl_m, y.max_defl_m) < 1e-8,
-                    "{name} {}: {} vs {}",
-                    p.fp_hz,
-                    x.max_defl_m,
-                    y.max_defl_m
-                );
-                assert!(r(x.max_flex_m, y.max_flex_m) < 1e-7, "{name} max_flex");
-                assert!(
-                    (x.t_at_max_s - y.t_at_max_s).abs() < 1e-3,
-                    "{name} t_at_max"
-                );
-                // Maxima of stroke and force are taken at the Gauss-node samples of every
-                // step here (only near peaks there), so they can only be larger.
-                let stroke = (x.max_stroke_left_m, y.max_stroke_left_m);
-                assert!(
-                    r(stroke.0, stroke.1) < 2e-3 && stroke.0 >= stroke.1 * (1.0 - 1e-9),
-                    "{name} stroke {stroke:?}"
-                );
-                let force = (x.max_support_force_left_n, y.max_support_force_left_n);
-                assert!(r(force.0, force.1) < 2e-3, "{name} force {force:?}");
-                // The RMS integrals use the Gauss rule of each step here, Hermite samples there.
-                assert!(r(x.rms_defl_m, y.rms_defl_m) < 1e-5, "{name} rms_defl");
-                assert!(r(x.rms_acc_m_s2, y.rms_acc_m_s2) < 1e-2, "{name} rms_acc");
-                assert!(r(x.max_acc_m_s2, y.max_acc_m_s2) < 1e-2, "{name} max_acc");
+                // The same mathematics, and every response taken from the same samples
+                // (peaks between them by the same interpolants): only the order of the sums
+                // differs, and where a peak is searched (every step there, near peaks here).
+                for ((n, x), (_, y)) in a.responses.named().into_iter().zip(b.responses.named()) {
+                    let tol = if n == "t_at_max_s" { 1e-6 } else { 1e-8 };
+                    assert!(r(x, y) < tol || x == y, "{name} {}: {n} {x} vs {y}", p.fp_hz);
+                }
             }
         }
     }

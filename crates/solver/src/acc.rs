@@ -1,0 +1,549 @@
+//! The mid-span acceleration's responses (MODEL.md §6): its peak located between
+//! samples, its RMS over the crossing and its maximum transient vibration value (the
+//! largest 1 s running RMS), from a chain of polynomial pieces of a(t) = w_tt(L/2, t).
+//!
+//! The fast scheme samples a(t) at the start, the three Gauss nodes and the end of each
+//! step, and a step's piece is the quartic through those five samples; the reference
+//! integrator's pieces are the straight lines between its (much shorter) steps. Every
+//! integral of a² over a piece, or over part of one, is exact for the piece (five-point
+//! Gauss–Legendre integrates p² of a quartic exactly).
+//!
+//! ## References
+//! - ISO 2631-1:1997, §6.3.1: the running RMS with integration time τ = 1 s and the
+//!   maximum transient vibration value MTVV = max_t a_rms(t).
+//! - HiVoSS, "Design of Footbridges: Guideline" (2008), §4.2 and Sétra, "Footbridges:
+//!   assessment of vibrational behaviour" (2006): comfort classes on the peak
+//!   acceleration.
+
+use std::collections::VecDeque;
+
+/// Integration time τ of the running RMS whose maximum is the MTVV, s (ISO 2631-1).
+pub const MTVV_WINDOW_S: f64 = 1.0;
+
+/// The three Gauss–Legendre nodes on [0, 1] (the fast scheme's node fractions).
+const G: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
+
+/// The fractions of a fast-scheme step at which a(t) is sampled for its piece.
+pub(crate) const STEP_FRACTIONS: [f64; 5] = [0.0, G[0], G[1], G[2], 1.0];
+
+/// Five-point Gauss–Legendre nodes and weights on [0, 1] (exact to degree 9).
+const GX: [f64; 5] = [
+    0.046_910_077_030_668_0,
+    0.230_765_344_947_158_5,
+    0.5,
+    0.769_234_655_052_841_5,
+    0.953_089_922_969_332_0,
+];
+const GW: [f64; 5] = [
+    0.118_463_442_528_094_5,
+    0.239_314_335_249_683_2,
+    0.284_444_444_444_444_4,
+    0.239_314_335_249_683_2,
+    0.118_463_442_528_094_5,
+];
+
+/// max over [0, 1] of Σ|L_i(θ)| for the Lagrange basis on [`STEP_FRACTIONS`] (2.1427…),
+/// rounded up: no point of a step's quartic exceeds this times its largest sample.
+const LEBESGUE_STEP: f64 = 2.1428;
+
+/// The monomial coefficients of the Lagrange basis polynomials on `x`:
+/// `m[i][k]` is the coefficient of θ^k in L_i(θ).
+const fn lagrange_monomials(x: [f64; 5]) -> [[f64; 5]; 5] {
+    let mut m = [[0.0; 5]; 5];
+    let mut i = 0;
+    while i < 5 {
+        // Π_{j≠i} (θ − x_j) / (x_i − x_j), expanded one factor at a time.
+        let mut c = [0.0; 5];
+        c[0] = 1.0;
+        let mut deg = 0;
+        let mut j = 0;
+        while j < 5 {
+            if j != i {
+                let d = x[i] - x[j];
+                let mut k = deg + 1;
+                while k > 0 {
+                    c[k] = (c[k - 1] - x[j] * c[k]) / d;
+                    k -= 1;
+                }
+                c[0] = -x[j] * c[0] / d;
+                deg += 1;
+            }
+            j += 1;
+        }
+        m[i] = c;
+        i += 1;
+    }
+    m
+}
+
+/// [`lagrange_monomials`] of [`STEP_FRACTIONS`].
+const STEP_BASIS: [[f64; 5]; 5] = lagrange_monomials(STEP_FRACTIONS);
+
+/// One piece of a(t): p(θ) = Σ c_k θ^k on [t0, t0 + h], θ = (t − t0)/h.
+#[derive(Debug, Clone, Copy)]
+struct Piece {
+    t0: f64,
+    h: f64,
+    c: [f64; 5],
+    /// ∫ a² from 0 to t0.
+    cum0: f64,
+}
+
+impl Piece {
+    #[inline]
+    fn end(&self) -> f64 {
+        self.t0 + self.h
+    }
+
+    /// p(θ) and dp/dθ.
+    #[inline]
+    fn eval(&self, th: f64) -> (f64, f64) {
+        let c = &self.c;
+        let (mut p, mut d) = (c[4], 0.0);
+        for k in (0..4).rev() {
+            d = d * th + p;
+            p = p * th + c[k];
+        }
+        (p, d)
+    }
+
+    /// ∫ a² from t0 to t0 + θ·h (exact for the piece).
+    #[inline]
+    fn int_sq(&self, th: f64) -> f64 {
+        let mut s = 0.0;
+        for k in 0..5 {
+            let v = self.eval(th * GX[k]).0;
+            s += GW[k] * v * v;
+        }
+        s * th * self.h
+    }
+}
+
+/// Largest |p| at a stationary point of p inside (0, 1), if any, as (value, θ).
+///
+/// The roots of p″ (at most a quadratic) split [0, 1] into pieces on which p′ is
+/// monotone; each holds at most one root of p′, located by safeguarded Newton iteration.
+fn interior_peak(c: &[f64; 5]) -> Option<(f64, f64)> {
+    let d1 = |t: f64| c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * 4.0 * c[4]));
+    let d2 = |t: f64| 2.0 * c[2] + t * (6.0 * c[3] + t * 12.0 * c[4]);
+    let p = |t: f64| c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * c[4])));
+    let mut cuts = [0.0; 4];
+    let n = crate::track::unit_quadratic_roots(12.0 * c[4], 6.0 * c[3], 2.0 * c[2], &mut cuts, 1);
+    cuts[n] = 1.0;
+    let cuts = &mut cuts[..=n];
+    cuts.sort_by(f64::total_cmp);
+    let mut best: Option<(f64, f64)> = None;
+    for w in cuts.windows(2) {
+        let fl = d1(w[0]);
+        if fl * d1(w[1]) < 0.0 {
+            let t = crate::track::bracketed_root(|t| (d1(t), d2(t)), w[0], w[1], fl);
+            let v = p(t).abs();
+            if best.is_none_or(|(bv, _)| v > bv) {
+                best = Some((v, t));
+            }
+        }
+    }
+    best
+}
+
+/// The acceleration responses of one run, accumulated piece by piece.
+#[derive(Debug, Clone)]
+pub(crate) struct AccTrack {
+    t_cross_s: f64,
+    max_acc: f64,
+    /// ∫ a² from 0 to the last piece's end.
+    cum: f64,
+    /// ∫ a² over the crossing (up to the last piece that ends inside it).
+    cum_cross: f64,
+    t_last: f64,
+    /// The pieces that a window ending at one of the last three piece ends can reach.
+    pieces: VecDeque<Piece>,
+    /// The window integral ∫_{t−τ}^{t} a² at the last three piece ends (oldest first).
+    w: [(f64, f64); 3],
+    n_w: usize,
+    /// Largest window integral found.
+    max_window: f64,
+}
+
+impl AccTrack {
+    /// A tracker for a run whose crossing ends at `t_cross_s`; the first piece starts at 0.
+    pub fn new(t_cross_s: f64) -> AccTrack {
+        AccTrack {
+            t_cross_s,
+            max_acc: 0.0,
+            cum: 0.0,
+            cum_cross: 0.0,
+            t_last: 0.0,
+            pieces: VecDeque::new(),
+            w: [(0.0, 0.0); 3],
+            n_w: 1,
+            max_window: 0.0,
+        }
+    }
+
+    /// Takes a fast-scheme step from `t0_s` of length `h_s` with a(t) sampled at
+    /// [`STEP_FRACTIONS`].
+    pub fn push_step(&mut self, t0_s: f64, h_s: f64, a: &[f64; 5]) {
+        let mut c = [0.0; 5];
+        for (ai, li) in a.iter().zip(&STEP_BASIS) {
+            for k in 0..5 {
+                c[k] += ai * li[k];
+            }
+        }
+        let top = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        self.max_acc = self.max_acc.max(top);
+        if top * LEBESGUE_STEP > self.max_acc {
+            if let Some((v, _)) = interior_peak(&c) {
+                self.max_acc = self.max_acc.max(v);
+            }
+        }
+        self.push_piece(t0_s, h_s, c);
+    }
+
+    /// Takes a straight piece of a(t) from (`t0_s`, `a0`) to (`t1_s`, `a1`) (the
+    /// reference integrator's steps).
+    pub fn push_line(&mut self, t0_s: f64, a0: f64, t1_s: f64, a1: f64) {
+        self.max_acc = self.max_acc.max(a0.abs()).max(a1.abs());
+        self.push_piece(t0_s, t1_s - t0_s, [a0, a1 - a0, 0.0, 0.0, 0.0]);
+    }
+
+    /// Takes a single sample (the start of a run): its value counts for the peak.
+    pub fn observe(&mut self, a: f64) {
+        self.max_acc = self.max_acc.max(a.abs());
+    }
+
+    fn push_piece(&mut self, t0: f64, h: f64, c: [f64; 5]) {
+        if !(h > 0.0) {
+            return;
+        }
+        let piece = Piece {
+            t0,
+            h,
+            c,
+            cum0: self.cum,
+        };
+        self.cum += piece.int_sq(1.0);
+        let end = piece.end();
+        if end <= self.t_cross_s * (1.0 + 1e-12) {
+            self.cum_cross = self.cum;
+        }
+        self.t_last = end;
+        self.pieces.push_back(piece);
+        // The window at this end, then the search for a maximum at the previous one.
+        let w_end = self.cum - self.cum_at(end - MTVV_WINDOW_S);
+        self.max_window = self.max_window.max(w_end);
+        if self.n_w < 3 {
+            self.w[self.n_w] = (end, w_end);
+            self.n_w += 1;
+        } else {
+            self.w = [self.w[1], self.w[2], (end, w_end)];
+        }
+        if self.n_w == 3 {
+            self.refine_window_peak();
+        }
+        // Pieces no window from the oldest kept end on can reach.
+        let keep_from = self.w[0].0 - MTVV_WINDOW_S;
+        while self.pieces.len() > 1 && self.pieces[0].end() <= keep_from {
+            self.pieces.pop_front();
+        }
+    }
+
+    /// ∫ a² from 0 to t (t at most the last piece's end; 0 before the start).
+    fn cum_at(&self, t: f64) -> f64 {
+        if t <= 0.0 {
+            return 0.0;
+        }
+        let i = self
+            .pieces
+            .partition_point(|p| p.end() < t)
+            .min(self.pieces.len() - 1);
+        let p = &self.pieces[i];
+        let th = ((t - p.t0) / p.h).clamp(0.0, 1.0);
+        p.cum0 + p.int_sq(th)
+    }
+
+    /// a(t) and da/dt (0 before the start).
+    fn acc_at(&self, t: f64) -> (f64, f64) {
+        if t <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let i = self
+            .pieces
+            .partition_point(|p| p.end() < t)
+            .min(self.pieces.len() - 1);
+        let p = &self.pieces[i];
+        let (v, d) = p.eval(((t - p.t0) / p.h).clamp(0.0, 1.0));
+        (v, d / p.h)
+    }
+
+    /// Where the window integral W has a local maximum at the middle one of the last three
+    /// piece ends, its maximum nearby: W′(t) = a(t)² − a(t − τ)² changes sign there, and
+    /// its root is located by safeguarded Newton iteration on the side the slope says.
+    fn refine_window_peak(&mut self) {
+        let [(t0, w0), (t1, w1), (t2, w2)] = self.w;
+        if !(w1 >= w0 && w1 >= w2 && w1 > 0.0) {
+            return;
+        }
+        // The parabola through the three says how high the maximum can be; only a
+        // maximum that may beat the largest so far is located.
+        let (d0, d1) = ((w1 - w0) / (t1 - t0), (w2 - w1) / (t2 - t1));
+        let curv = (d1 - d0) / (t2 - t0);
+        let vertex = if curv < 0.0 {
+            // W ≈ w0 + d0·(t − t0) + curv·(t − t0)(t − t1), stationary at tv.
+            let tv = 0.5 * (t0 + t1) - d0 / (2.0 * curv);
+            w0 + d0 * (tv - t0) + curv * (tv - t0) * (tv - t1)
+        } else {
+            w1
+        };
+        if vertex < self.max_window {
+            return;
+        }
+        let slope = |t: f64| -> (f64, f64) {
+            let (a, da) = self.acc_at(t);
+            let (b, db) = self.acc_at(t - MTVV_WINDOW_S);
+            (a * a - b * b, 2.0 * (a * da - b * db))
+        };
+        let s1 = slope(t1).0;
+        let (lo, hi) = if s1 >= 0.0 { (t1, t2) } else { (t0, t1) };
+        let s_lo = slope(lo).0;
+        if !(s_lo > 0.0 && slope(hi).0 < 0.0) {
+            return;
+        }
+        let t = crate::track::bracketed_root(slope, lo, hi, s_lo);
+        let w = self.cum_at(t) - self.cum_at(t - MTVV_WINDOW_S);
+        self.max_window = self.max_window.max(w);
+    }
+
+    /// Peak |a|, m/s².
+    pub fn max_acc(&self) -> f64 {
+        self.max_acc
+    }
+
+    /// RMS of a over the crossing, m/s².
+    pub fn rms_acc(&self) -> f64 {
+        let span = self.t_cross_s.min(self.t_last).max(f64::MIN_POSITIVE);
+        (self.cum_cross / span).sqrt()
+    }
+
+    /// The maximum transient vibration value, max over t of the running RMS with
+    /// integration time [`MTVV_WINDOW_S`], m/s².
+    pub fn mtvv(&self) -> f64 {
+        (self.max_window.max(0.0) / MTVV_WINDOW_S).sqrt()
+    }
+}
+
+/// Turns a stream of (t, a) points, such as the reference integrator's steps, into
+/// pieces for [`AccTrack`]: each piece between two points is the cubic through them and
+/// their neighbours (the quadratic through three points at the ends of a stream), so
+/// that the peak, RMS and MTVV of a(t) are those of a smooth interpolant, not of the
+/// broken line through the points.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PointPieces {
+    /// The last points not yet fully used, oldest first (at most four).
+    pts: Vec<(f64, f64)>,
+    /// Pieces emitted so far from this stream (the first uses the quadratic).
+    emitted: usize,
+}
+
+impl PointPieces {
+    /// Takes the next point; emits the piece it completes into `tr`.
+    pub fn push(&mut self, t: f64, a: f64, tr: &mut AccTrack) {
+        if self.pts.last().is_some_and(|&(t1, _)| t <= t1) {
+            // A repeated time (the left limit at a breakpoint, then the right one): the
+            // stream restarts there.
+            self.flush(tr);
+        }
+        if self.pts.is_empty() && self.emitted == 0 {
+            tr.observe(a);
+        }
+        self.pts.push((t, a));
+        match self.pts.len() {
+            3 if self.emitted == 0 => {
+                // The first piece, from the quadratic through the first three points.
+                self.emit(0, 1, tr);
+            }
+            4 => {
+                self.emit(1, 2, tr);
+                self.pts.remove(0);
+            }
+            _ => {}
+        }
+    }
+
+    /// Emits what is left of the stream (its last piece from the quadratic through its last
+    /// three points, or a line when it has only two) and starts a new one.
+    pub fn flush(&mut self, tr: &mut AccTrack) {
+        let n = self.pts.len();
+        if n == 2 && self.emitted == 0 {
+            let [(t0, a0), (t1, a1)] = [self.pts[0], self.pts[1]];
+            tr.push_line(t0, a0, t1, a1);
+        } else if n >= 3 {
+            // The pieces not emitted yet: the last one (and the middle one of a stream of three
+            // whose first piece is out).
+            let first = if self.emitted == 0 { 1 } else { n - 2 };
+            for i in first..n - 1 {
+                self.emit_with(i, i + 1, &self.pts[n - 3..].to_vec(), tr);
+            }
+        }
+        self.pts.clear();
+        self.emitted = 0;
+    }
+
+    fn emit(&mut self, i: usize, j: usize, tr: &mut AccTrack) {
+        let pts = self.pts.clone();
+        self.emit_with(i, j, &pts, tr);
+    }
+
+    /// The piece from point i to point j of the stream, from the polynomial through `fit`.
+    fn emit_with(&mut self, i: usize, j: usize, fit: &[(f64, f64)], tr: &mut AccTrack) {
+        let (t0, t1) = (self.pts[i].0, self.pts[j].0);
+        let h = t1 - t0;
+        let at = |t: f64| -> f64 {
+            let mut v = 0.0;
+            for (q, &(tq, aq)) in fit.iter().enumerate() {
+                let mut l = 1.0;
+                for (r, &(tr_, _)) in fit.iter().enumerate() {
+                    if r != q {
+                        l *= (t - tr_) / (tq - tr_);
+                    }
+                }
+                v += aq * l;
+            }
+            v
+        };
+        let mut a = STEP_FRACTIONS.map(|f| at(t0 + f * h));
+        // The ends exactly as given.
+        a[0] = self.pts[i].1;
+        a[4] = self.pts[j].1;
+        tr.push_step(t0, h, &a);
+        self.emitted += 1;
+    }
+}
+
+/// The comfort class of a peak vertical acceleration (MODEL.md §6; Sétra 2006, HiVoSS
+/// 2008): `"CL1"` below 0.5 m/s², `"CL2"` to 1.0, `"CL3"` to 2.5, `"CL4"` above; `None`
+/// for NaN (a run that was not integrated).
+pub fn comfort_class(acc_m_s2: f64) -> Option<&'static str> {
+    if acc_m_s2.is_nan() {
+        None
+    } else if acc_m_s2 < 0.5 {
+        Some("CL1")
+    } else if acc_m_s2 < 1.0 {
+        Some("CL2")
+    } else if acc_m_s2 < 2.5 {
+        Some("CL3")
+    } else {
+        Some("CL4")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn the_step_basis_interpolates_its_samples() {
+        for (i, li) in STEP_BASIS.iter().enumerate() {
+            for (j, &x) in STEP_FRACTIONS.iter().enumerate() {
+                let v: f64 = (0..5).map(|k| li[k] * x.powi(k as i32)).sum();
+                assert!((v - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_lebesgue_bound_holds() {
+        let worst = (0..=20_000)
+            .map(|q| {
+                let t = q as f64 / 20_000.0;
+                STEP_BASIS
+                    .iter()
+                    .map(|li| (0..5).map(|k| li[k] * t.powi(k as i32)).sum::<f64>().abs())
+                    .sum::<f64>()
+            })
+            .fold(0.0f64, f64::max);
+        assert!(
+            worst <= LEBESGUE_STEP && worst > LEBESGUE_STEP - 1e-3,
+            "{worst}"
+        );
+    }
+
+    /// Steps of a sinusoid: the peak between samples, its RMS and its running RMS.
+    fn sine_track(amp: f64, f_hz: f64, h: f64, t_end: f64, t_cross: f64) -> AccTrack {
+        let a = |t: f64| amp * (2.0 * PI * f_hz * t + 0.3).sin();
+        let mut tr = AccTrack::new(t_cross);
+        tr.observe(a(0.0));
+        let n = (t_end / h).round() as usize;
+        for s in 0..n {
+            let t0 = s as f64 * h;
+            let x = STEP_FRACTIONS.map(|f| a(t0 + f * h));
+            tr.push_step(t0, h, &x);
+        }
+        tr
+    }
+
+    #[test]
+    fn a_sinusoid_sampled_coarsely_gives_its_peak_rms_and_mtvv() {
+        // 8 Hz sampled at 48 steps per second (six per period): the samples alone miss
+        // the peak by up to 3 %.
+        let tr = sine_track(0.2, 8.0, 1.0 / 48.0, 10.0, 10.0);
+        assert_relative_eq!(tr.max_acc(), 0.2, max_relative = 2e-5);
+        assert_relative_eq!(tr.rms_acc(), 0.2 / 2f64.sqrt(), max_relative = 1e-4);
+        // The running RMS of a whole number of periods is the RMS.
+        assert_relative_eq!(tr.mtvv(), 0.2 / 2f64.sqrt(), max_relative = 1e-4);
+    }
+
+    /// A beat: the running RMS swings, and its maximum is located between piece ends.
+    #[test]
+    fn the_running_rms_maximum_is_located_between_steps() {
+        let a = |t: f64| (2.0 * PI * 2.0 * t).sin() * (1.0 + 0.8 * (2.0 * PI * 0.1 * t).sin());
+        let h = 1.0 / 32.0;
+        let mut tr = AccTrack::new(20.0);
+        for s in 0..(20.0 / h) as usize {
+            let t0 = s as f64 * h;
+            tr.push_step(t0, h, &STEP_FRACTIONS.map(|f| a(t0 + f * h)));
+        }
+        // The exact running RMS, by fine quadrature, over a fine grid of window ends.
+        let n = 400;
+        let window = |t: f64| -> f64 {
+            let lo = (t - 1.0).max(0.0);
+            let k = 4000;
+            let dx = (t - lo) / k as f64;
+            (0..k)
+                .map(|i| a(lo + (i as f64 + 0.5) * dx).powi(2))
+                .sum::<f64>()
+                * dx
+        };
+        let best = (0..=n * 20)
+            .map(|i| window(i as f64 / n as f64))
+            .fold(0.0f64, f64::max);
+        assert_relative_eq!(tr.mtvv(), best.sqrt(), max_relative = 2e-6);
+    }
+
+    #[test]
+    fn lines_give_the_trapezoid_free_integral() {
+        let mut tr = AccTrack::new(2.0);
+        tr.push_line(0.0, 0.0, 1.0, 1.0);
+        tr.push_line(1.0, 1.0, 2.0, 1.0);
+        // ∫ a² = 1/3 + 1 over 2 s.
+        assert_relative_eq!(
+            tr.rms_acc(),
+            (4.0f64 / 3.0 / 2.0).sqrt(),
+            max_relative = 1e-14
+        );
+        assert_eq!(tr.max_acc(), 1.0);
+        assert_relative_eq!(tr.mtvv(), 1.0, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn comfort_classes() {
+        assert_eq!(comfort_class(0.1), Some("CL1"));
+        assert_eq!(comfort_class(0.5), Some("CL2"));
+        assert_eq!(comfort_class(0.99), Some("CL2"));
+        assert_eq!(comfort_class(1.0), Some("CL3"));
+        assert_eq!(comfort_class(2.5), Some("CL4"));
+        assert_eq!(comfort_class(f64::NAN), None);
+    }
+}
