@@ -50,6 +50,25 @@ pub(crate) fn steps_per_period(rtol: f64) -> usize {
         .max(MIN_STEPS_PER_PERIOD as f64) as usize
 }
 
+/// The fewest steps per pacing period for a model of `modes` modes: more than six modes
+/// take 16·N/6 (32 at 12 modes), so that the acceleration's peak, which the higher modes'
+/// ringing moves between the samples, holds 1e-4 of the reference (at 16 steps it was off
+/// by up to 4e-4 with 12 modes, at 32 by 3e-5). A floor by the mode count, not an error
+/// estimate; six modes and fewer keep the tolerance's count.
+fn mode_floor(modes: usize) -> usize {
+    if modes > 6 {
+        (16.0 * modes as f64 / 6.0).round() as usize
+    } else {
+        0
+    }
+}
+
+/// Steps per pacing period of a design: the tolerance's count
+/// ([`steps_per_period`]), at least the mode count's floor.
+pub(crate) fn design_steps_per_period(rtol: f64, modes: usize) -> usize {
+    steps_per_period(rtol).max(mode_floor(modes))
+}
+
 /// The relative tolerance that gives `m` steps per pacing period (the inverse of the
 /// tolerance's step count, for `m` from [`MIN_STEPS_PER_PERIOD`] up), e.g. for a
 /// work-precision benchmark.
@@ -111,7 +130,8 @@ impl Design {
         let model = &self.model;
         self.steps = match (&self.fast, &self.system, model.pedestrian.speed) {
             (Some(fs), Some(sys), Speed::StepLength(l)) => {
-                let delta = l / steps_per_period(model.solver.rtol) as f64;
+                let delta =
+                    l / design_steps_per_period(model.solver.rtol, model.solver.modes) as f64;
                 Some(crate::fast::lockstep::StepData::new(fs, sys, delta))
             }
             _ => None,
@@ -126,7 +146,7 @@ impl Design {
     /// Steps per pacing period of the fast scheme at the model's `solver.rtol` (periods
     /// longer than 1.6 s take more, so that a step stays below 1.6 s / M).
     pub fn steps_per_period(&self) -> usize {
-        steps_per_period(self.model.solver.rtol)
+        design_steps_per_period(self.model.solver.rtol, self.model.solver.modes)
     }
 
     /// Static results (both supports, natural frequencies, status).
@@ -154,7 +174,7 @@ impl Design {
     pub fn run_many(&self, pedestrians: &[Pedestrian]) -> Vec<RunResult> {
         let mut out: Vec<Option<RunResult>> = vec![None; pedestrians.len()];
         if let (Some(fs), Some(sys), Some(sd)) = (&self.fast, &self.system, &self.steps) {
-            let m = steps_per_period(self.model.solver.rtol);
+            let m = self.steps_per_period();
             for model in [LoadModel::Force, LoadModel::Mass] {
                 let mut idx = Vec::new();
                 let mut loads = Vec::new();
@@ -223,9 +243,10 @@ impl Design {
         ))
     }
 
-    /// Runs with the per-run fast scheme (no lockstep): the cross-check of the lockstep kernel.
-    #[cfg(test)]
-    pub(crate) fn run_single_scheme(&self, pedestrian: &Pedestrian) -> RunResult {
+    /// Runs with the per-run fast scheme, never the lockstep kernel: the path that
+    /// constant-speed and convective walkers take, here for any walker, so that tests
+    /// can hold both paths to the same results.
+    pub fn run_single_scheme(&self, pedestrian: &Pedestrian) -> RunResult {
         self.run_inner(pedestrian, Integrator::Fast, None).0
     }
 
@@ -240,7 +261,7 @@ impl Design {
         d.model.solver.rtol = rtol;
         match integrator {
             Integrator::Fast => {
-                if steps_per_period(rtol) != steps_per_period(self.model.solver.rtol) {
+                if design_steps_per_period(rtol, d.model.solver.modes) != self.steps_per_period() {
                     d.tabulate();
                 }
                 d.run(pedestrian)
@@ -294,7 +315,7 @@ impl Design {
                     sys,
                     &load,
                     pedestrian.load_model,
-                    steps_per_period(rtol),
+                    design_steps_per_period(rtol, self.model.solver.modes),
                 );
                 (
                     crate::run::Outcome {

@@ -2045,7 +2045,11 @@ mod tests {
                 // differs, and where a peak is searched (every step there, near peaks here).
                 for ((n, x), (_, y)) in a.responses.named().into_iter().zip(b.responses.named()) {
                     let tol = if n == "t_at_max_s" { 1e-6 } else { 1e-8 };
-                    assert!(r(x, y) < tol || x == y, "{name} {}: {n} {x} vs {y}", p.fp_hz);
+                    assert!(
+                        r(x, y) < tol || x == y,
+                        "{name} {}: {n} {x} vs {y}",
+                        p.fp_hz
+                    );
                 }
             }
         }

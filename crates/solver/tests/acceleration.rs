@@ -1,0 +1,101 @@
+//! The acceleration a footbridge is judged by (MODEL.md §4, §6; issue "Acceleration you
+//! can design by"): with the walker stepping on and off over one step, the peak
+//! acceleration converges with the mode count, and the fast scheme's peak and MTVV hold
+//! 1e-4 of a tight reference integration, by the lockstep kernel and the per-run scheme.
+
+use qzs_solver::test_models::*;
+use qzs_solver::{Design, Integrator, LoadModel, Model, RunResult, Status};
+
+/// The designs of the acceptance list: the default (ideal QZS with dashpots), linear
+/// springs of 490.5 kN/m with dashpots, QZS β_s = 0.85 at θ0 = 30° without dashpots.
+fn cases() -> Vec<(&'static str, Model)> {
+    vec![
+        ("default", default_qzs()),
+        ("linear-490kN", linear(490.5e3, 19811.0)),
+        ("qzs-0.85-30deg-undamped", qzs_beta(0.85, 30.0, 0.0)),
+    ]
+}
+
+const FPS: [f64; 3] = [1.5, 2.0, 2.49];
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+fn ok(r: RunResult) -> RunResult {
+    assert_eq!(r.status, Status::Ok, "{:?}", r.error);
+    r
+}
+
+#[test]
+fn peak_acceleration_converges_with_the_mode_count() {
+    for (name, base) in cases() {
+        for lm in [LoadModel::Force, LoadModel::Mass] {
+            let at = |modes: usize| -> Vec<f64> {
+                let mut m = base.clone();
+                m.pedestrian.load_model = lm;
+                m.solver.modes = modes;
+                let d = Design::new(&m).unwrap();
+                let peds = m.pedestrians_at(&FPS);
+                d.run_many(&peds)
+                    .into_iter()
+                    .map(|r| ok(r).responses.max_acc_m_s2)
+                    .collect()
+            };
+            let (a4, a12) = (at(4), at(12));
+            for ((fp, x), y) in FPS.iter().zip(&a4).zip(&a12) {
+                assert!(
+                    rel(*x, *y) < 0.01,
+                    "{name} {lm:?} f_p {fp}: 4 modes {x}, 12 modes {y}"
+                );
+            }
+        }
+    }
+}
+
+/// The study's sudden arrival (transfer_s = 0) is what made the peak grow with the mode
+/// count: kept as the contrast that shows the test above can fail.
+#[test]
+fn a_sudden_arrival_rings_every_mode() {
+    let mut m = linear(490.5e3, 19811.0);
+    m.pedestrian.load_model = LoadModel::Force;
+    m.pedestrian.transfer = qzs_solver::Transfer::Seconds(0.0);
+    let at = |modes: usize| {
+        let mut m = m.clone();
+        m.solver.modes = modes;
+        ok(Design::new(&m).unwrap().run(&m.pedestrian))
+            .responses
+            .max_acc_m_s2
+    };
+    let (a4, a12) = (at(4), at(12));
+    assert!(a12 > 1.5 * a4, "4 modes {a4}, 12 modes {a12}");
+}
+
+#[test]
+fn fast_acceleration_matches_the_reference_on_both_paths() {
+    for (name, base) in cases() {
+        for lm in [LoadModel::Force, LoadModel::Mass] {
+            for modes in [4, 12] {
+                let mut m = base.clone();
+                m.pedestrian.load_model = lm;
+                m.solver.modes = modes;
+                let d = Design::new(&m).unwrap();
+                let peds = m.pedestrians_at(&FPS);
+                let lockstep = d.run_many(&peds);
+                for (p, fast) in peds.iter().zip(lockstep) {
+                    let reference = ok(d.run_with(p, Integrator::Reference, 1e-11)).responses;
+                    let single = ok(d.run_single_scheme(p)).responses;
+                    for (path, f) in [("lockstep", ok(fast).responses), ("per-run", single)] {
+                        let tag = format!("{name} {lm:?} {modes} modes f_p {} {path}", p.fp_hz);
+                        let e_acc = rel(f.max_acc_m_s2, reference.max_acc_m_s2);
+                        let e_mtvv = rel(f.mtvv_acc_m_s2, reference.mtvv_acc_m_s2);
+                        let e_defl = rel(f.max_defl_m, reference.max_defl_m);
+                        assert!(e_acc < 1e-4, "{tag}: max_acc {e_acc:e}");
+                        assert!(e_mtvv < 1e-4, "{tag}: mtvv {e_mtvv:e}");
+                        assert!(e_defl < 1e-6, "{tag}: max_defl {e_defl:e}");
+                    }
+                }
+            }
+        }
+    }
+}
