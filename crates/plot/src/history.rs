@@ -3,7 +3,7 @@
 //! `qzs simulate --out` writes.
 
 use crate::error::PlotError;
-use crate::figure::{LineChart, Panels, Series};
+use crate::figure::{LineChart, Marker, Panels, Series};
 use crate::table::Table;
 use plotters::style::RGBColor;
 
@@ -43,6 +43,35 @@ pub fn running_rms(t: &[f64], x: &[f64], how: Rms) -> Vec<f64> {
         .collect()
 }
 
+/// Vertical marks where the walker's transfer (MODEL.md §4) ends after entry and begins
+/// before exit, and where they leave, from the history's metadata (`transfer_s`,
+/// `t_cross_s`, written by `qzs simulate --out`); none for a sudden transfer or a file
+/// without them.
+pub fn transfer_markers(history: &Table) -> Vec<Marker> {
+    let get = |k: &str| history.metadata.get(k).and_then(|v| v.parse::<f64>().ok());
+    let (Some(tau), Some(t_cross)) = (get("transfer_s"), get("t_cross_s")) else {
+        return Vec::new();
+    };
+    if !(tau > 0.0 && t_cross > 0.0) {
+        return Vec::new();
+    }
+    let s = crate::units::short;
+    vec![
+        Marker {
+            label: format!("on the deck after {} s", s(tau.min(t_cross))),
+            x: tau.min(t_cross),
+        },
+        Marker {
+            label: format!("stepping off from {} s", s((t_cross - tau).max(0.0))),
+            x: (t_cross - tau).max(0.0),
+        },
+        Marker {
+            label: format!("off the deck at {} s", s(t_cross)),
+            x: t_cross,
+        },
+    ]
+}
+
 /// The two panels: w(L/2) in mm with its running RMS, acceleration in m/s² with its running RMS.
 pub fn panels(history: &Table, how: Rms, title: Option<&str>) -> Result<Panels, PlotError> {
     if let Rms::Window(w) = how {
@@ -76,6 +105,7 @@ pub fn panels(history: &Table, how: Rms, title: Option<&str>) -> Result<Panels, 
         Rms::Window(w) => format!("RMS over the last {} s", crate::units::short(w)),
     };
     let w_mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
+    let markers = transfer_markers(history);
     let light = |c: RGBColor| Some(c);
     let panel = |title: String,
                  y_label: &str,
@@ -95,7 +125,7 @@ pub fn panels(history: &Table, how: Rms, title: Option<&str>) -> Result<Panels, 
             x_label: "time t (s)".into(),
             y_label: y_label.into(),
             series: vec![signal, r],
-            markers: vec![],
+            markers: markers.clone(),
             y_from_zero: true,
         }
     };

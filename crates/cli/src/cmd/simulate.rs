@@ -46,6 +46,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let result = design.run(pedestrian);
     if let Some(path) = &args.out {
         let (_, history) = design.run_with_history(pedestrian, args.sample_dt);
+        let b = &job.model.bridge;
+        let load =
+            qzs_solver::load::PedestrianLoad::new(pedestrian, b.length_m, b.gravity_m_per_s2);
         let meta = qzs_table::Metadata {
             job_text: job.canonical_text(),
             job_hash: job.hash(),
@@ -57,6 +60,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ("fp_hz".into(), pedestrian.fp_hz.to_string()),
                 ("sample_dt_s".into(), args.sample_dt.to_string()),
                 ("status".into(), result.status.name().to_string()),
+                // Where the walker steps on and off (MODEL.md §4), for `qzs plot history`.
+                ("transfer_s".into(), load.transfer_s.to_string()),
+                ("t_cross_s".into(), load.t_cross_s.to_string()),
             ],
         };
         qzs_table::write_history(path, &history, &meta)?;
