@@ -30,7 +30,7 @@ except ImportError as e:  # pragma: no cover - depends on the machine
     _need("pyarrow and duckdb", f"{e} (pip install pyarrow duckdb)")
 
 QZS = pathlib.Path(os.environ.get("QZS", ROOT / "target" / "release" / "qzs"))
-SCHEMA_VERSION = "1"
+SCHEMA_VERSION = "2"
 META_KEYS = ["job_text", "job_hash", "engine_version", "git_commit", "schema_version"]
 
 # Two small jobs: 2 × 2 designs × 3 f_p = 12 runs; f_p declared last, then first.
@@ -62,12 +62,12 @@ transfer_s = 0.5
 }
 
 RESPONSES = [
-    "max_defl_m", "t_at_max_s", "max_flex_m", "max_acc_m_s2", "rms_defl_m", "rms_acc_m_s2",
+    "max_defl_m", "t_at_max_s", "max_flex_m", "max_acc_m_s2", "mtvv_acc_m_s2", "rms_defl_m", "rms_acc_m_s2",
     "max_stroke_left_m", "max_stroke_right_m", "max_support_force_left_n", "max_support_force_right_n",
 ]
 WORST = [
     ("max_defl_m", "max_defl"), ("max_flex_m", "max_flex"), ("max_acc_m_s2", "max_acc"),
-    ("rms_defl_m", "rms_defl"), ("rms_acc_m_s2", "rms_acc"),
+    ("mtvv_acc_m_s2", "mtvv_acc"), ("rms_defl_m", "rms_defl"), ("rms_acc_m_s2", "rms_acc"),
     ("max_stroke_left_m", "max_stroke_left"), ("max_stroke_right_m", "max_stroke_right"),
     ("max_support_force_left_n", "max_support_force_left"),
     ("max_support_force_right_n", "max_support_force_right"),
@@ -91,6 +91,7 @@ DESIGNS_SCHEMA = (
                                     "f1_hz", "f2_hz", "f3_hz", "f4_hz"]]
     + [("frequencies_hz", pa.list_(pa.float64()))]
     + [c for r, stem in WORST for c in ((f"worst_{r}", pa.float64()), (f"fp_at_worst_{stem}_hz", pa.float64()))]
+    + [("comfort_class", pa.string())]
     + [(c, pa.uint32()) for c in ["runs_total", "runs_ok", "runs_unstable", "runs_no_equilibrium",
                                   "runs_stroke_exceeded", "runs_diverged"]]
     + [("all_ok", pa.bool_())]
