@@ -105,13 +105,13 @@ pub(crate) fn transfer_steps(
             .map(step)
             .collect();
     }
-    let mut out: Vec<(usize, f64, f64)> = load
-        .envelope_breaks()
-        .into_iter()
-        .map(|b| step(index_of(b)))
+    let breaks = load.envelope_breaks();
+    let mut out: Vec<(usize, f64, f64)> = breaks
+        .iter()
+        .map(|&b| step(index_of(b)))
         .filter(|&(_, t0, hs)| {
-            let inside = |b: f64| b - t0 > 1e-9 * hs && t0 + hs - b > 1e-9 * hs;
-            load.envelope_breaks().into_iter().any(inside)
+            let inside = |b: &f64| b - t0 > 1e-9 * hs && t0 + hs - b > 1e-9 * hs;
+            breaks.iter().any(inside)
         })
         .collect();
     out.dedup_by_key(|s| s.0);

@@ -1001,7 +1001,7 @@ fn run_block_with(
         })
     });
     // Per lane: the steps a short transfer touches, and what the scheme misses there.
-    let kinks: Vec<Vec<(usize, [Vec<C>; 4])>> = {
+    let corrections: Vec<Vec<(usize, [Vec<C>; 4])>> = {
         // A copy to borrow (see the top of this function).
         #[allow(clippy::redundant_locals)] // the copy is the point
         let m = m;
@@ -1048,14 +1048,14 @@ fn run_block_with(
             })
             .collect()
     };
-    let any_kink = kinks.iter().any(|x| !x.is_empty());
+    let any_correction = corrections.iter().any(|x| !x.is_empty());
     // Adds each lane's transfer correction at fraction THETAS[th] to the state at `off`.
     // A `move` closure: it takes copies of the counts (see the top of this function).
-    let add_kink = {
-        let kinks = &kinks;
+    let add_correction = {
+        let corrections = &corrections;
         move |step: usize, th: usize, out: &mut [Vec<V>; 2], off: usize| {
-            for (k, kink) in kinks.iter().enumerate() {
-                if let Some((_, j)) = kink.iter().find(|(n, _)| *n == step) {
+            for (k, lane) in corrections.iter().enumerate() {
+                if let Some((_, j)) = lane.iter().find(|(n, _)| *n == step) {
                     {
                         for i in 0..m {
                             out[0][off + i][k] += j[th][i].re;
@@ -1428,9 +1428,9 @@ fn run_block_with(
                 m,
             );
         }
-        if any_kink && on {
+        if any_correction && on {
             for th in 0..3 {
-                add_kink(step, th, &mut zn, th * m);
+                add_correction(step, th, &mut zn, th * m);
             }
         }
         if let Some((a, _)) = &ring {
@@ -1571,8 +1571,8 @@ fn run_block_with(
             mc,
             m,
         );
-        if any_kink && on {
-            add_kink(step, 3, &mut zend, 0);
+        if any_correction && on {
+            add_correction(step, 3, &mut zend, 0);
         }
         if let Some((a, _)) = &ring {
             add_ring(3, &mut zend, 0, a);
