@@ -54,7 +54,7 @@ admissible_beta_s = [0.7, 1.0]
 
 [solver]
 modes = 4
-rtol = 1e-7
+rtol = 1e-6
 
 [grid]
 "support.theta0_deg" = { from = 5.0, to = 60.0, step = 2.5 }

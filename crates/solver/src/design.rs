@@ -9,7 +9,7 @@ use crate::model::{
     HorizontalStiffness, LoadModel, Model, Pedestrian, Speed, Support, SupportKind,
     VerticalStiffness,
 };
-use crate::results::{History, Responses, RunResult, Statics, Status};
+use crate::results::{Accuracy, History, Responses, RunResult, Statics, Status};
 use crate::support::support_statics;
 
 /// Which time integrator a run uses.
@@ -33,47 +33,102 @@ pub struct Design {
     basis_error: Option<String>,
 }
 
-/// The fewest steps per pacing period the fast scheme takes (any `solver.rtol` from
-/// 7.2e-6 up).
+/// The fewest steps per pacing period the fast scheme takes.
 pub const MIN_STEPS_PER_PERIOD: usize = 5;
 
-/// Steps per pacing period at the tolerance [`RTOL_OF_16_STEPS`] (the default); other
-/// tolerances scale them with the scheme's fourth order.
+/// The step counts per pacing period error control chooses from, coarsest first
+/// (docs/numerics.md, "Error control").
+pub const STEP_LADDER: [usize; 18] = [
+    5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 192, 256,
+];
+
+/// Runs of a design that error control integrates at two step counts: one lockstep block.
+const PROBES: usize = crate::fast::lockstep::LANES;
+
+/// The error of a run at step count M estimated from the change of its responses when
+/// integrated at the ladder's next count M′ (M′/M from 1.2 to 1.33): for a scheme of order
+/// p the error at M is the change times 1/(1 − (M/M′)^p), 1.5 to 1.9 for p = 4 and up to
+/// 2.8 for p = 2 (a peak between two samples); 3 covers both, and the acceptance test
+/// (tests/tolerance.rs) measures how much margin it leaves.
+const ERROR_FACTOR: f64 = 3.0;
+
+/// Accelerations are held to 100·rtol: their relative errors count at 1/100.
+const ACC_WEIGHT: f64 = 0.01;
+
+/// Steps per pacing period at the tolerance [`RTOL_OF_16_STEPS`] of the fixed rule
+/// ([`steps_per_period`]); other tolerances scale them with the scheme's fourth order.
 const STEPS_AT_RTOL: f64 = 16.0;
 const RTOL_OF_16_STEPS: f64 = 1e-7;
 
-/// Steps per pacing period of the fast scheme for a relative tolerance: 16·(1e-7/rtol)^¼,
-/// rounded, at least [`MIN_STEPS_PER_PERIOD`].
-pub(crate) fn steps_per_period(rtol: f64) -> usize {
-    (STEPS_AT_RTOL * (RTOL_OF_16_STEPS / rtol).powf(0.25))
-        .round()
-        .max(MIN_STEPS_PER_PERIOD as f64) as usize
+/// The relative tolerance that engine 0.5's fixed rule, 16·(1e-7/rtol)^¼ steps per pacing
+/// period, mapped to `m` steps (for benchmarks that compare with its figures). Error
+/// control does not use it.
+pub fn rtol_for_steps_per_period(m: usize) -> f64 {
+    RTOL_OF_16_STEPS * (STEPS_AT_RTOL / m as f64).powi(4)
 }
 
-/// The fewest steps per pacing period for a model of `modes` modes: more than six modes
-/// take 16·N/6 (32 at 12 modes), so that the acceleration's peak, which the higher modes'
-/// ringing moves between the samples, holds 1e-4 of the reference (at 16 steps it was off
-/// by up to 4e-4 with 12 modes, at 32 by 3e-5). A floor by the mode count, not an error
-/// estimate; six modes and fewer keep the tolerance's count.
-fn mode_floor(modes: usize) -> usize {
-    if modes > 6 {
-        (16.0 * modes as f64 / 6.0).round() as usize
+/// The estimated relative error of responses `a` (at some step count) against `b` (at
+/// the ladder's next): [`ERROR_FACTOR`] times the largest relative change of a deflection,
+/// bending deflection, stroke, support force or RMS deflection, or [`ACC_WEIGHT`] times
+/// that of an acceleration (peak, MTVV, RMS). The time of the peak is not a response
+/// error controls (a second peak of nearly the same height may take over).
+pub fn estimated_error(a: &Responses, b: &Responses) -> f64 {
+    let rel = |x: f64, y: f64| {
+        let d = (x - y).abs();
+        if d == 0.0 {
+            0.0
+        } else {
+            d / y.abs()
+        }
+    };
+    let defl = [
+        rel(a.max_defl_m, b.max_defl_m),
+        rel(a.max_flex_m, b.max_flex_m),
+        rel(a.rms_defl_m, b.rms_defl_m),
+        rel(a.max_stroke_left_m, b.max_stroke_left_m),
+        rel(a.max_stroke_right_m, b.max_stroke_right_m),
+        rel(a.max_support_force_left_n, b.max_support_force_left_n),
+        rel(a.max_support_force_right_n, b.max_support_force_right_n),
+    ];
+    let acc = [
+        rel(a.max_acc_m_s2, b.max_acc_m_s2),
+        rel(a.mtvv_acc_m_s2, b.mtvv_acc_m_s2),
+        rel(a.rms_acc_m_s2, b.rms_acc_m_s2),
+    ];
+    let d = defl.iter().fold(0.0f64, |m, &x| m.max(x));
+    let c = acc.iter().fold(0.0f64, |m, &x| m.max(x));
+    let e = ERROR_FACTOR * d.max(ACC_WEIGHT * c);
+    if e.is_nan() {
+        f64::INFINITY
     } else {
-        0
+        e
     }
 }
 
-/// Steps per pacing period of a design: the tolerance's count
-/// ([`steps_per_period`]), at least the mode count's floor.
-pub(crate) fn design_steps_per_period(rtol: f64, modes: usize) -> usize {
-    steps_per_period(rtol).max(mode_floor(modes))
+/// The probed runs of a design: up to [`PROBES`] of the runs, spread evenly over them
+/// (the first and the last always), as indices into them.
+fn probe_indices(n: usize) -> Vec<usize> {
+    if n <= PROBES {
+        return (0..n).collect();
+    }
+    let mut v: Vec<usize> = (0..PROBES)
+        .map(|k| (k * (n - 1) + (PROBES - 1) / 2) / (PROBES - 1))
+        .collect();
+    v.dedup();
+    v
 }
 
-/// The relative tolerance that gives `m` steps per pacing period (the inverse of the
-/// tolerance's step count, for `m` from [`MIN_STEPS_PER_PERIOD`] up), e.g. for a
-/// work-precision benchmark.
-pub fn rtol_for_steps_per_period(m: usize) -> f64 {
-    RTOL_OF_16_STEPS * (STEPS_AT_RTOL / m as f64).powi(4)
+/// Where error control starts a design's runs, and what its probes gave there.
+#[derive(Debug, Clone)]
+pub struct StepPlan {
+    /// The probes' step count (the finer of the pair they were compared at) and their
+    /// largest error estimate.
+    pub accuracy: Accuracy,
+    /// The ladder index of the coarser count of the pair every run starts at.
+    start: usize,
+    /// The probed runs (indices into the runs planned for) and their results at the
+    /// pair's two counts.
+    probes: Vec<(usize, [RunResult; 2])>,
 }
 
 impl Design {
@@ -127,26 +182,23 @@ impl Design {
     /// Tabulates the mode shapes at the load positions of the fast scheme's steps for the
     /// lockstep kernel: they coincide for every pacing frequency when v = step length × f_p.
     fn tabulate(&mut self) {
-        let model = &self.model;
-        self.steps = match (&self.fast, &self.system, model.pedestrian.speed) {
+        self.steps = self.step_data(STEP_LADDER[0]);
+    }
+
+    /// The lockstep kernel's tabulation of the crossing at `m` steps per pacing period
+    /// (None when the model's walker does not walk at step length × f_p).
+    fn step_data(&self, m: usize) -> Option<crate::fast::lockstep::StepData> {
+        match (&self.fast, &self.system, self.model.pedestrian.speed) {
             (Some(fs), Some(sys), Speed::StepLength(l)) => {
-                let delta =
-                    l / design_steps_per_period(model.solver.rtol, model.solver.modes) as f64;
-                Some(crate::fast::lockstep::StepData::new(fs, sys, delta))
+                Some(crate::fast::lockstep::StepData::new(fs, sys, l / m as f64))
             }
             _ => None,
-        };
+        }
     }
 
     /// The model the design was built from.
     pub fn model(&self) -> &Model {
         &self.model
-    }
-
-    /// Steps per pacing period of the fast scheme at the model's `solver.rtol` (periods
-    /// longer than 1.6 s take more, so that a step stays below 1.6 s / M).
-    pub fn steps_per_period(&self) -> usize {
-        design_steps_per_period(self.model.solver.rtol, self.model.solver.modes)
     }
 
     /// Static results (both supports, natural frequencies, status).
@@ -168,13 +220,218 @@ impl Design {
     }
 
     /// Runs several pedestrians (typically the pacing frequencies of a sweep) across the
-    /// bridge, results in order. Runs that walk at step length × f_p are integrated
-    /// together, several pacing frequencies per step (MODEL.md §6a); each result is
-    /// bit-identical to [`Design::run`] of the same pedestrian.
+    /// bridge, results in order, under error control: probes pick where on
+    /// [`STEP_LADDER`] the design's runs start ([`Design::plan`]), and every run is then
+    /// verified on its own ([`Design::run_planned`]); the step count and the estimated
+    /// error are recorded in each result's `accuracy`. Runs that walk at step
+    /// length × f_p are integrated together, several pacing frequencies per step
+    /// (docs/numerics.md); a run's result depends on the set of runs only through the
+    /// count its verification starts at, and is bit-identical to [`Design::run_at`] of it
+    /// alone at the count it reports.
     pub fn run_many(&self, pedestrians: &[Pedestrian]) -> Vec<RunResult> {
+        let plan = self.plan(pedestrians);
+        self.run_planned(pedestrians, &plan)
+    }
+
+    /// Chooses the step count for `pedestrians` (error control, docs/numerics.md): up to
+    /// [`PROBES`] of them, spread over the set, are integrated at neighbouring counts of
+    /// [`STEP_LADDER`] from the coarsest; the error of a count is estimated from the change
+    /// of the probes' responses at the next count ([`estimated_error`]). A count whose
+    /// estimate exceeds the tolerance is left for the count that the fourth order of the
+    /// scheme predicts to hold it (at least the next), and that one is estimated in turn.
+    /// Probes that do not end `ok` at both counts are not compared. When no count below
+    /// the ladder's finest holds the tolerance, the finest is taken with the estimate of
+    /// the count below it scaled by the fourth order, flagged as not met when that is
+    /// above the tolerance.
+    pub fn plan(&self, pedestrians: &[Pedestrian]) -> StepPlan {
+        let rtol = self.model.solver.rtol;
+        let valid: Vec<usize> = (0..pedestrians.len())
+            .filter(|&i| validate_pedestrian(&pedestrians[i], "pedestrian").is_ok())
+            .collect();
+        let probe_idx: Vec<usize> = probe_indices(valid.len())
+            .into_iter()
+            .map(|k| valid[k])
+            .collect();
+        let probe_peds: Vec<Pedestrian> =
+            probe_idx.iter().map(|&i| pedestrians[i].clone()).collect();
+        let mut at: Vec<Option<Vec<RunResult>>> = vec![None; STEP_LADDER.len()];
+        let results = |level: usize, at: &mut Vec<Option<Vec<RunResult>>>| {
+            if at[level].is_none() {
+                at[level] = Some(self.run_at(&probe_peds, STEP_LADDER[level]));
+            }
+        };
+        let top = STEP_LADDER.len() - 1;
+        let mut level = 0;
+        let (level, est, met) = loop {
+            results(level, &mut at);
+            results(level + 1, &mut at);
+            let (a, b) = (at[level].as_ref().unwrap(), at[level + 1].as_ref().unwrap());
+            let est = a
+                .iter()
+                .zip(b)
+                .filter(|(x, y)| x.status == Status::Ok && y.status == Status::Ok)
+                .map(|(x, y)| estimated_error(&x.responses, &y.responses))
+                .fold(0.0f64, f64::max);
+            if est <= rtol {
+                break (level, est, true);
+            }
+            if level + 1 == top {
+                // The finest count can be reached but not checked against a finer one: it
+                // is taken, its error the measured estimate of the count below scaled by
+                // the fourth order, and flagged as not met unless that holds the tolerance.
+                let scale = (STEP_LADDER[level] as f64 / STEP_LADDER[top] as f64).powi(4);
+                let e = est * scale;
+                break (top, e, e <= rtol);
+            }
+            let target = STEP_LADDER[level] as f64 * (est / rtol).powf(0.25);
+            // The next count to estimate: the predicted one, at most the one below the
+            // finest (the finest has nothing to be compared with).
+            level = STEP_LADDER
+                .iter()
+                .position(|&m| m as f64 >= target)
+                .unwrap_or(top)
+                .clamp(level + 1, top - 1);
+        };
+        let start = level.min(top - 1);
+        let coarse = at[start].take().unwrap_or_default();
+        let fine = at[start + 1].take().unwrap_or_default();
+        StepPlan {
+            accuracy: Accuracy {
+                steps_per_period: STEP_LADDER[start + 1] as u32,
+                est_rel_err: est,
+                met,
+            },
+            start,
+            probes: probe_idx
+                .into_iter()
+                .zip(coarse.into_iter().zip(fine))
+                .map(|(i, (c, f))| (i, [c, f]))
+                .collect(),
+        }
+    }
+
+    /// Runs `pedestrians` under error control from `plan` (made by [`Design::plan`] for
+    /// the same pedestrians), every run verified on its own: each is integrated at the
+    /// plan's pair of counts (M, M′) of [`STEP_LADDER`] (the probes' results reused), its
+    /// error estimated from the change of its responses ([`estimated_error`]); a run whose
+    /// estimate holds `solver.rtol` reports its results at M′ (the finer, so the estimate
+    /// of M bounds them with room), the others move up the ladder one count at a time.
+    /// A run still above the tolerance at the finest count gets the status
+    /// [`Status::ToleranceNotMet`].
+    pub fn run_planned(&self, pedestrians: &[Pedestrian], plan: &StepPlan) -> Vec<RunResult> {
+        self.verified(pedestrians, plan, |peds, m| self.run_at(peds, m))
+    }
+
+    /// The verification of [`Design::run_planned`] with the runs of a count made by `run`.
+    fn verified(
+        &self,
+        pedestrians: &[Pedestrian],
+        plan: &StepPlan,
+        run: impl Fn(&[Pedestrian], usize) -> Vec<RunResult>,
+    ) -> Vec<RunResult> {
+        let n = pedestrians.len();
+        let rtol = self.model.solver.rtol;
+        let top = STEP_LADDER.len() - 1;
+        let mut out: Vec<Option<RunResult>> = vec![None; n];
+        let mut coarse: Vec<Option<RunResult>> = vec![None; n];
+        let mut fine: Vec<Option<RunResult>> = vec![None; n];
+        for (i, [c, f]) in &plan.probes {
+            if *i < n {
+                coarse[*i] = Some(c.clone());
+                fine[*i] = Some(f.clone());
+            }
+        }
+        // Runs the pending runs that lack a result of `level` into `slot`.
+        let fill = |slot: &mut Vec<Option<RunResult>>, pending: &[usize], level: usize| {
+            let need: Vec<usize> = pending
+                .iter()
+                .copied()
+                .filter(|&i| slot[i].is_none())
+                .collect();
+            if need.is_empty() {
+                return;
+            }
+            let peds: Vec<Pedestrian> = need.iter().map(|&i| pedestrians[i].clone()).collect();
+            for (i, r) in need.into_iter().zip(run(&peds, STEP_LADDER[level])) {
+                slot[i] = Some(r);
+            }
+        };
+        let mut pending: Vec<usize> = (0..n).collect();
+        let mut level = plan.start.min(top - 1);
+        fill(&mut coarse, &pending, level);
+        loop {
+            fill(&mut fine, &pending, level + 1);
+            let m = STEP_LADDER[level + 1];
+            let mut still = Vec::new();
+            for i in pending {
+                let f = fine[i].take().expect("a result at the finer count");
+                let c = coarse[i].take().expect("a result at the coarser count");
+                if f.accuracy.is_none() {
+                    // Not integrated by the fast scheme (invalid input, a design that is
+                    // not integrable, the reference integrator).
+                    out[i] = Some(f);
+                    continue;
+                }
+                let mut r = f;
+                if c.status != Status::Ok || r.status != Status::Ok {
+                    // Stopped (stroke limit, divergence): the partial responses are not
+                    // bounded; the status says why.
+                    r.accuracy = Some(Accuracy {
+                        steps_per_period: m as u32,
+                        est_rel_err: f64::NAN,
+                        met: true,
+                    });
+                    out[i] = Some(r);
+                    continue;
+                }
+                let est = estimated_error(&c.responses, &r.responses);
+                if est <= rtol || level + 1 == top {
+                    let met = est <= rtol;
+                    r.accuracy = Some(Accuracy {
+                        steps_per_period: m as u32,
+                        est_rel_err: est,
+                        met,
+                    });
+                    if !met {
+                        r.status = Status::ToleranceNotMet;
+                        r.error = Some(format!(
+                            "estimated relative error {est:.2e} above solver.rtol = {rtol:e} at \
+                             {m} steps per pacing period, the finest of the ladder"
+                        ));
+                    }
+                    out[i] = Some(r);
+                } else {
+                    coarse[i] = Some(r);
+                    still.push(i);
+                }
+            }
+            if still.is_empty() {
+                break;
+            }
+            pending = still;
+            level += 1;
+        }
+        out.into_iter()
+            .map(|r| r.expect("every run computed"))
+            .collect()
+    }
+
+    /// Runs `pedestrians` with the fast scheme at `m` steps per pacing period, without
+    /// error control (each result's `accuracy` names `m` and an unknown error, NaN).
+    /// Lockstep-able runs go through the lockstep kernel; each result is bit-identical
+    /// to this call with that pedestrian alone.
+    pub fn run_at(&self, pedestrians: &[Pedestrian], m: usize) -> Vec<RunResult> {
+        let m = m.max(MIN_STEPS_PER_PERIOD);
         let mut out: Vec<Option<RunResult>> = vec![None; pedestrians.len()];
-        if let (Some(fs), Some(sys), Some(sd)) = (&self.fast, &self.system, &self.steps) {
-            let m = self.steps_per_period();
+        let tab;
+        let sd = match &self.steps {
+            Some(sd) if m == STEP_LADDER[0] => Some(sd),
+            _ => {
+                tab = self.step_data(m);
+                tab.as_ref()
+            }
+        };
+        if let (Some(fs), Some(sys), Some(sd)) = (&self.fast, &self.system, sd) {
             for model in [LoadModel::Force, LoadModel::Mass] {
                 let mut idx = Vec::new();
                 let mut loads = Vec::new();
@@ -204,13 +461,14 @@ impl Design {
                         speed_m_per_s: load.speed_m_per_s,
                         responses,
                         error,
+                        accuracy: Some(unknown_accuracy(m)),
                     });
                 }
             }
         }
         out.into_iter()
             .zip(pedestrians)
-            .map(|(r, p)| r.unwrap_or_else(|| self.run_inner(p, Integrator::Fast, None).0))
+            .map(|(r, p)| r.unwrap_or_else(|| self.run_inner(p, Integrator::Fast, None, m).0))
             .collect()
     }
 
@@ -223,7 +481,7 @@ impl Design {
         pedestrian: &Pedestrian,
         sample_dt_s: f64,
     ) -> (RunResult, History) {
-        let (r, h) = self.run_inner(pedestrian, Integrator::Fast, Some(sample_dt_s));
+        let (r, h) = self.run_inner(pedestrian, Integrator::Fast, Some(sample_dt_s), 0);
         (r, h.unwrap_or_default())
     }
 
@@ -243,11 +501,28 @@ impl Design {
         ))
     }
 
-    /// Runs with the per-run fast scheme, never the lockstep kernel: the path that
-    /// constant-speed and convective walkers take, here for any walker, so that tests
-    /// can hold both paths to the same results.
+    /// Runs with the per-run fast scheme, never the lockstep kernel, at the step count
+    /// error control chooses for this pedestrian alone: the path that constant-speed and
+    /// convective walkers take, here for any walker, so that tests can hold both paths to
+    /// the same results.
     pub fn run_single_scheme(&self, pedestrian: &Pedestrian) -> RunResult {
-        self.run_inner(pedestrian, Integrator::Fast, None).0
+        let peds = std::slice::from_ref(pedestrian);
+        let mut plan = self.plan(peds);
+        plan.probes.clear();
+        self.verified(peds, &plan, |peds, m| {
+            peds.iter()
+                .map(|p| self.run_inner(p, Integrator::Fast, None, m).0)
+                .collect()
+        })
+        .pop()
+        .expect("one result")
+    }
+
+    /// The per-run fast scheme at `m` steps per pacing period (tests: both paths at one
+    /// step count).
+    #[cfg(test)]
+    pub(crate) fn run_single_at(&self, pedestrian: &Pedestrian, m: usize) -> RunResult {
+        self.run_inner(pedestrian, Integrator::Fast, None, m).0
     }
 
     /// Runs with a chosen integrator and relative tolerance (validation and benchmarks).
@@ -260,13 +535,8 @@ impl Design {
         let mut d = self.clone();
         d.model.solver.rtol = rtol;
         match integrator {
-            Integrator::Fast => {
-                if design_steps_per_period(rtol, d.model.solver.modes) != self.steps_per_period() {
-                    d.tabulate();
-                }
-                d.run(pedestrian)
-            }
-            Integrator::Reference => d.run_inner(pedestrian, integrator, None).0,
+            Integrator::Fast => d.run(pedestrian),
+            Integrator::Reference => d.run_inner(pedestrian, integrator, None, 0).0,
         }
     }
 
@@ -275,6 +545,7 @@ impl Design {
         pedestrian: &Pedestrian,
         integrator: Integrator,
         history_dt: Option<f64>,
+        steps_per_period: usize,
     ) -> (RunResult, Option<History>) {
         let speed = pedestrian.speed_m_per_s();
         let fail = |status: Status, error: String| RunResult {
@@ -282,6 +553,7 @@ impl Design {
             speed_m_per_s: speed,
             responses: Responses::NAN,
             error: Some(error),
+            accuracy: None,
         };
         if let Err(e) = validate_pedestrian(pedestrian, "pedestrian") {
             return (fail(Status::Diverged, e.to_string()), None);
@@ -308,15 +580,13 @@ impl Design {
             self.model.bridge.gravity_m_per_s2,
         );
         let rtol = self.model.solver.rtol;
+        let mut accuracy = None;
         let (out, hist) = match (integrator, &self.fast, history_dt) {
             (Integrator::Fast, Some(fs), None) => {
-                let (status, responses, error) = crate::fast::integrate(
-                    fs,
-                    sys,
-                    &load,
-                    pedestrian.load_model,
-                    design_steps_per_period(rtol, self.model.solver.modes),
-                );
+                let m = steps_per_period.max(MIN_STEPS_PER_PERIOD);
+                let (status, responses, error) =
+                    crate::fast::integrate(fs, sys, &load, pedestrian.load_model, m);
+                accuracy = Some(unknown_accuracy(m));
                 (
                     crate::run::Outcome {
                         status,
@@ -340,9 +610,20 @@ impl Design {
                 speed_m_per_s: speed,
                 responses: out.responses,
                 error: out.error,
+                accuracy,
             },
             hist,
         )
+    }
+}
+
+/// The accuracy record of a run at `m` steps per pacing period whose error has not been
+/// estimated (yet).
+fn unknown_accuracy(m: usize) -> Accuracy {
+    Accuracy {
+        steps_per_period: m as u32,
+        est_rel_err: f64::NAN,
+        met: false,
     }
 }
 
@@ -481,45 +762,58 @@ mod tests {
     use super::*;
     use crate::test_models::{bench_pacing_hz, default_qzs};
 
-    /// Every pacing frequency of the bench runs in lockstep at every step count the
-    /// tolerance can give, down to the 6 of rtol 5e-6 (a fixed 0.1 s cap on the step sent
-    /// the runs below 1.67 Hz to the per-run scheme there), and the 5 of rtol 1e-5.
+    /// Every pacing frequency of the bench runs in lockstep at every step count of the
+    /// ladder (a fixed cap on the step once sent the runs below 1.67 Hz to the per-run
+    /// scheme at coarse counts).
     #[test]
-    fn every_bench_frequency_runs_in_lockstep_at_coarse_steps() {
-        for rtol in [1e-7, 1.6e-6, 2.7e-6, 5e-6, 1e-5, 1e-2] {
-            let mut m = default_qzs();
-            m.solver.rtol = rtol;
-            let d = Design::new(&m).unwrap();
-            let sd = d.steps.as_ref().expect("a step-length walker is tabulated");
-            let mm = steps_per_period(rtol);
+    fn every_bench_frequency_runs_in_lockstep_at_every_ladder_count() {
+        let m = default_qzs();
+        let d = Design::new(&m).unwrap();
+        for mm in STEP_LADDER {
+            let sd = d.step_data(mm).expect("a step-length walker is tabulated");
             for p in m.pedestrians_at(&bench_pacing_hz()) {
                 let load = PedestrianLoad::new(&p, m.bridge.length_m, m.bridge.gravity_m_per_s2);
                 assert!(
                     sd.accepts(&load, LoadModel::Mass, mm),
-                    "rtol {rtol} ({mm} steps): f_p {} falls out of lockstep",
+                    "{mm} steps: f_p {} falls out of lockstep",
                     p.fp_hz
                 );
             }
         }
-        assert_eq!(steps_per_period(5e-6), 6);
-        assert_eq!(steps_per_period(1e-5), 5);
-        assert_eq!(steps_per_period(1e-2), MIN_STEPS_PER_PERIOD);
         assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 5), 5);
         assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 6), 6);
         assert_eq!(crate::fast::steps_in_period(1.0 / 0.5, 16), 20);
     }
 
-    /// The tolerance of a step count gives that step count, from the fewest to a fine 60.
+    /// The probes are spread over the runs, first and last included, without repeats.
     #[test]
-    fn the_tolerance_of_a_step_count_gives_it() {
-        assert_eq!(rtol_for_steps_per_period(16), 1e-7);
-        for m in MIN_STEPS_PER_PERIOD..=60 {
-            let rtol = rtol_for_steps_per_period(m);
-            assert_eq!(steps_per_period(rtol), m, "rtol {rtol}");
-            // Between two counts' tolerances, one of the two.
-            let between = (rtol * rtol_for_steps_per_period(m + 1)).sqrt();
-            let got = steps_per_period(between);
-            assert!(got == m || got == m + 1, "rtol {between}: {got} steps");
+    fn probes_spread_over_the_runs() {
+        assert_eq!(probe_indices(3), vec![0, 1, 2]);
+        assert_eq!(probe_indices(8), (0..8).collect::<Vec<_>>());
+        let p = probe_indices(51);
+        assert_eq!(p.len(), PROBES);
+        assert_eq!((p[0], p[PROBES - 1]), (0, 50));
+        assert!(p.windows(2).all(|w| w[0] < w[1]));
+        let p = probe_indices(9);
+        assert_eq!((p.len(), p[0], *p.last().unwrap()), (8, 0, 8));
+    }
+
+    /// Every run reports the results of `run_at` of it alone at the count it names, bit
+    /// for bit, with an estimate within the tolerance, and its count is one of the pair
+    /// the plan starts at or finer.
+    #[test]
+    fn verified_runs_are_the_runs_at_their_count() {
+        let m = default_qzs();
+        let d = Design::new(&m).unwrap();
+        let peds = m.pedestrians_at(&bench_pacing_hz());
+        let plan = d.plan(&peds);
+        let got = d.run_planned(&peds, &plan);
+        for (g, p) in got.iter().zip(&peds) {
+            let a = g.accuracy.unwrap();
+            assert!(a.met && a.est_rel_err <= m.solver.rtol, "{a:?}");
+            assert!(a.steps_per_period >= plan.accuracy.steps_per_period);
+            let alone = d.run_at(std::slice::from_ref(p), a.steps_per_period as usize);
+            assert_eq!(g.responses, alone[0].responses);
         }
     }
 }

@@ -45,6 +45,16 @@ impl End {
             0.0
         }
     }
+    /// The rate of the support force, d/dt (f(u) + λu̇) = f′(u)·u̇ + λ·ü, N/s, from
+    /// [u, u̇, ü] (zero for a rigid end).
+    #[inline]
+    pub fn force_rate(&self, u: &[f64; 3]) -> f64 {
+        if self.active {
+            self.law.stiffness_n_per_m(u[0]) * u[1] + self.lambda * u[2]
+        } else {
+            0.0
+        }
+    }
     /// True if u is outside the usable stroke.
     #[inline]
     pub fn exceeded(&self, u: f64) -> bool {

@@ -971,12 +971,16 @@ pub(crate) fn integrate(
                 w[1] - 0.5 * (du0 + dul),
                 w[2] - 0.5 * (dd0 + ddl),
             ];
-            let force = [e0.force(u0, du0), e1.force(ul, dul)];
+            let u = [[u0, du0, dd0], [ul, dul, ddl]];
+            let force = [
+                [e0.force(u0, du0), e0.force_rate(&u[0])],
+                [e1.force(ul, dul), e1.force_rate(&u[1])],
+            ];
             Sample {
                 t_s: t,
                 w,
                 flex,
-                u: [u0, ul],
+                u,
                 force,
             }
         };
@@ -1013,7 +1017,7 @@ pub(crate) fn integrate(
     let g_tab: Vec<f64> = (0..mm)
         .flat_map(|r| THETAS.map(|th| load.harmonic_factor((r as f64 + th) * h)))
         .collect();
-    let mut tracker = Tracker::with_step_rule(t_cross);
+    let mut tracker = Tracker::with_step_rule(t_cross).with_laws(&sys.ends);
     let mut z = vec![C::new(0.0, 0.0); m2];
     let mut zn = z.clone();
     let mut znode: [Vec<C>; 3] = std::array::from_fn(|_| z.clone());
@@ -1335,7 +1339,7 @@ pub(crate) fn integrate(
             hist.drain(..hist.len() - 3);
         }
         let finite =
-            sample.w.iter().all(|x| x.is_finite()) && sample.force.iter().all(|x| x.is_finite());
+            sample.w.iter().all(|x| x.is_finite()) && sample.force.iter().all(|x| x[0].is_finite());
         if !finite || sample.w[0].abs() > limit {
             status = Status::Diverged;
             error = Some(format!("non-finite or runaway state at t = {t_next:.6} s"));
@@ -1373,29 +1377,25 @@ pub(crate) fn integrate(
         if on {
             tracker.add_step_w2(t_next, hs, std::array::from_fn(|j| node_samples[j].w[0]));
         }
-        if tracker.candidate(&sample) {
-            for smp in node_samples {
-                tracker.push(smp);
-            }
-        } else {
-            for smp in &node_samples {
-                tracker.observe_supports(smp);
-            }
+        // Every node sample joins the interpolation chain, as in the lockstep kernel: the
+        // strokes' and forces' peaks are located on the same sub-steps there.
+        for smp in node_samples {
+            tracker.push(smp);
         }
         tracker.push(sample);
         t = t_next;
         let mut stop = None;
         for (e, end) in sys.ends.iter().enumerate() {
-            if end.exceeded(sample.u[e]) {
+            if end.exceeded(sample.u[e][0]) {
                 let side = if e == 0 { "left" } else { "right" };
-                let lim = if sample.u[e] > 0.0 {
+                let lim = if sample.u[e][0] > 0.0 {
                     end.stroke_down
                 } else {
                     end.stroke_up
                 };
                 stop = Some(format!(
                     "{side} support travel {:.6} m reached its stroke limit {:.6} m at t = {:.6} s",
-                    sample.u[e], lim, t
+                    sample.u[e][0], lim, t
                 ));
             }
         }

@@ -32,7 +32,15 @@ pub mod support;
 pub mod test_models;
 mod track;
 
-pub use design::{rtol_for_steps_per_period, validate, Design, Integrator, MIN_STEPS_PER_PERIOD};
+pub use design::{
+    estimated_error, rtol_for_steps_per_period, validate, Design, Integrator, StepPlan,
+    MIN_STEPS_PER_PERIOD, STEP_LADDER,
+};
+/// The instruction set the lockstep kernel runs with on this CPU: `"avx512"`, `"avx2"` or
+/// `"baseline"` (every one gives the same bits).
+pub fn instruction_set() -> &'static str {
+    fast::lockstep::instruction_set()
+}
 /// Pacing frequencies the fast scheme integrates together (see [`Design::run_many`]).
 pub const LOCKSTEP_LANES: usize = fast::lockstep::LANES;
 pub use error::SolverError;

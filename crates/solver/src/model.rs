@@ -227,7 +227,8 @@ impl Pedestrian {
 pub struct SolverOptions {
     /// Number of modes N, counting from 1.
     pub modes: usize,
-    /// Relative tolerance of the time integration (sets the step), dimensionless.
+    /// Bound on the relative error of every run's deflection-type responses (the
+    /// accelerations are held to 100·rtol), dimensionless; error control picks the step.
     pub rtol: f64,
 }
 
@@ -235,7 +236,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             modes: 4,
-            rtol: 1e-7,
+            rtol: 1e-6,
         }
     }
 }

@@ -17,16 +17,21 @@ pub enum Status {
     StrokeExceeded,
     /// The integration produced a non-finite or runaway state.
     Diverged,
+    /// Integrated to the end time, but error control could not bring the estimated error
+    /// within `solver.rtol` at the finest step count of its ladder (the responses are
+    /// those of that count; `Accuracy::est_rel_err` says how far off).
+    ToleranceNotMet,
 }
 
 impl Status {
     /// Every status, in the order used for counts.
-    pub const ALL: [Status; 5] = [
+    pub const ALL: [Status; 6] = [
         Status::Ok,
         Status::Unstable,
         Status::NoEquilibrium,
         Status::StrokeExceeded,
         Status::Diverged,
+        Status::ToleranceNotMet,
     ];
 
     /// The status's name in outputs (`ok`, `unstable`, ...).
@@ -37,6 +42,7 @@ impl Status {
             Status::NoEquilibrium => "no_equilibrium",
             Status::StrokeExceeded => "stroke_exceeded",
             Status::Diverged => "diverged",
+            Status::ToleranceNotMet => "tolerance_not_met",
         }
     }
 
@@ -191,6 +197,20 @@ impl Responses {
     }
 }
 
+/// How accurately the fast scheme integrated a design's runs (its error control,
+/// docs/numerics.md): the step count chosen and the error estimated for it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Accuracy {
+    /// Steps per pacing period the design's runs took.
+    pub steps_per_period: u32,
+    /// Estimated relative error, the largest over the probed runs and the responses, the
+    /// accelerations' errors counted at 1/100 (they are held to 100·rtol).
+    pub est_rel_err: f64,
+    /// True when `est_rel_err` ≤ `solver.rtol`; false when even the finest step count of
+    /// the ladder does not meet it (the runs are then at that finest count).
+    pub met: bool,
+}
+
 /// The result of one run (a design at one pacing frequency).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
@@ -202,6 +222,10 @@ pub struct RunResult {
     pub responses: Responses,
     /// Explanation when `status` is not `Ok`.
     pub error: Option<String>,
+    /// The fast scheme's step count and error estimate (None for the reference
+    /// integrator and for runs that were not integrated).
+    #[serde(default)]
+    pub accuracy: Option<Accuracy>,
 }
 
 /// A sampled time history of one run (for `simulate --out`).

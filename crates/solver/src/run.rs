@@ -44,7 +44,7 @@ impl<'a> Recorder<'a> {
         Recorder {
             sys,
             load,
-            tracker: Tracker::new(load.t_cross_s),
+            tracker: Tracker::new(load.t_cross_s).with_laws(&sys.ends),
             stop: None,
             hist: history_dt.map(|dt| (dt, History::default())),
             last: None,
@@ -63,7 +63,7 @@ impl<'a> Recorder<'a> {
             dot(&sys.phi_mid, p.acc),
         ];
         let mut u = [[0.0; 3]; 2];
-        let mut force = [0.0; 2];
+        let mut force = [[0.0; 2]; 2];
         for (e, end) in sys.ends.iter().enumerate() {
             if end.active {
                 u[e] = [
@@ -71,7 +71,7 @@ impl<'a> Recorder<'a> {
                     dot(&end.phi, p.dq),
                     dot(&end.phi, p.acc),
                 ];
-                force[e] = end.force(u[e][0], u[e][1]);
+                force[e] = [end.force(u[e][0], u[e][1]), end.force_rate(&u[e])];
             }
         }
         let flex = [
@@ -80,7 +80,7 @@ impl<'a> Recorder<'a> {
             w[2] - 0.5 * (u[0][2] + u[1][2]),
         ];
         let finite = w.iter().chain(flex.iter()).all(|v| v.is_finite())
-            && force.iter().all(|v| v.is_finite());
+            && force.iter().all(|v| v[0].is_finite());
         if !finite || w[0].abs() > self.runaway_m {
             self.stop = Some((
                 Status::Diverged,
@@ -110,7 +110,7 @@ impl<'a> Recorder<'a> {
             t_s: p.t,
             w,
             flex,
-            u: [u[0][0], u[1][0]],
+            u,
             force,
         });
         let cur = [p.t, w[0], w[1], w[2], u[0][0], u[0][1], u[1][0], u[1][1]];

@@ -110,6 +110,17 @@ impl PreparedQzs {
         [self.k_v, self.nk_h, self.l, self.s0, self.c]
     }
 
+    /// P'(z), N/m (NaN outside the geometric range).
+    #[inline]
+    pub fn stiffness_n_per_m(&self, z_m: f64) -> f64 {
+        let r = (self.s0 - z_m) / self.l;
+        let q = 1.0 - r * r;
+        if q <= 0.0 {
+            return f64::NAN;
+        }
+        self.k_v + self.nk_h * (self.c / (q * q.sqrt()) - 1.0)
+    }
+
     /// P(z), N (NaN outside the geometric range).
     #[inline]
     pub fn force_n(&self, z_m: f64) -> f64 {

@@ -5,6 +5,7 @@
 
 use crate::acc::AccTrack;
 use crate::results::Responses;
+use crate::support::SupportLaw;
 
 /// One sample of the mid-span and support quantities at time `t_s`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -14,10 +15,11 @@ pub(crate) struct Sample {
     pub w: [f64; 3],
     /// w(L/2) − (w(0)+w(L))/2 and its first two time derivatives.
     pub flex: [f64; 3],
-    /// Support travel u at the left and right ends, m.
-    pub u: [f64; 2],
-    /// Support force |f(u) + λu̇| candidates (signed), N.
-    pub force: [f64; 2],
+    /// Support travel u at the left and right ends, m, and its first two time derivatives.
+    pub u: [[f64; 3]; 2],
+    /// Support force F = f(u) + λu̇ at the left and right ends (signed), N, and its rate
+    /// F′ = f′(u)·u̇ + λ·ü, N/s.
+    pub force: [[f64; 2]; 2],
 }
 
 /// Quintic Hermite interpolant on [0, 1] of a function with value, derivative and
@@ -207,6 +209,183 @@ pub(crate) fn interval_peak(a: &[f64; 3], b: &[f64; 3], h: f64, beat: f64) -> Op
     best
 }
 
+/// An upper bound of |p(θ)| on [0, 1] for the cubic Hermite interpolant of the end
+/// samples `a`, `b` ([value, rate], `h` apart): H00 + H01 = 1 with both non-negative, and
+/// the rate basis θ(1 − θ)² peaks at 4/27 (θ = 1/3); with a margin of 1e-9 for rounding.
+#[inline(always)]
+pub(crate) fn cubic_bound(a: &[f64; 2], b: &[f64; 2], h: f64) -> f64 {
+    const H1_MAX: f64 = 4.0 / 27.0;
+    (a[0].abs().max(b[0].abs()) + H1_MAX * h * (a[1].abs() + b[1].abs())) * (1.0 + 1e-9)
+}
+
+/// Largest |p(θ)| on [0, 1] of the cubic Hermite interpolant of [value, rate] at both
+/// ends (`h` apart), as (value, θ), when an interior stationary point rises above both
+/// ends and the cheap bound says it can exceed `beat`; `None` otherwise. The stationary
+/// points are the roots of the quadratic p′, in closed form.
+pub(crate) fn cubic_peak(a: &[f64; 2], b: &[f64; 2], h: f64, beat: f64) -> Option<(f64, f64)> {
+    if cubic_bound(a, b, h) <= beat {
+        return None;
+    }
+    let (p0, v0, v1) = (a[0], a[1] * h, b[1] * h);
+    let d = b[0] - p0;
+    let c2 = 3.0 * d - 2.0 * v0 - v1;
+    let c3 = -2.0 * d + v0 + v1;
+    let mut roots = [0.0; 2];
+    let n = unit_quadratic_roots(3.0 * c3, 2.0 * c2, v0, &mut roots, 0);
+    let ends = a[0].abs().max(b[0].abs());
+    let mut best: Option<(f64, f64)> = None;
+    for &t in &roots[..n] {
+        let v = (p0 + t * (v0 + t * (c2 + t * c3))).abs();
+        if v > ends && best.is_none_or(|(bv, _)| v > bv) {
+            best = Some((v, t));
+        }
+    }
+    best
+}
+
+/// One end's force law, F = f(u) + λ·u̇, for locating the support force's peaks between
+/// samples on the quintic Hermite interpolant of the travel.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ForceLaw {
+    law: SupportLaw,
+    lambda: f64,
+}
+
+/// How far above the cubic Hermite bound of |F| (from F and F′ at the ends) a peak of the
+/// force between two samples may rise: the cubic's own error on a sub-step, below 1e-3
+/// at the coarsest steps, with a margin.
+const FORCE_BOUND_MARGIN: f64 = 1.05;
+
+impl ForceLaw {
+    /// The law of an active end (None for a rigid one: no force).
+    pub fn of(end: &crate::dynamics::End) -> Option<ForceLaw> {
+        end.active.then_some(ForceLaw {
+            law: end.law,
+            lambda: end.lambda,
+        })
+    }
+
+    #[inline]
+    fn parts(&self, u: f64) -> (f64, f64) {
+        match self.law {
+            SupportLaw::Rigid => (0.0, 0.0),
+            SupportLaw::Linear { k_n_per_m } => (k_n_per_m * u, k_n_per_m),
+            SupportLaw::Qzs {
+                fast,
+                z_s_m,
+                static_load_n,
+                ..
+            } => (
+                fast.force_n(z_s_m + u) - static_load_n,
+                fast.stiffness_n_per_m(z_s_m + u),
+            ),
+        }
+    }
+
+    /// Largest |F| inside the interval from the samples with travels `ua`, `ub` ([u, u̇,
+    /// ü]) and forces `fa`, `fb` ([F, F′]), `h` apart, when it rises above both ends and
+    /// can exceed `beat`: F′ = f′(u)·u̇ + λ·ü on the quintic interpolant of u changes sign
+    /// in [0, ½] or [½, 1] at an interior extremum, located by the Illinois method.
+    pub fn interval_peak(
+        &self,
+        ua: &[f64; 3],
+        ub: &[f64; 3],
+        fa: &[f64; 2],
+        fb: &[f64; 2],
+        h: f64,
+        beat: f64,
+    ) -> Option<f64> {
+        if cubic_bound(fa, fb, h) * FORCE_BOUND_MARGIN <= beat {
+            return None;
+        }
+        let q = Quintic::new(ua, ub, h);
+        let (ih, ih2) = (1.0 / h, 1.0 / (h * h));
+        let rate = |t: f64| {
+            let [u, d1, d2] = q.eval(t);
+            let (_, k) = self.parts(u);
+            k * d1 * ih + self.lambda * d2 * ih2
+        };
+        let force = |t: f64| {
+            let [u, d1, _] = q.eval(t);
+            (self.parts(u).0 + self.lambda * d1 * ih).abs()
+        };
+        let ends = fa[0].abs().max(fb[0].abs());
+        let gm = rate(0.5);
+        let mut best: Option<f64> = None;
+        for (lo, hi, glo, ghi) in [(0.0, 0.5, fa[1] * h, gm * h), (0.5, 1.0, gm * h, fb[1] * h)] {
+            if glo * ghi < 0.0 {
+                let t = illinois(|t| rate(t) * h, lo, hi, glo, ghi);
+                let v = force(t);
+                if v > ends && best.is_none_or(|b| v > b) {
+                    best = Some(v);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// The root in [a, b] of g with g(a) = `ga` and g(b) = `gb` of opposite signs, by the
+/// Illinois variant of regula falsi (superlinear; each stale end's value is halved),
+/// to 1e-12 in the argument.
+fn illinois(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut ga: f64, mut gb: f64) -> f64 {
+    let mut side = 0;
+    let mut c = 0.5 * (a + b);
+    for _ in 0..60 {
+        let next = (ga * b - gb * a) / (ga - gb);
+        let done = (next - c).abs() <= 1e-12;
+        c = next;
+        if done || !(c > a && c < b) {
+            break;
+        }
+        let gc = g(c);
+        if gc == 0.0 {
+            break;
+        }
+        if (gc > 0.0) == (gb > 0.0) {
+            b = c;
+            gb = gc;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            ga = gc;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    c.clamp(a.min(b), a.max(b))
+}
+
+/// The running maximum of |u| (quintic Hermite, as the deflection) and of |F| (on the
+/// travel's interpolant when the law is known, else the cubic Hermite of F and F′) over
+/// the interval from sample `p` to `s`, `h` apart, at end `e`.
+#[inline]
+pub(crate) fn support_peaks(
+    p: &Sample,
+    s: &Sample,
+    h: f64,
+    e: usize,
+    law: Option<&ForceLaw>,
+    max_u: &mut f64,
+    max_force: &mut f64,
+) {
+    if let Some((v, _)) = interval_peak(&p.u[e], &s.u[e], h, *max_u) {
+        *max_u = max_u.max(v);
+    }
+    let v = match law {
+        Some(l) => l.interval_peak(&p.u[e], &s.u[e], &p.force[e], &s.force[e], h, *max_force),
+        None => cubic_peak(&p.force[e], &s.force[e], h, *max_force).map(|x| x.0),
+    };
+    if let Some(v) = v {
+        *max_force = max_force.max(v);
+    }
+}
+
 /// Running maxima and RMS integrals of one run.
 #[derive(Debug, Clone)]
 pub(crate) struct Tracker {
@@ -224,6 +403,9 @@ pub(crate) struct Tracker {
     step_rule: bool,
     /// The acceleration's responses, fed by the integrator piece by piece.
     pub acc: AccTrack,
+    /// The ends' force laws, for the force's peaks between samples (None: the cubic
+    /// Hermite of F and F′ alone, as in unit tests).
+    laws: [Option<ForceLaw>; 2],
 }
 
 impl Tracker {
@@ -241,7 +423,14 @@ impl Tracker {
             t_last: 0.0,
             step_rule: false,
             acc: AccTrack::new(t_cross_s),
+            laws: [None; 2],
         }
+    }
+
+    /// The same tracker locating the support forces' peaks with the ends' laws.
+    pub fn with_laws(mut self, ends: &[crate::dynamics::End; 2]) -> Tracker {
+        self.laws = [ForceLaw::of(&ends[0]), ForceLaw::of(&ends[1])];
+        self
     }
 
     /// A tracker whose ∫ w² the integrator feeds step by step ([`Tracker::add_step_w2`]).
@@ -266,22 +455,9 @@ impl Tracker {
     /// interpolation chain into their maxima.
     pub fn observe_supports(&mut self, s: &Sample) {
         for e in 0..2 {
-            self.max_u[e] = self.max_u[e].max(s.u[e].abs());
-            self.max_force[e] = self.max_force[e].max(s.force[e].abs());
+            self.max_u[e] = self.max_u[e].max(s.u[e][0].abs());
+            self.max_force[e] = self.max_force[e].max(s.force[e][0].abs());
         }
-    }
-
-    /// True when the interval from the last sample to `next` may hold a new peak of the
-    /// deflection or the bending deflection (then push samples inside it first).
-    pub fn candidate(&self, next: &Sample) -> bool {
-        let Some(p) = &self.prev else { return true };
-        let h = next.t_s - p.t_s;
-        let bound = |a: &[f64; 3], b: &[f64; 3]| {
-            a[0].abs().max(b[0].abs())
-                + 0.5 * h * a[1].abs().max(b[1].abs())
-                + 0.25 * h * h * a[2].abs().max(b[2].abs())
-        };
-        bound(&p.w, &next.w) > self.max_defl || bound(&p.flex, &next.flex) > self.max_flex
     }
 
     /// Adds the next sample (times must increase; a sample at exactly t_cross should be pushed).
@@ -291,13 +467,21 @@ impl Tracker {
             self.t_at_max = s.t_s;
         }
         self.max_flex = self.max_flex.max(s.flex[0].abs());
-        for e in 0..2 {
-            self.max_u[e] = self.max_u[e].max(s.u[e].abs());
-            self.max_force[e] = self.max_force[e].max(s.force[e].abs());
-        }
+        self.observe_supports(&s);
         if let Some(p) = self.prev {
             let h = s.t_s - p.t_s;
             if h > 0.0 {
+                for e in 0..2 {
+                    support_peaks(
+                        &p,
+                        &s,
+                        h,
+                        e,
+                        self.laws[e].as_ref(),
+                        &mut self.max_u[e],
+                        &mut self.max_force[e],
+                    );
+                }
                 if let Some((v, th)) = interval_peak(&p.w, &s.w, h, self.max_defl) {
                     if v > self.max_defl {
                         self.max_defl = v;

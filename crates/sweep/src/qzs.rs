@@ -91,6 +91,7 @@ fn failed_run(speed_m_per_s: f64, error: String) -> RunResult {
         speed_m_per_s,
         responses: Responses::NAN,
         error: Some(error),
+        accuracy: None,
     }
 }
 

@@ -207,6 +207,14 @@ fn checksum(designs: &[DesignOutput]) -> String {
                     h.str(e);
                 }
             }
+            match &r.result.accuracy {
+                None => h.u64(0),
+                Some(a) => {
+                    h.u64(1 + a.steps_per_period as u64);
+                    h.f64(a.est_rel_err);
+                    h.u64(a.met as u64);
+                }
+            }
         }
     }
     format!("{:016x}", h.0)
@@ -515,6 +523,9 @@ fn read_rows(
     let status = c.statuses("status")?;
     let static_status = c.statuses("static_status")?;
     let error = c.str("error")?;
+    let acc_steps = c.u32("steps_per_period")?;
+    let acc_est = c.f64("est_rel_err")?;
+    let acc_met = c.bool("tolerance_met")?;
     let axis_cols: Vec<_> = layout
         .axes
         .iter()
@@ -628,6 +639,11 @@ fn read_rows(
                     r.try_into().expect("one value per response column"),
                 ),
                 error: (!error.is_null(i)).then(|| error.value(i).to_string()),
+                accuracy: (!acc_steps.is_null(i)).then(|| qzs_solver::Accuracy {
+                    steps_per_period: acc_steps.value(i),
+                    est_rel_err: nan_or(acc_est, i),
+                    met: !acc_met.is_null(i) && acc_met.value(i),
+                }),
             },
         });
     }

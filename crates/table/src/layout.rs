@@ -100,17 +100,30 @@ pub(crate) fn design_worst_fields() -> Vec<Field> {
         f.push(Field::new(name, DataType::UInt32, false));
     }
     f.push(Field::new("all_ok", DataType::Boolean, false));
+    f.extend(accuracy_fields());
     f
 }
 
+/// The error-control columns of runs and designs (docs/numerics.md, "Error control"):
+/// steps per pacing period, estimated relative error, whether it holds `solver.rtol`;
+/// null where the fast scheme did not integrate.
+pub(crate) fn accuracy_fields() -> Vec<Field> {
+    vec![
+        Field::new("steps_per_period", DataType::UInt32, true),
+        Field::new("est_rel_err", DataType::Float64, true),
+        Field::new("tolerance_met", DataType::Boolean, true),
+    ]
+}
+
 /// Count columns of `designs.parquet`: total, then one per status in `Status::ALL` order.
-pub(crate) const COUNT_COLUMNS: [&str; 6] = [
+pub(crate) const COUNT_COLUMNS: [&str; 7] = [
     "runs_total",
     "runs_ok",
     "runs_unstable",
     "runs_no_equilibrium",
     "runs_stroke_exceeded",
     "runs_diverged",
+    "runs_tolerance_not_met",
 ];
 
 /// Static-result columns carried by every chunk row, so designs can be rebuilt from chunks alone.
@@ -403,6 +416,7 @@ impl Layout {
         }
         f.push(Field::new("status", status_type(), false));
         f.push(Field::new("error", DataType::Utf8, true));
+        f.extend(accuracy_fields());
         f
     }
 

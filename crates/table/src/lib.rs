@@ -34,7 +34,7 @@ pub use reduce::{reduce, ReduceSummary};
 use parquet::file::metadata::KeyValue;
 
 /// Version of the table schema (columns, types, metadata keys); bumped on any change.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Key-value metadata written into every file (chunks, runs, designs, history).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

@@ -172,7 +172,46 @@ pub(crate) struct RunRows {
     responses: Vec<Vec<Option<f64>>>,
     status: Vec<u8>,
     error: Vec<Option<String>>,
+    accuracy: AccuracyRows,
     statics: Option<StaticRows>,
+}
+
+/// Buffers of the error-control columns ([`crate::layout::accuracy_fields`]).
+#[derive(Default)]
+pub(crate) struct AccuracyRows {
+    steps: Vec<Option<u32>>,
+    est: Vec<Option<f64>>,
+    met: Vec<Option<bool>>,
+}
+
+impl AccuracyRows {
+    pub(crate) fn push(&mut self, a: Option<&qzs_solver::Accuracy>) {
+        self.steps.push(a.map(|a| a.steps_per_period));
+        self.est.push(a.and_then(|a| opt(a.est_rel_err)));
+        self.met.push(a.map(|a| a.met));
+    }
+
+    fn finish(self, cols: &mut Vec<ArrayRef>) {
+        cols.push(Arc::new(UInt32Array::from(self.steps)));
+        cols.push(f64_array(self.est));
+        cols.push(Arc::new(BooleanArray::from(self.met)));
+    }
+}
+
+/// A design's accuracy from its runs' (they share it): the first run that has one, with
+/// the largest estimate and step count and `met` only if every run met it.
+pub(crate) fn design_accuracy(d: &DesignOutput) -> Option<qzs_solver::Accuracy> {
+    let mut it = d.runs.iter().filter_map(|r| r.result.accuracy);
+    let first = it.next()?;
+    Some(it.fold(first, |a, b| qzs_solver::Accuracy {
+        steps_per_period: a.steps_per_period.max(b.steps_per_period),
+        est_rel_err: if a.est_rel_err.is_nan() || b.est_rel_err.is_nan() {
+            f64::NAN
+        } else {
+            a.est_rel_err.max(b.est_rel_err)
+        },
+        met: a.met && b.met,
+    }))
 }
 
 impl RunRows {
@@ -186,6 +225,7 @@ impl RunRows {
             responses: vec![Vec::new(); RESPONSES.len()],
             status: Vec::new(),
             error: Vec::new(),
+            accuracy: AccuracyRows::default(),
             statics: with_statics.then(StaticRows::default),
         }
     }
@@ -218,6 +258,7 @@ impl RunRows {
         }
         self.status.push(status_index(run.result.status));
         self.error.push(run.result.error.clone());
+        self.accuracy.push(run.result.accuracy.as_ref());
         if let Some(s) = &mut self.statics {
             s.push(&d.statics);
         }
@@ -234,6 +275,7 @@ impl RunRows {
         cols.extend(self.responses.into_iter().map(f64_array));
         cols.push(status_array(self.status));
         cols.push(Arc::new(StringArray::from(self.error)));
+        self.accuracy.finish(&mut cols);
         if let Some(s) = self.statics {
             cols.extend(s.finish());
         }
@@ -369,6 +411,7 @@ pub(crate) fn designs_batch(
     let mut comfort: Vec<Option<&'static str>> = Vec::new();
     let mut counts = vec![Vec::new(); COUNT_COLUMNS.len()];
     let mut all_ok = Vec::new();
+    let mut accuracy = AccuracyRows::default();
     for d in designs {
         let digits = checked_digits(layout, d, path)?;
         AxisBuf::push_design(&mut axes, layout, &digits);
@@ -409,6 +452,7 @@ pub(crate) fn designs_batch(
             counts[i + 1].push(d.runs.iter().filter(|r| r.result.status == s).count() as u32);
         }
         all_ok.push(d.runs.iter().all(|r| r.result.status == Status::Ok));
+        accuracy.push(design_accuracy(d).as_ref());
     }
     let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from(
         designs.iter().map(|d| d.design_id).collect::<Vec<_>>(),
@@ -433,6 +477,7 @@ pub(crate) fn designs_batch(
         cols.push(Arc::new(UInt32Array::from(c)));
     }
     cols.push(Arc::new(BooleanArray::from(all_ok)));
+    accuracy.finish(&mut cols);
     RecordBatch::try_new(schema.clone(), cols).map_err(|e| TableError::arrow(path, e))
 }
 
@@ -479,6 +524,13 @@ impl<'a> Cols<'a> {
             .downcast_ref::<UInt64Array>()
             .ok_or_else(|| self.wrong(name, "UInt64"))
     }
+    pub fn u32(&self, name: &str) -> Result<&'a UInt32Array, TableError> {
+        self.col(name)?
+            .as_any()
+            .downcast_ref::<UInt32Array>()
+            .ok_or_else(|| self.wrong(name, "UInt32"))
+    }
+
     pub fn f64(&self, name: &str) -> Result<&'a Float64Array, TableError> {
         self.col(name)?
             .as_any()

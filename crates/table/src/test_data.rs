@@ -119,6 +119,11 @@ pub fn design(grid: &Grid, id: u64) -> DesignOutput {
                     speed_m_per_s: 0.75 * fp,
                     responses: r,
                     error,
+                    accuracy: Some(qzs_solver::Accuracy {
+                        steps_per_period: 5 + (id % 3) as u32,
+                        est_rel_err: 1e-7 * (1 + f) as f64,
+                        met: true,
+                    }),
                 },
             }
         })

@@ -1,7 +1,9 @@
 //! `qzs bench`: solver throughput and accuracy on one design at the 51 pacing
 //! frequencies 1.5, 1.53, … 3.0 Hz, on one core, against a tight-tolerance
 //! reference run (adaptive Dormand–Prince on the full equations), at the job's
-//! tolerance and, as a work-precision table, at a ladder of step counts.
+//! tolerance (under error control) and, as a work-precision table, at fixed step
+//! counts; then the throughput of a whole sweep of a mixed QZS grid (10 × 10 × 2
+//! designs over θ0, β_s and λ, each at the 51 pacing frequencies) at the job's tolerance.
 //!
 //! Timings: every sweep (the design's setup and its 51 runs) is timed on its own, the
 //! step counts of the table in turn within each repeat, so that a burst of load from
@@ -12,11 +14,13 @@
 use crate::exit::CliError;
 use anyhow::{Context, Result};
 use qzs_solver::test_models::bench_pacing_hz;
-use qzs_solver::{rtol_for_steps_per_period, Design, Integrator, Model, Pedestrian, RunResult};
+use qzs_solver::{
+    Design, HorizontalStiffness, Integrator, Model, Pedestrian, Responses, RunResult,
+};
 use std::time::Instant;
 
 /// The step counts per pacing period of the work-precision table, finest first.
-const LADDER_STEPS: [usize; 6] = [16, 12, 10, 8, 6, 5];
+const LADDER_STEPS: [usize; 8] = [32, 24, 16, 12, 10, 8, 6, 5];
 
 /// Arguments of `qzs bench`.
 #[derive(clap::Args)]
@@ -41,6 +45,9 @@ pub struct Args {
     /// Skip the reference runs (for profiling the fast path).
     #[arg(long, hide = true)]
     skip_reference: bool,
+    /// Skip the mixed-grid sweep.
+    #[arg(long)]
+    no_grid: bool,
 }
 
 /// One timing of the design's 51 runs at one tolerance.
@@ -48,6 +55,12 @@ pub struct Args {
 struct Point {
     rtol: f64,
     steps_per_period: usize,
+    /// Error control's estimate (NaN at a fixed step count).
+    est_rel_err: f64,
+    /// Largest true error against the reference over every run and response, relative
+    /// to what the tolerance allows (the deflection-type responses rtol, the
+    /// accelerations 100·rtol); NaN without reference runs.
+    error_ratio: f64,
     /// Runs per sweep.
     runs: usize,
     /// Each timed sweep's seconds, in the order they ran.
@@ -101,6 +114,8 @@ impl Point {
         serde_json::json!({
             "rtol": self.rtol,
             "steps_per_period": self.steps_per_period,
+            "est_rel_err": self.est_rel_err,
+            "true_to_allowed_error": self.error_ratio,
             "runs_per_s_per_core": self.runs_per_s(),
             "us_per_run": self.us_per_run(),
             "best_runs_per_s_per_core": self.best_runs_per_s(),
@@ -113,16 +128,63 @@ impl Point {
     }
 }
 
-/// A tolerance to time: its model, and its point (errors, and the sweeps' seconds so far).
+/// A tolerance to time: its model, a fixed step count (None: error control), and its
+/// point (errors, and the sweeps' seconds so far).
 struct Entry {
     model: Model,
+    fixed: Option<usize>,
     point: Point,
 }
 
+/// The design's runs: at a fixed step count, or under error control.
+fn runs(design: &Design, peds: &[Pedestrian], fixed: Option<usize>) -> Vec<RunResult> {
+    match fixed {
+        Some(m) => design.run_at(peds, m),
+        None => design.run_many(peds),
+    }
+}
+
+/// The largest relative error of a run's responses against the reference, over what
+/// `rtol` allows each (accelerations 100·rtol); the time of the peak is not bounded.
+fn error_ratio(f: &Responses, r: &Responses, rtol: f64) -> f64 {
+    f.named()
+        .iter()
+        .zip(r.named().iter())
+        .filter(|((n, _), _)| *n != "t_at_max_s")
+        .map(|((n, x), (_, y))| {
+            let allowed = if n.contains("acc") {
+                100.0 * rtol
+            } else {
+                rtol
+            };
+            let e = if x == y { 0.0 } else { (x - y).abs() / y.abs() };
+            e / allowed
+        })
+        .fold(
+            0.0,
+            |m: f64, e| if e.is_nan() { f64::INFINITY } else { m.max(e) },
+        )
+}
+
 /// Builds the entry of `model` (its warm-up run's errors against `refs`, no timings yet).
-fn entry(model: &Model, peds: &[Pedestrian], refs: &[RunResult]) -> Result<Entry> {
+fn entry(
+    model: &Model,
+    fixed: Option<usize>,
+    peds: &[Pedestrian],
+    refs: &[RunResult],
+) -> Result<Entry> {
     let design = Design::new(model).context("building the design")?;
-    let fast = design.run_many(peds);
+    let fast = runs(&design, peds, fixed);
+    let accuracy = fast.iter().find_map(|r| r.accuracy);
+    let rtol = model.solver.rtol;
+    let ratio = if refs.is_empty() {
+        f64::NAN
+    } else {
+        fast.iter()
+            .zip(refs)
+            .map(|(f, r)| error_ratio(&f.responses, &r.responses, rtol))
+            .fold(0.0, f64::max)
+    };
     let errors: Vec<f64> = fast
         .iter()
         .zip(refs)
@@ -141,9 +203,15 @@ fn entry(model: &Model, peds: &[Pedestrian], refs: &[RunResult]) -> Result<Entry
         .unwrap_or((f64::NAN, f64::NAN));
     Ok(Entry {
         model: model.clone(),
+        fixed,
         point: Point {
             rtol: model.solver.rtol,
-            steps_per_period: design.steps_per_period(),
+            steps_per_period: accuracy.map_or(0, |a| a.steps_per_period as usize),
+            est_rel_err: match fixed {
+                Some(_) => f64::NAN,
+                None => accuracy.map_or(f64::NAN, |a| a.est_rel_err),
+            },
+            error_ratio: ratio,
             runs: peds.len(),
             sweeps: Vec::new(),
             worst,
@@ -164,7 +232,7 @@ fn time_sweeps(entries: &mut [Entry], peds: &[Pedestrian], repeat: usize) -> Res
         for e in entries.iter_mut() {
             let start = Instant::now();
             let d = Design::new(&e.model)?; // the per-design setup is part of the cost
-            for r in d.run_many(peds) {
+            for r in runs(&d, peds, e.fixed) {
                 sink += r.responses.max_defl_m;
             }
             e.point.sweeps.push(start.elapsed().as_secs_f64());
@@ -207,38 +275,32 @@ pub fn run(args: Args) -> Result<()> {
             .collect()
     };
     let ref_secs = t_ref.elapsed().as_secs_f64();
-    // The work-precision table: the same design at a ladder of step counts, and the job's
-    // tolerance. Its step count alone sets the fast scheme, so an entry of the table with
-    // the same count is the same work (the default 1e-7 is the table's 16).
+    // The work-precision table: the same design at fixed step counts (no error control),
+    // and the job's tolerance under error control (its probes included in its time).
     let mut entries = Vec::new();
     for m in LADDER_STEPS {
-        let mut lm = model.clone();
-        lm.solver.rtol = rtol_for_steps_per_period(m);
-        entries.push(entry(&lm, &peds, &refs)?);
+        entries.push(entry(&model, Some(m), &peds, &refs)?);
     }
-    let in_ladder = entries
-        .iter()
-        .position(|e| e.point.steps_per_period == design.steps_per_period());
-    if in_ladder.is_none() {
-        entries.push(entry(&model, &peds, &refs)?);
-    }
+    entries.push(entry(&model, None, &peds, &refs)?);
     time_sweeps(&mut entries, &peds, repeat)?;
     let mut points: Vec<Point> = entries.into_iter().map(|e| e.point).collect();
-    let main = match in_ladder {
-        Some(i) => Point {
-            rtol: model.solver.rtol,
-            ..points[i].clone()
-        },
-        None => points.pop().expect("the job's entry"),
-    };
+    let main = points.pop().expect("the job's entry");
     let ladder = points;
+    let grid = if args.no_grid {
+        None
+    } else {
+        Some(mixed_grid(&model)?)
+    };
     let fastest = ladder
         .iter()
         .filter(|p| p.worst.0 <= args.target_peak_rel_err)
         .max_by(|a, b| a.runs_per_s().total_cmp(&b.runs_per_s()));
     let mut out = main.json();
     let extra = serde_json::json!({
+        "isa": qzs_solver::instruction_set(),
+        "cpu": cpu_model(),
         "design": "job",
+        "mixed_grid": grid.as_ref().map(GridFigures::json),
         "pacing_hz": peds.iter().map(|p| p.fp_hz).collect::<Vec<_>>(),
         "load_model": model.pedestrian.load_model.name(),
         "support": model.left.kind.name(),
@@ -267,9 +329,20 @@ pub fn run(args: Args) -> Result<()> {
         model.solver.modes
     );
     println!(
-        "  solver       rtol {:e}: {} steps per pacing period",
-        main.rtol, main.steps_per_period
+        "  machine      {} (lockstep kernel: {}), one thread",
+        cpu_model(),
+        qzs_solver::instruction_set()
     );
+    println!(
+        "  solver       rtol {:e}: error control chose {} steps per pacing period, estimated error {:.2e}",
+        main.rtol, main.steps_per_period, main.est_rel_err
+    );
+    if !args.skip_reference {
+        println!(
+            "  true error   {:>10.3} of the allowed (largest over every run and response; accelerations allowed 100·rtol)",
+            main.error_ratio
+        );
+    }
     println!(
         "  throughput   {:>10.0} runs/s per core ({:.1} µs per run; median of {} sweeps of {} runs, fastest {:.0} runs/s)",
         main.runs_per_s(),
@@ -314,5 +387,101 @@ pub fn run(args: Args) -> Result<()> {
             args.target_peak_rel_err
         );
     }
+    if let Some(g) = &grid {
+        println!(
+            "  mixed grid   {:>10.0} runs/s per core: {} designs × 51 f_p (θ0 30–50°, β_s 0.8–0.98, λ 0 | 19 811 N·s/m) in {:.2} s; steps per period {}",
+            g.runs as f64 / g.seconds,
+            g.designs,
+            g.seconds,
+            g.histogram_text()
+        );
+    }
     Ok(())
+}
+
+/// The mixed grid's sweep: its size, time and the step counts error control chose.
+struct GridFigures {
+    designs: usize,
+    runs: usize,
+    seconds: f64,
+    /// (steps per period, designs), ascending.
+    steps: Vec<(u32, usize)>,
+    not_met: usize,
+}
+
+impl GridFigures {
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "designs": self.designs,
+            "runs": self.runs,
+            "seconds": self.seconds,
+            "runs_per_s_per_core": self.runs as f64 / self.seconds,
+            "steps_per_period_designs": self.steps.iter().map(|(m, n)| serde_json::json!({"steps_per_period": m, "designs": n})).collect::<Vec<_>>(),
+            "tolerance_not_met_designs": self.not_met,
+        })
+    }
+
+    fn histogram_text(&self) -> String {
+        let parts: Vec<String> = self
+            .steps
+            .iter()
+            .map(|(m, n)| format!("{m}: {n}"))
+            .collect();
+        parts.join(", ")
+    }
+}
+
+/// Sweeps the mixed grid (θ0 ∈ [30°, 50°] and β_s ∈ [0.8, 0.98] at 10 values each,
+/// λ ∈ {0, 19 811} N·s/m; the rest of `model`) at the 51 pacing frequencies, on this
+/// thread, as a sweep does it: each design's setup and its runs under error control.
+fn mixed_grid(model: &Model) -> Result<GridFigures> {
+    let fps = bench_pacing_hz();
+    let mut designs = Vec::new();
+    for i in 0..10 {
+        for j in 0..10 {
+            for lambda in [0.0, 19_811.0] {
+                let mut m = model.clone();
+                for s in [&mut m.left, &mut m.right] {
+                    s.kind = qzs_solver::SupportKind::Qzs;
+                    s.theta0_rad = (30.0 + 20.0 * i as f64 / 9.0).to_radians();
+                    s.k_h = HorizontalStiffness::BetaS(0.8 + 0.18 * j as f64 / 9.0);
+                    s.lambda_n_s_per_m = lambda;
+                }
+                designs.push(m);
+            }
+        }
+    }
+    let mut hist = std::collections::BTreeMap::new();
+    let (mut runs_n, mut not_met) = (0, 0);
+    let start = Instant::now();
+    for m in &designs {
+        let d = Design::new(m).context("building a grid design")?;
+        let rs = d.run_many(&m.pedestrians_at(&fps));
+        runs_n += rs.len();
+        if let Some(a) = rs.iter().find_map(|r| r.accuracy) {
+            *hist.entry(a.steps_per_period).or_insert(0) += 1;
+            not_met += usize::from(!a.met);
+        }
+        std::hint::black_box(&rs);
+    }
+    Ok(GridFigures {
+        designs: designs.len(),
+        runs: runs_n,
+        seconds: start.elapsed().as_secs_f64(),
+        steps: hist.into_iter().collect(),
+        not_met,
+    })
+}
+
+/// The CPU's model name (Linux: /proc/cpuinfo), or "unknown".
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|v| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".to_string())
 }

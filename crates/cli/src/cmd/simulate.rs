@@ -86,6 +86,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             comfort_class(result.responses.max_acc_m_s2)
                 .map_or(Value::Null, |c| Value::String(c.into())),
         );
+        // Error control (docs/numerics.md): the step count and the estimated error.
+        let acc = result.accuracy;
+        o.insert(
+            "steps_per_period".into(),
+            acc.map_or(Value::Null, |a| Value::from(a.steps_per_period)),
+        );
+        o.insert(
+            "est_rel_err".into(),
+            acc.map_or(Value::Null, |a| num(a.est_rel_err)),
+        );
+        o.insert(
+            "tolerance_met".into(),
+            acc.map_or(Value::Null, |a| Value::Bool(a.met)),
+        );
         if let Some(p) = &args.out {
             o.insert(
                 "history_file".into(),
@@ -113,6 +127,18 @@ fn summary(design: &Design, r: &RunResult, fp_hz: f64) -> String {
         "pacing frequency {fp_hz} Hz, walking speed {} m/s\n",
         show(r.speed_m_per_s, 1.0, 4)
     ));
+    if let Some(a) = r.accuracy {
+        s.push_str(&format!(
+            "error control: {} steps per pacing period, estimated relative error {} ({})\n",
+            a.steps_per_period,
+            format!("{:.2e}", a.est_rel_err),
+            if a.met {
+                "within solver.rtol"
+            } else {
+                "NOT within solver.rtol"
+            }
+        ));
+    }
     let mm = |v: f64| format!("{} mm ({} m)", show(v, 1e3, 4), show(v, 1.0, 7));
     s.push_str(&format!(
         "max mid-span deflection          {} at t = {} s\n",

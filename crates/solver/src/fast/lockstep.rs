@@ -27,7 +27,7 @@ use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
-use crate::track::{hermite_bound, interval_peak};
+use crate::track::{hermite_bound, interval_peak, ForceLaw};
 
 mod weights;
 use weights::{coord_weights_v, Rotations};
@@ -454,6 +454,32 @@ impl EndLaw {
         *spring - *u * self.k_lin
     }
 
+    /// f′(u), N/m (zero for an inactive end: not used).
+    #[inline(always)]
+    fn stiffness(&self, u: &V) -> V {
+        if !self.active {
+            return ZERO;
+        }
+        match self.qzs {
+            Some(([k_v, nk_h, l, s0, c], z_s, _)) => {
+                let s = V::splat(s0) - (*u + V::splat(z_s));
+                let b2 = V::splat(l * l) - s * s;
+                let b3 = b2 * b2.sqrt();
+                V::splat(k_v) + (V::splat(c * l * l * l) / b3 - V::splat(1.0)) * nk_h
+            }
+            None => V::splat(self.k_linear),
+        }
+    }
+
+    /// d/dt (f(u) + λ·u̇) = f′(u)·u̇ + λ·ü, N/s.
+    #[inline(always)]
+    fn rate(&self, u: &V, du: &V, ddu: &V) -> V {
+        if !self.active {
+            return ZERO;
+        }
+        self.stiffness(u) * *du + *ddu * self.lambda
+    }
+
     /// f(u) + λ·u̇ from f(u) = `spring`.
     #[inline(always)]
     fn force_from(&self, spring: &V, du: &V) -> V {
@@ -482,8 +508,10 @@ struct SampleV {
     t: V,
     w: [V; 3],
     flex: [V; 3],
-    u: [V; 2],
-    force: [V; 2],
+    /// Support travel [u, u̇, ü] per end.
+    u: [[V; 3]; 2],
+    /// Support force [F, F′] per end.
+    force: [[V; 2]; 2],
 }
 
 /// Lane-parallel running maxima and integrals (as [`crate::track::Tracker`]).
@@ -501,12 +529,20 @@ struct TrackV {
     t_last: V,
     /// The acceleration's responses per lane, fed step by step ([`TrackV::push_acc`]).
     acc: Vec<AccTrack>,
+    /// The ends' force laws ([`ForceLaw`]).
+    laws: [Option<ForceLaw>; 2],
 }
 
 impl TrackV {
-    fn new(start: &SampleV, live: &[bool; LANES], t_cross_s: &V) -> TrackV {
+    fn new(
+        start: &SampleV,
+        live: &[bool; LANES],
+        t_cross_s: &V,
+        laws: [Option<ForceLaw>; 2],
+    ) -> TrackV {
         let mut t = TrackV {
             acc: (0..LANES).map(|k| AccTrack::new(t_cross_s[k])).collect(),
+            laws,
             ..TrackV::default()
         };
         t.take_maxima(start, live);
@@ -552,9 +588,9 @@ impl TrackV {
         self.max_flex = f.select(&f.gt_live(&self.max_flex, live), self.max_flex);
         self.t_last = s.t.select(live, self.t_last);
         for e in 0..2 {
-            let u = s.u[e].abs();
+            let u = s.u[e][0].abs();
             self.max_u[e] = u.select(&u.gt_live(&self.max_u[e], live), self.max_u[e]);
-            let f = s.force[e].abs();
+            let f = s.force[e][0].abs();
             self.max_force[e] = f.select(&f.gt_live(&self.max_force[e], live), self.max_force[e]);
         }
     }
@@ -585,6 +621,7 @@ impl TrackV {
                     self.max_flex[k],
                 );
         }
+        self.support_peaks(p, s, live);
         for k in 0..LANES {
             if !(need_w[k] | need_f[k]) {
                 continue;
@@ -605,6 +642,36 @@ impl TrackV {
                 let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
                 if let Some((v, _)) = interval_peak(&a, &b, h, self.max_flex[k]) {
                     self.max_flex[k] = self.max_flex[k].max(v);
+                }
+            }
+        }
+    }
+
+    /// The support travels' and forces' peaks between `p` and `s` (as
+    /// [`crate::track::support_peaks`]), in the lanes where the cheap bounds allow one.
+    /// Lane by lane in scalar code, so kept out of line: inlined into every copy of the
+    /// kernel it only adds compile time and code size.
+    #[inline(never)]
+    fn support_peaks(&mut self, p: &SampleV, s: &SampleV, live: &[bool; LANES]) {
+        for e in 0..2 {
+            for k in 0..LANES {
+                let h = s.t[k] - p.t[k];
+                if !(live[k] & (h > 0.0)) {
+                    continue;
+                }
+                let a = [p.u[e][0][k], p.u[e][1][k], p.u[e][2][k]];
+                let b = [s.u[e][0][k], s.u[e][1][k], s.u[e][2][k]];
+                if may_peak(a, b, h, self.max_u[e][k]) {
+                    if let Some((v, _)) = interval_peak(&a, &b, h, self.max_u[e][k]) {
+                        self.max_u[e][k] = self.max_u[e][k].max(v);
+                    }
+                }
+                if let Some(law) = &self.laws[e] {
+                    let fa = [p.force[e][0][k], p.force[e][1][k]];
+                    let fb = [s.force[e][0][k], s.force[e][1][k]];
+                    if let Some(v) = law.interval_peak(&a, &b, &fa, &fb, h, self.max_force[e][k]) {
+                        self.max_force[e][k] = self.max_force[e][k].max(v);
+                    }
                 }
             }
         }
@@ -671,6 +738,8 @@ struct Ctx<'a> {
     fs: &'a FastSystem,
     sd: &'a StepData,
     ends: [EndLaw; 2],
+    /// The ends' laws for the support forces' peaks between samples.
+    force_laws: [Option<ForceLaw>; 2],
     /// Output rows (as FastSystem::rows) by coordinate: [re of rows 0..9, im of rows 0..9].
     rows_t: Vec<[f64; 18]>,
     mass: bool,
@@ -729,6 +798,21 @@ pub(crate) fn integrate(
     integrate_on(fs, sys, sd, loads, load_model, steps_per_period, Isa::Best)
 }
 
+/// The instruction set the kernel runs with on this CPU (`Isa::Best`): "avx512",
+/// "avx2" or "baseline".
+pub(crate) fn instruction_set() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            return "avx512";
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            return "avx2";
+        }
+    }
+    "baseline"
+}
+
 /// Which instruction set the kernel runs with.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub(crate) enum Isa {
@@ -757,6 +841,7 @@ pub(crate) fn integrate_on(
         fs,
         sd,
         ends: [EndLaw::new(&sys.ends[0]), EndLaw::new(&sys.ends[1])],
+        force_laws: [ForceLaw::of(&sys.ends[0]), ForceLaw::of(&sys.ends[1])],
         rows_t: (0..m)
             .map(|i| {
                 std::array::from_fn(|q| {
@@ -1119,7 +1204,7 @@ fn run_block_with(
         &k0,
         (&u_start.0, &u_start.1, &u_start.2),
     );
-    let mut tr = TrackV::new(&s_start, &live, &t_cross_v);
+    let mut tr = TrackV::new(&s_start, &live, &t_cross_v, ctx.force_laws);
     // The samples of the step ends, the start's at [step % 2], and of the nodes: written in
     // place, step by step, each handed to the tracker with the one before it.
     let mut ends = [s_start, SampleV::default()];
@@ -1611,7 +1696,7 @@ fn run_block_with(
                 continue;
             }
             let finite = s_end.w.iter().all(|x| x[k].is_finite())
-                && s_end.force.iter().all(|x| x[k].is_finite());
+                && s_end.force.iter().all(|x| x[0][k].is_finite());
             if !finite || s_end.w[0][k].abs() > limit {
                 status[k] = Status::Diverged;
                 error[k] = Some(format!(
@@ -1649,7 +1734,7 @@ fn run_block_with(
                 continue;
             }
             for (e, end) in ctx.ends.iter().enumerate() {
-                let u = s_end.u[e][k];
+                let u = s_end.u[e][0][k];
                 if end.exceeded(u) {
                     let side = if e == 0 { "left" } else { "right" };
                     let lim = if u > 0.0 {
@@ -1810,22 +1895,28 @@ impl Eval<'_> {
         let (p, s0, sl) = u;
         let d = &self.d;
         let [w0, w1, w2h, u0, du0, dd0h, ul, dul, ddlh] = *dots;
-        let mut s = SampleV {
-            t,
-            w: [w0, w1, ZERO],
-            flex: [ZERO; 3],
-            u: [u0, ul],
-            force: [
-                self.e0.force_from(&springs[0], &du0),
-                self.e1.force_from(&springs[1], &dul),
-            ],
-        };
         let scv = sc.unwrap_or([0.0; 4]);
         let (s0, sl) = (*s0, *sl);
         let f = *kload + *p;
         let w2 = w2h + f * scv[3] - s0 * d[0] - sl * d[1];
         let dd0 = dd0h + f * scv[1] - s0 * d[2] - sl * d[3];
         let ddl = ddlh + f * scv[2] - s0 * d[3] - sl * d[4];
+        let mut s = SampleV {
+            t,
+            w: [w0, w1, ZERO],
+            flex: [ZERO; 3],
+            u: [[u0, du0, dd0], [ul, dul, ddl]],
+            force: [
+                [
+                    self.e0.force_from(&springs[0], &du0),
+                    self.e0.rate(&u0, &du0, &dd0),
+                ],
+                [
+                    self.e1.force_from(&springs[1], &dul),
+                    self.e1.rate(&ul, &dul, &ddl),
+                ],
+            ],
+        };
         s.w[2] = w2;
         s.flex[0] = w0 - (u0 + ul) * 0.5;
         s.flex[1] = w1 - (du0 + dul) * 0.5;
@@ -1974,18 +2065,26 @@ mod tests {
     /// 11 pacing frequencies: a full block of lanes and a padded one.
     const FPS: [f64; 11] = [1.5, 1.65, 1.8, 1.95, 2.0, 2.1, 2.25, 2.4, 2.55, 2.7, 3.0];
 
+    /// Step counts per period the batch tests run at: the coarsest and a fine one.
+    const COUNTS: [usize; 2] = [5, 16];
+
+    /// One run alone through the lockstep kernel at `mm` steps per period.
+    fn alone(d: &Design, p: &crate::Pedestrian, mm: usize) -> crate::RunResult {
+        d.run_at(std::slice::from_ref(p), mm).pop().unwrap()
+    }
+
     #[test]
     fn a_batch_gives_the_bits_of_single_runs() {
-        for (name, m) in default_cases() {
+        for ((name, m), mm) in default_cases().into_iter().zip(COUNTS.into_iter().cycle()) {
             let d = Design::new(&m).unwrap();
             let peds = m.pedestrians_at(&FPS);
-            let batch = d.run_many(&peds);
+            let batch = d.run_at(&peds, mm);
             // The same runs in another order and grouping.
             let mut rev = peds.clone();
             rev.reverse();
-            let batch_rev = d.run_many(&rev);
+            let batch_rev = d.run_at(&rev, mm);
             for (i, p) in peds.iter().enumerate() {
-                let single = d.run(p);
+                let single = alone(&d, p, mm);
                 let other = &batch_rev[peds.len() - 1 - i];
                 for r in [&batch[i], other] {
                     assert_eq!(r.status, single.status, "{name} {}", p.fp_hz);
@@ -2028,16 +2127,16 @@ mod tests {
         lin.pedestrian.harmonics = 1;
         lin.pedestrian.tail_s = 0.7;
         cases.push(("linear-1-harmonic", lin));
-        // The fewest steps per period (crate::design::MIN_STEPS_PER_PERIOD), where the
-        // highest modes ring.
-        let mut coarse = default_qzs();
-        coarse.solver.rtol = 1e-5;
-        cases.push(("qzs-5-steps", coarse));
-        for (name, m) in cases {
+        // Each at the fewest steps per period (crate::design::MIN_STEPS_PER_PERIOD), where
+        // the highest modes ring, and at a fine count.
+        for ((name, m), mm) in cases
+            .into_iter()
+            .flat_map(|c| COUNTS.into_iter().map(move |mm| (c.clone(), mm)))
+        {
             let d = Design::new(&m).unwrap();
             for p in m.pedestrians_at(&[1.5, 2.0, 2.07, 3.0]) {
-                let a = d.run(&p);
-                let b = d.run_single_scheme(&p);
+                let a = alone(&d, &p, mm);
+                let b = d.run_single_at(&p, mm);
                 assert_eq!(a.status, b.status);
                 let r = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-300);
                 // The same mathematics, and every response taken from the same samples
@@ -2047,7 +2146,7 @@ mod tests {
                     let tol = if n == "t_at_max_s" { 1e-6 } else { 1e-8 };
                     assert!(
                         r(x, y) < tol || x == y,
-                        "{name} {}: {n} {x} vs {y}",
+                        "{name} {mm} steps {}: {n} {x} vs {y}",
                         p.fp_hz
                     );
                 }
@@ -2059,11 +2158,10 @@ mod tests {
     fn the_ringing_split_gives_the_single_run_result() {
         // At 8 steps per period the highest mode rings in every lane: the lockstep kernel
         // and the per-run scheme split it off alike (their sums run in other orders).
-        for (name, mut m) in default_cases() {
-            m.solver.rtol = 1.6e-6;
+        for (name, m) in default_cases() {
             let d = Design::new(&m).unwrap();
             for p in m.pedestrians_at(&[1.5, 1.56, 2.07, 2.6]) {
-                let (a, b) = (d.run(&p), d.run_single_scheme(&p));
+                let (a, b) = (alone(&d, &p, 8), d.run_single_at(&p, 8));
                 let (x, y) = (a.responses.max_defl_m, b.responses.max_defl_m);
                 assert!((x - y).abs() < 1e-9 * y, "{name} {}: {x} vs {y}", p.fp_hz);
             }
@@ -2103,7 +2201,7 @@ mod tests {
                 .iter()
                 .map(|p| PedestrianLoad::new(p, m.bridge.length_m, m.bridge.gravity_m_per_s2))
                 .collect();
-            let mm = crate::design::steps_per_period(m.solver.rtol);
+            let mm = crate::design::STEP_LADDER[0];
             let model = m.pedestrian.load_model;
             let runs = |isa| integrate_on(fs, sys, sd, &loads, model, mm, isa);
             let best = runs(Isa::Best);
@@ -2126,10 +2224,10 @@ mod tests {
         peds[1].harmonics = 1;
         peds[3].harmonics = 0;
         peds[4].phases_rad = vec![0.5, 0.0, 0.0, 1.0];
-        let batch = d.run_many(&peds);
+        let batch = d.run_at(&peds, 8);
         for (i, p) in peds.iter().enumerate() {
-            assert_eq!(format!("{:?}", batch[i]), format!("{:?}", d.run(p)));
-            let b = d.run_single_scheme(p);
+            assert_eq!(format!("{:?}", batch[i]), format!("{:?}", alone(&d, p, 8)));
+            let b = d.run_single_at(p, 8);
             let (x, y) = (batch[i].responses.max_defl_m, b.responses.max_defl_m);
             assert!((x - y).abs() < 1e-8 * y, "{i}: {x} vs {y}");
         }
@@ -2143,10 +2241,10 @@ mod tests {
         peds[1].load_model = LoadModel::Force;
         // A very heavy walker drives the ideal QZS support out of its geometric range.
         peds[2].mass_kg = 40_000.0;
-        let batch = d.run_many(&peds);
+        let batch = d.run_at(&peds, 6);
         assert_eq!(batch[2].status, crate::Status::Diverged, "{:?}", batch[2]);
         for (i, p) in peds.iter().enumerate() {
-            let single = d.run(p);
+            let single = alone(&d, p, 6);
             assert_eq!(format!("{:?}", batch[i]), format!("{single:?}"));
         }
         assert_eq!(batch[0].status, crate::Status::Ok);
@@ -2162,12 +2260,16 @@ mod tests {
         let mut peds = m.pedestrians_at(&[0.5, 2.0, 2.2, 2.4]);
         peds[2].speed = crate::model::Speed::Constant(1.4);
         peds[3].load_model = LoadModel::MassConvective;
-        let batch = d.run_many(&peds);
+        let batch = d.run_at(&peds, 16);
         for (i, p) in peds.iter().enumerate() {
-            assert_eq!(format!("{:?}", batch[i]), format!("{:?}", d.run(p)), "{i}");
+            assert_eq!(
+                format!("{:?}", batch[i]),
+                format!("{:?}", alone(&d, p, 16)),
+                "{i}"
+            );
             assert_eq!(batch[i].status, crate::Status::Ok, "{i}");
         }
-        let single = d.run_single_scheme(&peds[0]);
+        let single = d.run_single_at(&peds[0], 16);
         assert_eq!(format!("{:?}", batch[0]), format!("{single:?}"));
         assert!((batch[2].speed_m_per_s - 1.4).abs() < 1e-12);
     }
