@@ -30,7 +30,7 @@ except ImportError as e:  # pragma: no cover - depends on the machine
     _need("pyarrow and duckdb", f"{e} (pip install pyarrow duckdb)")
 
 QZS = pathlib.Path(os.environ.get("QZS", ROOT / "target" / "release" / "qzs"))
-SCHEMA_VERSION = "2"
+SCHEMA_VERSION = "3"
 META_KEYS = ["job_text", "job_hash", "engine_version", "git_commit", "schema_version"]
 
 # Two small jobs: 2 × 2 designs × 3 f_p = 12 runs; f_p declared last, then first.
@@ -74,6 +74,8 @@ WORST = [
 ]
 DERIVED = ["k_v_n_per_m", "k_h_n_per_m", "beta_s", "k_v_right_n_per_m", "k_h_right_n_per_m", "beta_s_right"]
 STATUS = pa.dictionary(pa.uint8(), pa.string())
+# Error control's columns (schema 3), in runs and designs.
+ACCURACY = [("steps_per_period", pa.uint32()), ("est_rel_err", pa.float64()), ("tolerance_met", pa.bool_())]
 
 # Expected schemas for axes theta0_deg (column) and beta_s (folded into the derived column).
 RUNS_SCHEMA = (
@@ -81,6 +83,7 @@ RUNS_SCHEMA = (
     + [(d, pa.float64()) for d in DERIVED + ["speed_m_per_s"]]
     + [(r, pa.float64()) for r in RESPONSES]
     + [("status", STATUS), ("error", pa.string())]
+    + ACCURACY
 )
 DESIGNS_SCHEMA = (
     [("design_id", pa.uint64()), ("theta0_deg", pa.float64())]
@@ -93,8 +96,9 @@ DESIGNS_SCHEMA = (
     + [c for r, stem in WORST for c in ((f"worst_{r}", pa.float64()), (f"fp_at_worst_{stem}_hz", pa.float64()))]
     + [("comfort_class", pa.string())]
     + [(c, pa.uint32()) for c in ["runs_total", "runs_ok", "runs_unstable", "runs_no_equilibrium",
-                                  "runs_stroke_exceeded", "runs_diverged"]]
+                                  "runs_stroke_exceeded", "runs_diverged", "runs_tolerance_not_met"]]
     + [("all_ok", pa.bool_())]
+    + ACCURACY
 )
 
 
@@ -134,7 +138,38 @@ def test_row_counts_equal_the_grid(sweep):
     ids = runs.column("run_id").to_pylist()
     assert ids == list(range(designs * fps)), "runs sorted by run id, no gaps"
     assert des.column("design_id").to_pylist() == list(range(designs))
-    assert set(runs.column("status").to_pylist()) <= {"ok", "unstable", "no_equilibrium", "stroke_exceeded", "diverged"}
+    assert set(runs.column("status").to_pylist()) <= {"ok", "unstable", "no_equilibrium", "stroke_exceeded",
+                                                       "diverged", "tolerance_not_met"}
+
+
+LADDER = [5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64, 80, 96, 128, 160, 192, 256]
+
+
+def test_every_integrated_run_records_its_error_control(sweep):
+    """Error control (docs/numerics.md): every ok run names a step count of the ladder and
+    an estimate within solver.rtol (the default 1e-6); a design's columns are its runs'."""
+    out, _, _ = sweep
+    con = duckdb.connect()
+    rtol = 1e-6
+    bad = con.sql(
+        f"""select run_id, steps_per_period, est_rel_err, tolerance_met
+            from read_parquet('{out}/runs.parquet')
+            where status = 'ok' and (tolerance_met is not true or est_rel_err > {rtol}
+                                     or steps_per_period not in {tuple(LADDER)})"""
+    ).fetchall()
+    assert bad == [], f"ok runs without a met tolerance: {bad[:5]}"
+    not_integrated = con.sql(
+        f"""select count(*) from read_parquet('{out}/runs.parquet')
+            where status in ('unstable', 'no_equilibrium') and steps_per_period is not null"""
+    ).fetchall()[0][0]
+    assert not_integrated == 0
+    mismatch = con.sql(
+        f"""select d.design_id from read_parquet('{out}/designs.parquet') d
+            join (select design_id, max(steps_per_period) m, bool_and(tolerance_met) t
+                  from read_parquet('{out}/runs.parquet') group by design_id) r using (design_id)
+            where d.steps_per_period is distinct from r.m or d.tolerance_met is distinct from r.t"""
+    ).fetchall()
+    assert mismatch == [], f"designs whose error control is not their runs': {mismatch[:5]}"
 
 
 def test_worst_case_is_the_max_over_runs(sweep):

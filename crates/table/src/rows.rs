@@ -198,18 +198,17 @@ impl AccuracyRows {
     }
 }
 
-/// A design's accuracy from its runs' (they share it): the first run that has one, with
-/// the largest estimate and step count and `met` only if every run met it.
+/// A design's accuracy from its runs' (each run is verified on its own): the largest
+/// step count and estimate over the runs that have one (a stopped run's estimate is NaN
+/// and does not count), `met` only if every run met the tolerance; None when no run was
+/// integrated by the fast scheme.
 pub(crate) fn design_accuracy(d: &DesignOutput) -> Option<qzs_solver::Accuracy> {
     let mut it = d.runs.iter().filter_map(|r| r.result.accuracy);
     let first = it.next()?;
     Some(it.fold(first, |a, b| qzs_solver::Accuracy {
         steps_per_period: a.steps_per_period.max(b.steps_per_period),
-        est_rel_err: if a.est_rel_err.is_nan() || b.est_rel_err.is_nan() {
-            f64::NAN
-        } else {
-            a.est_rel_err.max(b.est_rel_err)
-        },
+        // f64::max ignores a NaN operand.
+        est_rel_err: a.est_rel_err.max(b.est_rel_err),
         met: a.met && b.met,
     }))
 }
