@@ -54,7 +54,10 @@ fn peak_acceleration_converges_with_the_mode_count() {
 }
 
 /// The study's sudden arrival (transfer_s = 0) is what made the peak grow with the mode
-/// count: kept as the contrast that shows the test above can fail.
+/// count: kept as the contrast that shows the test above can fail. (Taken at a fixed 32
+/// steps per period: with 12 modes error control cannot bring the sudden arrival's
+/// acceleration within 100·rtol at any count of its ladder, and says so with the status
+/// `tolerance_not_met`, checked here too.)
 #[test]
 fn a_sudden_arrival_rings_every_mode() {
     let mut m = linear(490.5e3, 19811.0);
@@ -63,12 +66,18 @@ fn a_sudden_arrival_rings_every_mode() {
     let at = |modes: usize| {
         let mut m = m.clone();
         m.solver.modes = modes;
-        ok(Design::new(&m).unwrap().run(&m.pedestrian))
+        let d = Design::new(&m).unwrap();
+        ok(d.run_at(std::slice::from_ref(&m.pedestrian), 32).remove(0))
             .responses
             .max_acc_m_s2
     };
     let (a4, a12) = (at(4), at(12));
     assert!(a12 > 1.5 * a4, "4 modes {a4}, 12 modes {a12}");
+    let mut m12 = m.clone();
+    m12.solver.modes = 12;
+    let r = Design::new(&m12).unwrap().run(&m12.pedestrian);
+    assert_eq!(r.status, Status::ToleranceNotMet, "{:?}", r.accuracy);
+    assert!(r.error.unwrap().contains("solver.rtol"));
 }
 
 #[test]
