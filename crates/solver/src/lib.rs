@@ -18,6 +18,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod acc;
+pub mod crowd;
 pub mod design;
 mod dynamics;
 pub mod error;
