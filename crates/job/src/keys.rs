@@ -2,6 +2,7 @@
 //! checks and the resolved settings (job-file units, degrees for angles).
 
 use crate::JobError;
+use qzs_solver::crowd::{Crowd, CrowdDensity, TrafficClass};
 use qzs_solver::{
     Bridge, HorizontalStiffness, LoadModel, Model, Pedestrian, SolverOptions, Speed, Support,
     SupportKind, Transfer, VerticalStiffness,
@@ -9,13 +10,19 @@ use qzs_solver::{
 use toml::Value;
 
 /// Keys of `[bridge]`.
-pub(crate) const BRIDGE_KEYS: [&str; 5] = [
+pub(crate) const BRIDGE_KEYS: [&str; 6] = [
     "length_m",
     "mass_per_length_kg_per_m",
     "bending_stiffness_n_m2",
     "damping_ratio",
     "gravity_m_per_s2",
+    "width_m",
 ];
+/// Keys of `[crowd]` (MODEL.md §4b).
+pub(crate) const CROWD_KEYS: [&str; 4] =
+    ["traffic_class", "density_p_per_m2", "mass_kg", "duration_s"];
+/// Allowed traffic classes, as written in the job.
+pub(crate) const TRAFFIC_CLASSES: [&str; 5] = ["TC1", "TC2", "TC3", "TC4", "TC5"];
 /// Keys of `[pedestrian]`.
 pub(crate) const PEDESTRIAN_KEYS: [&str; 9] = [
     "mass_kg",
@@ -121,6 +128,11 @@ pub(crate) enum Field {
     BridgeStiffness,
     BridgeDamping,
     BridgeGravity,
+    BridgeWidth,
+    CrowdClass,
+    CrowdPerM2,
+    CrowdMass,
+    CrowdDuration,
     PedMass,
     PedFp,
     PedHarmonics,
@@ -146,6 +158,11 @@ impl Field {
             ("bridge", "bending_stiffness_n_m2") => BridgeStiffness,
             ("bridge", "damping_ratio") => BridgeDamping,
             ("bridge", "gravity_m_per_s2") => BridgeGravity,
+            ("bridge", "width_m") => BridgeWidth,
+            ("crowd", "traffic_class") => CrowdClass,
+            ("crowd", "density_p_per_m2") => CrowdPerM2,
+            ("crowd", "mass_kg") => CrowdMass,
+            ("crowd", "duration_s") => CrowdDuration,
             ("pedestrian", "mass_kg") => PedMass,
             ("pedestrian", "fp_hz") => PedFp,
             ("pedestrian", "harmonics") => PedHarmonics,
@@ -180,6 +197,11 @@ impl Field {
             BridgeStiffness => "bridge.bending_stiffness_n_m2",
             BridgeDamping => "bridge.damping_ratio",
             BridgeGravity => "bridge.gravity_m_per_s2",
+            BridgeWidth => "bridge.width_m",
+            CrowdClass => "crowd.traffic_class",
+            CrowdPerM2 => "crowd.density_p_per_m2",
+            CrowdMass => "crowd.mass_kg",
+            CrowdDuration => "crowd.duration_s",
             PedMass => "pedestrian.mass_kg",
             PedFp => "pedestrian.fp_hz",
             PedHarmonics => "pedestrian.harmonics",
@@ -217,6 +239,8 @@ impl Field {
         match self {
             PedStepLength => Some(PedSpeed),
             PedSpeed => Some(PedStepLength),
+            CrowdClass => Some(CrowdPerM2),
+            CrowdPerM2 => Some(CrowdClass),
             Support(e, SupportField::BetaS) => Some(Support(e, SupportField::KH)),
             Support(e, SupportField::KH) => Some(Support(e, SupportField::BetaS)),
             _ => None,
@@ -241,6 +265,7 @@ pub(crate) fn known_names() -> Vec<String> {
         "support.left",
         "support.right",
         "solver",
+        "crowd",
         "grid",
         "optimize",
     ]
@@ -253,6 +278,7 @@ pub(crate) fn known_names() -> Vec<String> {
         v.extend(SUPPORT_KEYS.iter().map(|k| format!("{prefix}{k}")));
     }
     v.extend(SOLVER_KEYS.iter().map(|k| format!("solver.{k}")));
+    v.extend(CROWD_KEYS.iter().map(|k| format!("crowd.{k}")));
     v
 }
 
@@ -346,14 +372,54 @@ impl Default for SupportSettings {
     }
 }
 
+/// The default deck width `bridge.width_m`, m.
+pub(crate) const DEFAULT_WIDTH_M: f64 = 2.5;
+
+/// Resolved `[crowd]` settings (present when the job has the section or sets one of its keys).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct CrowdSettings {
+    pub density: CrowdDensity,
+    pub mass_kg: f64,
+    pub duration_s: f64,
+}
+
+impl Default for CrowdSettings {
+    fn default() -> Self {
+        let c = Crowd::default();
+        CrowdSettings {
+            density: c.density,
+            mass_kg: c.mass_kg,
+            duration_s: c.duration_s,
+        }
+    }
+}
+
 /// Every settable value of a job, resolved, in job-file units.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Settings {
     pub bridge: Bridge,
+    /// Deck width B, m (only the crowd check uses it).
+    pub width_m: f64,
     pub left: SupportSettings,
     pub right: SupportSettings,
     pub pedestrian: Pedestrian,
     pub solver: SolverOptions,
+    /// `[crowd]`, if the job has it.
+    pub crowd: Option<CrowdSettings>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            bridge: Bridge::default(),
+            width_m: DEFAULT_WIDTH_M,
+            left: SupportSettings::default(),
+            right: SupportSettings::default(),
+            pedestrian: Pedestrian::default(),
+            solver: SolverOptions::default(),
+            crowd: None,
+        }
+    }
 }
 
 fn wrong_type(key: &str, expected: &str, v: &Value) -> JobError {
@@ -444,6 +510,17 @@ pub(crate) fn set_field(
         BridgeStiffness => s.bridge.bending_stiffness_n_m2 = number(key, v)?,
         BridgeDamping => s.bridge.damping_ratio = number(key, v)?,
         BridgeGravity => s.bridge.gravity_m_per_s2 = number(key, v)?,
+        BridgeWidth => s.width_m = number(key, v)?,
+        CrowdClass => {
+            let c = TrafficClass::ALL[one_of(key, v, &TRAFFIC_CLASSES)?];
+            s.crowd.get_or_insert_with(Default::default).density = CrowdDensity::Class(c);
+        }
+        CrowdPerM2 => {
+            let d = number(key, v)?;
+            s.crowd.get_or_insert_with(Default::default).density = CrowdDensity::PerM2(d);
+        }
+        CrowdMass => s.crowd.get_or_insert_with(Default::default).mass_kg = number(key, v)?,
+        CrowdDuration => s.crowd.get_or_insert_with(Default::default).duration_s = number(key, v)?,
         PedMass => s.pedestrian.mass_kg = number(key, v)?,
         PedFp => s.pedestrian.fp_hz = number(key, v)?,
         PedHarmonics => s.pedestrian.harmonics = count_u32(key, v)?,
@@ -682,6 +759,29 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
             s.bridge.gravity_m_per_s2 > 0.0,
             "a finite number > 0 (m/s²)",
         ),
+        BridgeWidth => rule(k, s.width_m, s.width_m > 0.0, "a finite number > 0 (m)"),
+        CrowdClass | CrowdPerM2 => match s.crowd.as_ref().map(|c| c.density) {
+            Some(qzs_solver::crowd::CrowdDensity::PerM2(d)) => rule(
+                "crowd.density_p_per_m2",
+                d,
+                d > 0.0,
+                "a finite number > 0 (pedestrians/m²), or traffic_class instead",
+            ),
+            _ => Ok(()),
+        },
+        CrowdMass => match &s.crowd {
+            Some(c) => rule(k, c.mass_kg, c.mass_kg >= 0.0, "a finite number ≥ 0 (kg)"),
+            None => Ok(()),
+        },
+        CrowdDuration => match &s.crowd {
+            Some(c) => rule(
+                k,
+                c.duration_s,
+                c.duration_s > 0.0,
+                "a finite number > 0 (s)",
+            ),
+            None => Ok(()),
+        },
         PedMass => rule(k, p.mass_kg, p.mass_kg >= 0.0, "a finite number ≥ 0 (kg)"),
         PedFp => rule(k, p.fp_hz, p.fp_hz > 0.0, "a finite number > 0 (Hz)"),
         PedHarmonics => {
@@ -785,6 +885,10 @@ pub(crate) fn validate(s: &Settings) -> Result<(), JobError> {
         BridgeStiffness,
         BridgeDamping,
         BridgeGravity,
+        BridgeWidth,
+        CrowdPerM2,
+        CrowdMass,
+        CrowdDuration,
         PedMass,
         PedFp,
         PedHarmonics,
@@ -851,6 +955,16 @@ fn support_model(sup: &SupportSettings) -> Support {
 }
 
 impl Settings {
+    /// The crowd of the check, if the settings have `[crowd]`.
+    pub(crate) fn to_crowd(&self) -> Option<Crowd> {
+        self.crowd.as_ref().map(|c| Crowd {
+            density: c.density,
+            mass_kg: c.mass_kg,
+            duration_s: c.duration_s,
+            width_m: self.width_m,
+        })
+    }
+
     /// The solver model of these settings (angles to radians, ignored keys at their defaults).
     pub(crate) fn to_model(&self) -> Model {
         Model {

@@ -32,6 +32,10 @@ use std::path::Path;
 use thiserror::Error;
 use toml::{Table, Value};
 
+/// The text of the built-in default job: the study's footbridge and grid (an empty file)
+/// with the crowd check of traffic class TC2 (MODEL.md §4b).
+pub const DEFAULT_JOB_TEXT: &str = "[crowd]\ntraffic_class = \"TC2\"\n";
+
 /// The dotted key of the pacing-frequency axis.
 pub const FP_KEY: &str = "pedestrian.fp_hz";
 
@@ -51,7 +55,7 @@ pub enum JobError {
     /// A key or section the job format does not have.
     #[error("unknown key {key}{}", match suggestion {
         Some(s) => format!("; did you mean {s}?"),
-        None => "; the sections are [bridge], [pedestrian], [support] ([support.left], [support.right]), [solver], [grid], [optimize]".to_string(),
+        None => "; the sections are [bridge], [pedestrian], [support] ([support.left], [support.right]), [solver], [crowd], [grid], [optimize]".to_string(),
     })]
     UnknownKey {
         /// The dotted key as written.
@@ -167,6 +171,9 @@ pub struct Job {
     pub model: Model,
     /// The grid (`[grid]`, or the study's default grid when the job has none).
     pub grid: Grid,
+    /// The crowd check of the base job (`[crowd]` and `bridge.width_m`), if it has `[crowd]`;
+    /// a design may also get one from a `crowd.*` grid axis (see [`Job::design_crowd`]).
+    pub crowd: Option<qzs_solver::crowd::Crowd>,
     settings: Settings,
     optimize: Option<Table>,
     source: String,
@@ -361,7 +368,7 @@ impl Job {
         let mut layer = Layer::default();
         for (section, v) in &table {
             match section.as_str() {
-                "bridge" | "pedestrian" | "solver" => {
+                "bridge" | "pedestrian" | "solver" | "crowd" => {
                     apply_section(&mut s, &mut layer, section, expect_table(section, v)?)?
                 }
                 "support" => {
@@ -428,18 +435,55 @@ impl Job {
         }
         let model = s.to_model();
         qzs_solver::validate(&model)?;
+        let crowd = s.to_crowd();
         Ok(Job {
             model,
             grid,
+            crowd,
             settings: s,
             optimize,
             source: text.to_string(),
         })
     }
 
-    /// The built-in default job (an empty file: the study's footbridge and grid).
+    /// The built-in default job ([`DEFAULT_JOB_TEXT`]: the study's footbridge and grid with
+    /// the crowd check of TC2).
     pub fn default_job() -> Job {
-        Job::parse("", &[]).expect("the default job is valid")
+        Job::parse(DEFAULT_JOB_TEXT, &[]).expect("the default job is valid")
+    }
+
+    /// Whether the crowd check runs in a sweep of this job: it has `[crowd]` (or sets a
+    /// `crowd.*` key) or a `crowd.*` grid axis.
+    pub fn has_crowd(&self) -> bool {
+        self.crowd.is_some() || self.grid.axes.iter().any(|a| a.key.starts_with("crowd."))
+    }
+
+    /// The job's crowd, or without `[crowd]` the default one (TC2) on the job's deck width.
+    pub fn crowd_or_default(&self) -> qzs_solver::crowd::Crowd {
+        self.crowd.clone().unwrap_or(qzs_solver::crowd::Crowd {
+            width_m: self.settings.width_m,
+            ..Default::default()
+        })
+    }
+
+    /// The crowd of design `design_id` (base crowd with that design's axis values applied),
+    /// `None` when the job has no crowd check.
+    pub fn design_crowd(
+        &self,
+        design_id: u64,
+    ) -> Result<Option<qzs_solver::crowd::Crowd>, JobError> {
+        Ok(self
+            .settings_with(&self.grid.design_point(design_id))?
+            .to_crowd())
+    }
+
+    /// The crowd with dotted-key values applied on top (as [`Job::model_with`]).
+    pub fn crowd_with(
+        &self,
+        values: &[(String, AxisValue)],
+    ) -> Result<Option<qzs_solver::crowd::Crowd>, JobError> {
+        let v: Vec<(&str, &AxisValue)> = values.iter().map(|(k, v)| (k.as_str(), v)).collect();
+        Ok(self.settings_with(&v)?.to_crowd())
     }
 
     /// The original job text (empty for the default job).
@@ -473,7 +517,27 @@ impl Job {
             "mass_per_length_kg_per_m".into(),
             float(b.mass_per_length_kg_per_m),
         );
-        root.insert("bridge".into(), Value::Table(t));
+        // Only the crowd check uses the width: written with [crowd] or when not the
+        // default, so that the jobs of engines before it keep their hashes.
+        if s.crowd.is_some() || s.width_m != keys::DEFAULT_WIDTH_M {
+            t.insert("width_m".into(), float(s.width_m));
+        }
+        root.insert("bridge".into(), Value::Table(sorted(&t)));
+
+        if let Some(c) = &s.crowd {
+            let mut t = Table::new();
+            match c.density {
+                qzs_solver::crowd::CrowdDensity::Class(k) => {
+                    t.insert("traffic_class".into(), Value::String(k.name().into()))
+                }
+                qzs_solver::crowd::CrowdDensity::PerM2(d) => {
+                    t.insert("density_p_per_m2".into(), float(d))
+                }
+            };
+            t.insert("duration_s".into(), float(c.duration_s));
+            t.insert("mass_kg".into(), float(c.mass_kg));
+            root.insert("crowd".into(), Value::Table(sorted(&t)));
+        }
 
         let mut g = Table::new();
         for axis in &self.grid.axes {
@@ -554,6 +618,10 @@ impl Job {
     }
 
     fn apply_values(&self, values: &[(&str, &AxisValue)]) -> Result<Model, JobError> {
+        Ok(self.settings_with(values)?.to_model())
+    }
+
+    fn settings_with(&self, values: &[(&str, &AxisValue)]) -> Result<keys::Settings, JobError> {
         let mut s = self.settings.clone();
         let mut layer = Layer::default();
         let fields = values
@@ -569,7 +637,7 @@ impl Job {
             }
         }
         keys::validate(&s)?;
-        Ok(s.to_model())
+        Ok(s)
     }
 }
 

@@ -16,7 +16,13 @@ fn with_sets(text: &str, sets: &[&str]) -> Result<Job, JobError> {
 fn empty_file_is_the_default_model() {
     let job = parse("").unwrap();
     assert_eq!(job.model, Model::default());
-    assert_eq!(job, Job::default_job());
+    // The built-in default job is the empty file with the crowd check of TC2.
+    assert_eq!(job.model, Job::default_job().model);
+    assert!(job.crowd.is_none() && !job.has_crowd());
+    assert_eq!(
+        Job::default_job().crowd,
+        Some(qzs_solver::crowd::Crowd::default())
+    );
     assert_eq!(job.grid, Grid::study_default());
     assert!(job.optimize_table().is_none());
     assert_eq!(job.source_text(), "");
@@ -63,7 +69,7 @@ rtol = 1e-7
 "pedestrian.fp_hz" = { from = 1.5, to = 3.0, step = 0.03 }
 "#;
     let job = parse(text).unwrap();
-    let default = Job::default_job();
+    let default = parse("").unwrap();
     assert_eq!(job, default);
     assert_eq!(job.hash(), default.hash());
     assert_eq!(job.source_text(), text);
@@ -449,7 +455,7 @@ fn optimize_section_is_kept_raw() {
     assert_eq!(t["nested"]["x"].as_integer(), Some(1));
     let empty = parse("[optimize]\n").unwrap();
     assert!(empty.optimize_table().is_none());
-    assert_eq!(empty.hash(), Job::default_job().hash());
+    assert_eq!(empty.hash(), parse("").unwrap().hash());
     let job = with_sets("", &["optimize.seed=3"]).unwrap();
     assert_eq!(job.optimize_table().unwrap()["seed"].as_integer(), Some(3));
 }
@@ -575,4 +581,97 @@ fn canonical_round_trip_on_generated_jobs() {
         assert_eq!(again.model, job.model);
         assert_eq!(again.canonical_text(), canon);
     }
+}
+
+/// Jobs without `[crowd]` keep the hashes of engines before the crowd check (pinned from
+/// the engine of a1a0581), also with the default width spelled out.
+#[test]
+fn jobs_without_crowd_keep_their_hashes() {
+    let empty = "66000b07fc08cae4a73f9067e5730fc431c53b159a6e6371c4ebe6ab496e11de";
+    assert_eq!(parse("").unwrap().hash(), empty);
+    assert_eq!(parse("[bridge]\nwidth_m = 2.5\n").unwrap().hash(), empty);
+    assert!(!parse("").unwrap().canonical_text().contains("width_m"));
+    // A width that is not the default, or a crowd, is a different job.
+    assert_ne!(parse("[bridge]\nwidth_m = 3.0\n").unwrap().hash(), empty);
+    let d = Job::default_job();
+    assert_ne!(d.hash(), empty);
+    let text = d.canonical_text();
+    assert!(
+        text.contains("[crowd]") && text.contains("width_m = 2.5"),
+        "{text}"
+    );
+    assert_eq!(parse(&text).unwrap(), d);
+    assert_eq!(parse(&text).unwrap().hash(), d.hash());
+}
+
+#[test]
+fn crowd_keys_parse_replace_and_validate() {
+    use qzs_solver::crowd::{CrowdDensity, TrafficClass};
+    let j =
+        parse("[bridge]\nwidth_m = 3.0\n[crowd]\ndensity_p_per_m2 = 0.3\nmass_kg = 80\n").unwrap();
+    let c = j.crowd.clone().unwrap();
+    assert_eq!(c.density, CrowdDensity::PerM2(0.3));
+    assert_eq!((c.mass_kg, c.duration_s, c.width_m), (80.0, 200.0, 3.0));
+    // --set of the alternative replaces the file's.
+    let j = with_sets(
+        "[crowd]\ndensity_p_per_m2 = 0.3\n",
+        &["crowd.traffic_class=TC4"],
+    )
+    .unwrap();
+    assert_eq!(
+        j.crowd.unwrap().density,
+        CrowdDensity::Class(TrafficClass::Tc4)
+    );
+    // Both in one layer: an error naming both keys.
+    let e = parse("[crowd]\ntraffic_class = \"TC2\"\ndensity_p_per_m2 = 0.2\n").unwrap_err();
+    assert!(matches!(e, JobError::Conflict { .. }), "{e}");
+    for (text, key) in [
+        ("[crowd]\ntraffic_class = \"TC6\"\n", "crowd.traffic_class"),
+        (
+            "[crowd]\ndensity_p_per_m2 = -1.0\n",
+            "crowd.density_p_per_m2",
+        ),
+        (
+            "[crowd]\ndensity_p_per_m2 = 0.0\n",
+            "crowd.density_p_per_m2",
+        ),
+        ("[crowd]\nduration_s = 0.0\n", "crowd.duration_s"),
+        ("[crowd]\nmass_kg = -70.0\n", "crowd.mass_kg"),
+        ("[bridge]\nwidth_m = 0.0\n", "bridge.width_m"),
+        ("[bridge]\nwidth_m = -1.0\n[crowd]\n", "bridge.width_m"),
+        ("[crowd]\nwidth_m = 2.0\n", "crowd.width_m"),
+    ] {
+        let e = parse(text).unwrap_err().to_string();
+        assert!(e.contains(key), "{text}: {e}");
+    }
+    let e = parse("[crowd]\ntraffic_class = \"TC6\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("TC1") && e.contains("TC5"), "{e}");
+}
+
+#[test]
+fn the_traffic_class_can_be_a_grid_axis() {
+    let j = parse(
+        "[grid]\n\"crowd.traffic_class\" = [\"TC1\", \"TC3\"]\n\"support.beta_s\" = [0.8, 0.9]\n",
+    )
+    .unwrap();
+    assert!(j.crowd.is_none() && j.has_crowd());
+    assert_eq!(j.grid.design_count(), 4);
+    let c = j.design_crowd(2).unwrap().unwrap();
+    assert_eq!(
+        c.traffic_class(),
+        Some(qzs_solver::crowd::TrafficClass::Tc3)
+    );
+    let again = parse(&j.canonical_text()).unwrap();
+    assert_eq!(again.hash(), j.hash());
+    let e = parse("[grid]\n\"crowd.traffic_class\" = [\"TC7\"]\n").unwrap_err();
+    assert!(e.to_string().contains("crowd.traffic_class"), "{e}");
+    // A class axis over a density base: the axis replaces it per design.
+    let j = parse("[crowd]\ndensity_p_per_m2 = 0.4\n[grid]\n\"crowd.traffic_class\" = [\"TC2\"]\n")
+        .unwrap();
+    assert_eq!(
+        j.design_crowd(0).unwrap().unwrap().density_p_per_m2(50.0),
+        0.2
+    );
 }
