@@ -30,7 +30,7 @@ except ImportError as e:  # pragma: no cover - depends on the machine
     _need("pyarrow and duckdb", f"{e} (pip install pyarrow duckdb)")
 
 QZS = pathlib.Path(os.environ.get("QZS", ROOT / "target" / "release" / "qzs"))
-SCHEMA_VERSION = "2"
+SCHEMA_VERSION = "3"
 META_KEYS = ["job_text", "job_hash", "engine_version", "git_commit", "schema_version"]
 
 # Two small jobs: 2 × 2 designs × 3 f_p = 12 runs; f_p declared last, then first.
@@ -95,6 +95,13 @@ DESIGNS_SCHEMA = (
     + [(c, pa.uint32()) for c in ["runs_total", "runs_ok", "runs_unstable", "runs_no_equilibrium",
                                   "runs_stroke_exceeded", "runs_diverged"]]
     + [("all_ok", pa.bool_())]
+    # The crowd check (schema 3; null without [crowd]), docs/crowd.md.
+    + [("crowd_traffic_class", pa.string()), ("crowd_density_p_per_m2", pa.float64()),
+       ("crowd_design_status", pa.string()), ("crowd_max_acc_m_s2", pa.float64()),
+       ("crowd_mode", pa.uint32()), ("crowd_f_hz", pa.float64()), ("crowd_at_x_m", pa.float64()),
+       ("crowd_comfort_class", pa.string())]
+    + [(c, pa.float64()) for c in ["crowd_k_lin_left_n_per_m", "crowd_k_lin_right_n_per_m",
+                                   "crowd_z_s_left_m", "crowd_z_s_right_m"]]
 )
 
 

@@ -9,7 +9,7 @@ use crate::manifest::AxisInfo;
 use crate::{ENGINE_VERSION, GIT_COMMIT};
 use qzs_job::{AxisValue, Job, FP_KEY};
 use qzs_solver::{Design, Model, Responses, RunResult, Statics, Status, SupportStatics};
-use qzs_table::{DesignOutput, Layout, Metadata, RunOutput};
+use qzs_table::{CrowdRow, DesignOutput, Layout, Metadata, RunOutput};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -185,6 +185,39 @@ impl QzsBackend {
             axis_values,
             statics: design.statics().clone(),
             runs,
+            crowd: self.crowd_row(design_id, &model),
+        }
+    }
+
+    /// The crowd check of a design (MODEL.md §4b), `None` when the job has none; an error
+    /// or a panic of the check is a `diverged` row with its peaks NaN.
+    fn crowd_row(&self, design_id: u64, model: &Model) -> Option<CrowdRow> {
+        if !self.job.has_crowd() {
+            return None;
+        }
+        let failed = |density: f64, class: Option<String>| CrowdRow {
+            traffic_class: class,
+            density_p_per_m2: density,
+            design_status: "diverged".to_string(),
+            max_acc_m_s2: f64::NAN,
+            mode: None,
+            f_hz: f64::NAN,
+            at_x_m: f64::NAN,
+            comfort_class: None,
+            k_lin_n_per_m: [f64::NAN; 2],
+            z_s_m: [f64::NAN; 2],
+        };
+        let crowd = match self.job.design_crowd(design_id) {
+            Ok(Some(c)) => c,
+            Ok(None) => return None,
+            Err(_) => return Some(failed(f64::NAN, None)),
+        };
+        match guarded(|| qzs_solver::crowd::crowd_check(model, &crowd)) {
+            Ok(Ok(r)) => Some(CrowdRow::of(&r)),
+            _ => Some(failed(
+                crowd.density_p_per_m2(model.bridge.length_m),
+                crowd.traffic_class().map(|c| c.name().to_string()),
+            )),
         }
     }
 
@@ -219,6 +252,7 @@ impl QzsBackend {
             axis_values,
             statics: failed_statics(model),
             runs,
+            crowd: None,
         }
     }
 

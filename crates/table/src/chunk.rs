@@ -191,6 +191,13 @@ fn checksum(designs: &[DesignOutput]) -> String {
         for &f in &s.frequencies_hz {
             h.f64(f);
         }
+        match &d.crowd {
+            None => h.u64(0),
+            Some(c) => {
+                h.u64(1);
+                h.str(&c.to_text());
+            }
+        }
         h.u64(d.runs.len() as u64);
         for r in &d.runs {
             h.u64(r.run_id);
@@ -515,6 +522,7 @@ fn read_rows(
     let status = c.statuses("status")?;
     let static_status = c.statuses("static_status")?;
     let error = c.str("error")?;
+    let crowd = c.str("static_crowd")?;
     let axis_cols: Vec<_> = layout
         .axes
         .iter()
@@ -550,6 +558,17 @@ fn read_rows(
             }
         }
         let statics = read_statics(c, i, static_status[i])?;
+        let crowd_row = if crowd.is_null(i) {
+            None
+        } else {
+            Some(crate::CrowdRow::from_text(crowd.value(i)).ok_or_else(|| {
+                bad(
+                    i,
+                    "static_crowd",
+                    format!("design {did}: not a crowd check: {}", crowd.value(i)),
+                )
+            })?)
+        };
         let new_design = designs.last().is_none_or(|d| d.design_id != did);
         if new_design {
             if let Some(prev) = designs.last() {
@@ -576,10 +595,13 @@ fn read_rows(
                 axis_values,
                 statics: statics.clone(),
                 runs: Vec::new(),
+                crowd: crowd_row.clone(),
             });
         }
         let d = designs.last_mut().expect("a design was pushed");
-        if !statics_same(&statics, &d.statics) {
+        if !statics_same(&statics, &d.statics)
+            || crowd_row.as_ref().map(|c| c.to_text()) != d.crowd.as_ref().map(|c| c.to_text())
+        {
             return Err(bad(
                 i,
                 "static_*",

@@ -152,6 +152,32 @@ pub(crate) fn chunk_static_fields() -> Vec<Field> {
         }
     }
     f.push(Field::new("static_frequencies_hz", list_f64_type(), false));
+    // The design's crowd check as text (null without one), see `CrowdRow::to_text`.
+    f.push(Field::new("static_crowd", DataType::Utf8, true));
+    f
+}
+
+/// The crowd-check columns of `designs.parquet` (MODEL.md §4b), after every other column;
+/// null where the job has no `[crowd]`.
+pub(crate) fn design_crowd_fields() -> Vec<Field> {
+    let mut f = vec![
+        Field::new("crowd_traffic_class", DataType::Utf8, true),
+        Field::new("crowd_density_p_per_m2", DataType::Float64, true),
+        Field::new("crowd_design_status", DataType::Utf8, true),
+        Field::new("crowd_max_acc_m_s2", DataType::Float64, true),
+        Field::new("crowd_mode", DataType::UInt32, true),
+        Field::new("crowd_f_hz", DataType::Float64, true),
+        Field::new("crowd_at_x_m", DataType::Float64, true),
+        Field::new("crowd_comfort_class", DataType::Utf8, true),
+    ];
+    for name in [
+        "crowd_k_lin_left_n_per_m",
+        "crowd_k_lin_right_n_per_m",
+        "crowd_z_s_left_m",
+        "crowd_z_s_right_m",
+    ] {
+        f.push(Field::new(name, DataType::Float64, true));
+    }
     f
 }
 
@@ -435,6 +461,7 @@ impl Layout {
         }
         f.extend(design_static_fields());
         f.extend(design_worst_fields());
+        f.extend(design_crowd_fields());
         Arc::new(Schema::new(f))
     }
 }

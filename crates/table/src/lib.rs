@@ -34,7 +34,7 @@ pub use reduce::{reduce, ReduceSummary};
 use parquet::file::metadata::KeyValue;
 
 /// Version of the table schema (columns, types, metadata keys); bumped on any change.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Key-value metadata written into every file (chunks, runs, designs, history).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -91,6 +91,102 @@ pub struct DesignOutput {
     pub statics: qzs_solver::Statics,
     /// Its runs (one per f_p); stored in run-id order.
     pub runs: Vec<RunOutput>,
+    /// Its crowd check (MODEL.md §4b), when the job has one.
+    pub crowd: Option<CrowdRow>,
+}
+
+/// The design-level results of the crowd check as stored (the `crowd_*` columns of
+/// `designs.parquet`; NaN where not computed).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CrowdRow {
+    /// Traffic class (`"TC1"` … `"TC5"`), or `None` when given by a density.
+    pub traffic_class: Option<String>,
+    /// Density d, pedestrians/m².
+    pub density_p_per_m2: f64,
+    /// What the crowd's weight does to the supports, and whether the check ran (`ok`,
+    /// `stiffened`, `softened`, `unstable`, `no_equilibrium`, `stroke_exceeded`, `diverged`).
+    pub design_status: String,
+    /// The largest peak |w_tt| over the loaded modes, m/s².
+    pub max_acc_m_s2: f64,
+    /// The governing mode, counting from 1.
+    pub mode: Option<u32>,
+    /// Its frequency on the loaded deck, Hz.
+    pub f_hz: f64,
+    /// Where its peak occurs, m.
+    pub at_x_m: f64,
+    /// Comfort class of the peak (`"CL1"` … `"CL4"`), `None` unless the check ran to the end.
+    pub comfort_class: Option<String>,
+    /// k_lin of each support under the crowd (left, right), N/m.
+    pub k_lin_n_per_m: [f64; 2],
+    /// z_s of each support under the crowd (left, right), m.
+    pub z_s_m: [f64; 2],
+}
+
+impl CrowdRow {
+    /// The stored row of a crowd check.
+    pub fn of(r: &qzs_solver::crowd::CrowdResult) -> CrowdRow {
+        CrowdRow {
+            traffic_class: r.traffic_class.map(|c| c.name().to_string()),
+            density_p_per_m2: r.density_p_per_m2,
+            design_status: r.status.name().to_string(),
+            max_acc_m_s2: r.max_acc_m_s2,
+            mode: r.mode.map(|m| m as u32),
+            f_hz: r.f_hz,
+            at_x_m: r.at_x_m,
+            comfort_class: r.comfort_class().map(str::to_string),
+            k_lin_n_per_m: [r.statics.left.k_lin_n_per_m, r.statics.right.k_lin_n_per_m],
+            z_s_m: [r.statics.left.z_s_m, r.statics.right.z_s_m],
+        }
+    }
+
+    /// The row as chunk text (JSON; non-finite numbers as strings, so that they round-trip).
+    pub(crate) fn to_text(&self) -> String {
+        let n = |x: f64| {
+            if x.is_finite() {
+                serde_json::json!(x)
+            } else {
+                serde_json::json!(format!("{x}"))
+            }
+        };
+        serde_json::json!({
+            "traffic_class": self.traffic_class,
+            "density_p_per_m2": n(self.density_p_per_m2),
+            "design_status": self.design_status,
+            "max_acc_m_s2": n(self.max_acc_m_s2),
+            "mode": self.mode,
+            "f_hz": n(self.f_hz),
+            "at_x_m": n(self.at_x_m),
+            "comfort_class": self.comfort_class,
+            "k_lin_n_per_m": [n(self.k_lin_n_per_m[0]), n(self.k_lin_n_per_m[1])],
+            "z_s_m": [n(self.z_s_m[0]), n(self.z_s_m[1])],
+        })
+        .to_string()
+    }
+
+    /// Parses [`CrowdRow::to_text`].
+    pub(crate) fn from_text(s: &str) -> Option<CrowdRow> {
+        let v: serde_json::Value = serde_json::from_str(s).ok()?;
+        let n = |v: &serde_json::Value| -> Option<f64> {
+            match v {
+                serde_json::Value::Number(x) => x.as_f64(),
+                serde_json::Value::String(t) => t.parse().ok(),
+                _ => None,
+            }
+        };
+        let text = |v: &serde_json::Value| v.as_str().map(str::to_string);
+        Some(CrowdRow {
+            traffic_class: text(&v["traffic_class"]),
+            density_p_per_m2: n(&v["density_p_per_m2"])?,
+            design_status: text(&v["design_status"])?,
+            max_acc_m_s2: n(&v["max_acc_m_s2"])?,
+            mode: v["mode"].as_u64().map(|m| m as u32),
+            f_hz: n(&v["f_hz"])?,
+            at_x_m: n(&v["at_x_m"])?,
+            comfort_class: text(&v["comfort_class"]),
+            k_lin_n_per_m: [n(&v["k_lin_n_per_m"][0])?, n(&v["k_lin_n_per_m"][1])?],
+            z_s_m: [n(&v["z_s_m"][0])?, n(&v["z_s_m"][1])?],
+        })
+    }
 }
 
 #[cfg(test)]

@@ -220,6 +220,7 @@ impl RunRows {
         self.error.push(run.result.error.clone());
         if let Some(s) = &mut self.statics {
             s.push(&d.statics);
+            s.crowd.push(d.crowd.as_ref().map(|c| c.to_text()));
         }
     }
 
@@ -249,6 +250,7 @@ struct StaticRows {
     floats: [Vec<Vec<Option<f64>>>; 2],
     bools: [Vec<Vec<bool>>; 2],
     freqs: Vec<Vec<f64>>,
+    crowd: Vec<Option<String>>,
 }
 
 fn support_floats(s: &SupportStatics) -> [f64; 8] {
@@ -299,6 +301,7 @@ impl StaticRows {
             floats,
             bools,
             freqs,
+            crowd,
             ..
         } = self;
         for ((k, f), b) in kind.into_iter().zip(floats).zip(bools) {
@@ -311,6 +314,7 @@ impl StaticRows {
             }
         }
         cols.push(list_array(&freqs));
+        cols.push(Arc::new(StringArray::from(crowd)));
         cols
     }
 }
@@ -369,7 +373,30 @@ pub(crate) fn designs_batch(
     let mut comfort: Vec<Option<&'static str>> = Vec::new();
     let mut counts = vec![Vec::new(); COUNT_COLUMNS.len()];
     let mut all_ok = Vec::new();
+    let mut crowd_text: [Vec<Option<String>>; 3] = Default::default();
+    let mut crowd_num: [Vec<Option<f64>>; 8] = Default::default();
+    let mut crowd_mode: Vec<Option<u32>> = Vec::new();
     for d in designs {
+        let c = d.crowd.as_ref();
+        crowd_text[0].push(c.and_then(|c| c.traffic_class.clone()));
+        crowd_text[1].push(c.map(|c| c.design_status.clone()));
+        crowd_text[2].push(c.and_then(|c| c.comfort_class.clone()));
+        crowd_mode.push(c.and_then(|c| c.mode));
+        let nums = c.map_or([f64::NAN; 8], |c| {
+            [
+                c.density_p_per_m2,
+                c.max_acc_m_s2,
+                c.f_hz,
+                c.at_x_m,
+                c.k_lin_n_per_m[0],
+                c.k_lin_n_per_m[1],
+                c.z_s_m[0],
+                c.z_s_m[1],
+            ]
+        });
+        for (buf, x) in crowd_num.iter_mut().zip(nums) {
+            buf.push(opt(x));
+        }
         let digits = checked_digits(layout, d, path)?;
         AxisBuf::push_design(&mut axes, layout, &digits);
         for (buf, der) in derived.iter_mut().zip(Derived::DESIGN) {
@@ -433,6 +460,19 @@ pub(crate) fn designs_batch(
         cols.push(Arc::new(UInt32Array::from(c)));
     }
     cols.push(Arc::new(BooleanArray::from(all_ok)));
+    let [class, dstatus, comfort] = crowd_text;
+    let [dens, acc, f, x, kl, kr, zl, zr] = crowd_num;
+    cols.push(Arc::new(StringArray::from(class)));
+    cols.push(f64_array(dens));
+    cols.push(Arc::new(StringArray::from(dstatus)));
+    cols.push(f64_array(acc));
+    cols.push(Arc::new(UInt32Array::from(crowd_mode)));
+    cols.push(f64_array(f));
+    cols.push(f64_array(x));
+    cols.push(Arc::new(StringArray::from(comfort)));
+    for v in [kl, kr, zl, zr] {
+        cols.push(f64_array(v));
+    }
     RecordBatch::try_new(schema.clone(), cols).map_err(|e| TableError::arrow(path, e))
 }
 
