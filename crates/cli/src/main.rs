@@ -18,6 +18,8 @@ struct Cli {
 enum Command {
     /// Static results and natural frequencies of one design.
     Modes(cmd::modes::Args),
+    /// The crowd check of one design (HiVoSS/Sétra): peak acceleration and comfort class.
+    Crowd(cmd::crowd::Args),
     /// One run: a pedestrian crossing one design at one pacing frequency.
     Simulate(cmd::simulate::Args),
     /// A parameter sweep over the job's grid: checkpointed, resumable, shardable.
@@ -40,6 +42,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Modes(a) => cmd::modes::run(a),
+        Command::Crowd(a) => cmd::crowd::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Resume(a) => cmd::sweep::resume(a),

@@ -371,3 +371,119 @@ fn shipped_jobs_parse_and_default_toml_is_the_default_job() {
     ]);
     assert_eq!(small["status"], "ok");
 }
+
+/// `qzs crowd ARGS --json`: exit 2 and `key` named in the message, nothing printed.
+fn assert_bad_crowd(args: &[&str], key: &str) {
+    let mut all = vec!["crowd"];
+    all.extend_from_slice(args);
+    all.push("--json");
+    let out = qzs(&all);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "qzs {all:?}: {stderr}");
+    assert!(
+        stderr.contains(key),
+        "qzs {all:?}: message does not name {key}: {stderr}"
+    );
+    assert!(out.stdout.is_empty(), "qzs {all:?} printed results");
+}
+
+#[test]
+fn crowd_bad_input_is_exit_2_naming_the_key() {
+    assert_bad_crowd(
+        &[
+            "--set",
+            "crowd.traffic_class=\"TC2\"",
+            "--set",
+            "crowd.density_p_per_m2=0.3",
+        ],
+        "crowd.density_p_per_m2",
+    );
+    assert_bad_crowd(&["--set", "crowd.traffic_class=\"TC6\""], "traffic_class");
+    assert_bad_crowd(
+        &["--set", "crowd.density_p_per_m2=-0.5"],
+        "crowd.density_p_per_m2",
+    );
+    assert_bad_crowd(&["--set", "bridge.width_m=0"], "bridge.width_m");
+    assert_bad_crowd(&["--set", "bridge.width_m=-2.5"], "bridge.width_m");
+    assert_bad_crowd(&["--set", "crowd.duration_s=0"], "crowd.duration_s");
+    assert_bad_crowd(&["--set", "crowd.duration_s=-1"], "crowd.duration_s");
+    // Both in one job file.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("job.toml");
+    std::fs::write(
+        &p,
+        "[crowd]\ntraffic_class = \"TC3\"\ndensity_p_per_m2 = 0.5\n",
+    )
+    .unwrap();
+    assert_bad_crowd(&[p.to_str().unwrap()], "crowd.traffic_class");
+    // A bad class as a grid axis stops a sweep before anything is written.
+    std::fs::write(
+        &p,
+        "[grid]\n\"crowd.traffic_class\" = [\"TC2\", \"TC9\"]\n\"pedestrian.fp_hz\" = [2.0]\n",
+    )
+    .unwrap();
+    let out_dir = dir.path().join("o");
+    let out = qzs(&[
+        "sweep",
+        p.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("crowd.traffic_class"));
+    assert!(!out_dir.join("designs.parquet").exists());
+}
+
+#[test]
+fn crowd_json_has_the_fields_of_issue_22() {
+    let j = json(&[
+        "crowd",
+        "--set",
+        "support.kind=\"rigid\"",
+        "--set",
+        "crowd.traffic_class=\"TC2\"",
+        "--json",
+    ]);
+    for k in [
+        "traffic_class",
+        "density_p_per_m2",
+        "n_pedestrians",
+        "n_equivalent_per_m2",
+        "crowd_design_status",
+        "k_lin_left_n_per_m",
+        "z_s_left_m",
+        "modes",
+        "crowd_max_acc_m_s2",
+        "crowd_mode",
+        "crowd_f_hz",
+        "crowd_at_x_m",
+        "comfort_class",
+    ] {
+        assert!(j.get(k).is_some(), "missing {k}: {j}");
+    }
+    assert_eq!(j["traffic_class"], "TC2");
+    assert_eq!(j["crowd_mode"], 1);
+    assert_eq!(j["crowd_design_status"], "ok");
+    assert_eq!(j["crowd_at_x_m"], 25.0);
+    let m = &j["modes"][0];
+    for k in ["mode", "f_hz", "psi", "loaded", "max_acc_m_s2", "at_x_m"] {
+        assert!(m.get(k).is_some(), "modes[0] lacks {k}: {m}");
+    }
+    assert_eq!(m["mode"], 1);
+    // The default design under TC3: its loaded statics, honestly.
+    let j = json(&["crowd", "--set", "crowd.traffic_class=TC3", "--json"]);
+    let s = j["crowd_design_status"].as_str().unwrap();
+    assert!(
+        ["stiffened", "no_equilibrium", "stroke_exceeded"].contains(&s),
+        "{s}"
+    );
+    // The table has units.
+    let out = qzs(&["crowd"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for unit in ["m/s²", "kN/m", "mm", "Hz", "comfort class"] {
+        assert!(text.contains(unit), "no {unit} in:\n{text}");
+    }
+    let help = qzs(&["crowd", "--help"]);
+    assert!(String::from_utf8_lossy(&help.stdout).contains("Example"));
+}

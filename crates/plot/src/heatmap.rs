@@ -51,6 +51,26 @@ pub struct HeatMap {
     pub ys: Vec<f64>,
     /// Cells, row by row: `cells[j * xs.len() + i]` is at (xs[i], ys[j]).
     pub cells: Vec<Cell>,
+    /// For a categorical value (a comfort class column): the category names; a cell's
+    /// value is then the index into them, drawn in [`COMFORT_COLOURS`] with a legend
+    /// instead of the colour bar. Empty for a numeric value.
+    pub categories: Vec<String>,
+}
+
+/// The comfort classes of MODEL.md §6, in order.
+pub const COMFORT_CLASSES: [&str; 4] = ["CL1", "CL2", "CL3", "CL4"];
+
+/// Fills of the comfort classes CL1 (maximum comfort) to CL4 (unacceptable).
+pub const COMFORT_COLOURS: [RGBColor; 4] = [
+    RGBColor(26, 152, 80),
+    RGBColor(166, 217, 106),
+    RGBColor(253, 174, 97),
+    RGBColor(215, 48, 39),
+];
+
+/// Whether a column holds comfort classes (`comfort_class`, `crowd_comfort_class`).
+fn is_comfort_column(name: &str) -> bool {
+    name == "comfort_class" || name.ends_with("_comfort_class")
 }
 
 /// What to draw.
@@ -122,7 +142,22 @@ pub fn build(
     }
     let xcol = designs.numbers(&req.x)?;
     let ycol = designs.numbers(&req.y)?;
-    let vcol = designs.numbers(&req.value)?;
+    let comfort = is_comfort_column(&req.value);
+    let class_index: Vec<f64>;
+    let vcol: &[f64] = if comfort {
+        class_index = designs
+            .texts(&req.value)?
+            .iter()
+            .map(|c| {
+                c.as_deref()
+                    .and_then(|c| COMFORT_CLASSES.iter().position(|k| *k == c))
+                    .map_or(f64::NAN, |i| i as f64)
+            })
+            .collect();
+        &class_index
+    } else {
+        designs.numbers(&req.value)?
+    };
     let mut rows: Vec<usize> = (0..designs.rows).collect();
     for (name, v) in &req.fix {
         let col = designs.numbers(name)?;
@@ -213,7 +248,11 @@ pub fn build(
             continue;
         };
         cells[j * xs_raw.len() + i] = Cell {
-            value: vcol[r] * dv.factor,
+            value: if comfort {
+                vcol[r]
+            } else {
+                vcol[r] * dv.factor
+            },
             state: state_of(designs, r)?,
             admissible: admissible.is_none_or(|a| a[r].unwrap_or(true)),
         };
@@ -249,10 +288,19 @@ pub fn build(
             title,
             x_label: dx.label(),
             y_label: dy.label(),
-            value_label: dv.label(),
+            value_label: if comfort {
+                "comfort class".to_string()
+            } else {
+                dv.label()
+            },
             xs: xs_raw.iter().map(|v| v * dx.factor).collect(),
             ys: ys_raw.iter().map(|v| v * dy.factor).collect(),
             cells,
+            categories: if comfort {
+                COMFORT_CLASSES.iter().map(|c| c.to_string()).collect()
+            } else {
+                Vec::new()
+            },
         },
         auto,
     ))
@@ -366,6 +414,9 @@ impl Figure for HeatMap {
         for (k, c) in self.cells.iter().enumerate() {
             let (i, j) = (k % nx, k / nx);
             let fill = match c.state {
+                State::Ok if c.value.is_finite() && !self.categories.is_empty() => {
+                    COMFORT_COLOURS[(c.value as usize).min(COMFORT_COLOURS.len() - 1)]
+                }
                 State::Ok if c.value.is_finite() => viridis((c.value - lo) / span),
                 State::Ok | State::Missing => NO_VALUE,
                 State::Unstable => UNSTABLE_GREY,
@@ -403,8 +454,63 @@ impl Figure for HeatMap {
             )
             .map_err(PlotError::draw)?;
         }
-        draw_colorbar(&side, size, lo, hi, &self.value_label)
+        if self.categories.is_empty() {
+            draw_colorbar(&side, size, lo, hi, &self.value_label)
+        } else {
+            draw_categories(&side, size, &self.categories, &self.value_label)
+        }
     }
+}
+
+/// The legend of a categorical map: one swatch per category, then the markers.
+fn draw_categories<DB: DrawingBackend>(
+    side: &DrawingArea<DB, Shift>,
+    size: Size,
+    categories: &[String],
+    label: &str,
+) -> Result<(), PlotError> {
+    let f = |v: f64| size.font(v) as i32;
+    let (x0, sw) = (f(12.0), f(16.0));
+    let font = (FAMILY, size.font(13.0)).into_font().color(&BLACK);
+    side.draw(&Text::new(
+        label.to_string(),
+        (x0 - f(6.0), f(12.0)),
+        font.clone(),
+    ))
+    .map_err(PlotError::draw)?;
+    let mut y = f(50.0);
+    let markers = [
+        (UNSTABLE_GREY, "unstable"),
+        (NO_EQUILIBRIUM_GREY, "no equilibrium"),
+        (NO_VALUE, "not checked"),
+    ];
+    let swatches = categories
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            (
+                COMFORT_COLOURS[i.min(COMFORT_COLOURS.len() - 1)],
+                c.as_str(),
+            )
+        })
+        .chain(markers);
+    for (fill, text) in swatches {
+        side.draw(&Rectangle::new([(x0, y), (x0 + sw, y + sw)], fill.filled()))
+            .map_err(PlotError::draw)?;
+        side.draw(&Rectangle::new(
+            [(x0, y), (x0 + sw, y + sw)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(PlotError::draw)?;
+        side.draw(&Text::new(
+            text,
+            (x0 + sw + f(6.0), y + f(1.0)),
+            font.clone(),
+        ))
+        .map_err(PlotError::draw)?;
+        y += f(24.0);
+    }
+    Ok(())
 }
 
 fn draw_colorbar<DB: DrawingBackend>(

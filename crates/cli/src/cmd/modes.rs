@@ -12,7 +12,7 @@ use std::path::PathBuf;
 /// The job arguments shared by `modes` and `simulate`.
 #[derive(clap::Args)]
 pub struct JobArgs {
-    /// Job file (TOML, format version 1); without it, the built-in default job (the study's footbridge).
+    /// Job file (TOML, format version 1); without it, the built-in default job (the study's footbridge, crowd check TC2).
     pub job: Option<PathBuf>,
     /// Override a job key, TOML value syntax (repeatable, applied in order): `--set support.kind="rigid"`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -24,7 +24,7 @@ impl JobArgs {
     pub fn load(&self) -> anyhow::Result<Job> {
         Ok(match &self.job {
             Some(path) => Job::from_path(path, &self.sets)?,
-            None => Job::parse("", &self.sets)?,
+            None => Job::parse(qzs_job::DEFAULT_JOB_TEXT, &self.sets)?,
         })
     }
 }

@@ -123,7 +123,7 @@ struct HeatmapArgs {
     /// an axis left open is fixed at its value nearest the middle of its range.
     #[arg(long = "fix", value_name = "AXIS=VALUE,...")]
     fix: Vec<String>,
-    /// Column coloured: worst_max_defl_m, worst_max_acc_m_s2, f1_hz, ...
+    /// Column coloured: worst_max_defl_m, worst_max_acc_m_s2, f1_hz, ...; a comfort class column (comfort_class, crowd_comfort_class) in fixed CL1–CL4 colours
     #[arg(long, default_value = "worst_max_defl_m")]
     value: String,
     #[command(flatten)]
