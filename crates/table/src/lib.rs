@@ -139,15 +139,11 @@ impl CrowdRow {
         }
     }
 
-    /// The row as chunk text (JSON; non-finite numbers as strings, so that they round-trip).
+    /// The row as chunk text (JSON with every number as the string of its shortest
+    /// round-tripping decimal, so that it reads back bit for bit, NaN and ±inf included:
+    /// serde_json's own float parsing may be off by an ulp).
     pub(crate) fn to_text(&self) -> String {
-        let n = |x: f64| {
-            if x.is_finite() {
-                serde_json::json!(x)
-            } else {
-                serde_json::json!(format!("{x}"))
-            }
-        };
+        let n = |x: f64| serde_json::json!(format!("{x}"));
         serde_json::json!({
             "traffic_class": self.traffic_class,
             "density_p_per_m2": n(self.density_p_per_m2),
