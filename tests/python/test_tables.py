@@ -30,7 +30,7 @@ except ImportError as e:  # pragma: no cover - depends on the machine
     _need("pyarrow and duckdb", f"{e} (pip install pyarrow duckdb)")
 
 QZS = pathlib.Path(os.environ.get("QZS", ROOT / "target" / "release" / "qzs"))
-SCHEMA_VERSION = "2"
+SCHEMA_VERSION = "3"
 META_KEYS = ["job_text", "job_hash", "engine_version", "git_commit", "schema_version"]
 
 # Two small jobs: 2 × 2 designs × 3 f_p = 12 runs; f_p declared last, then first.

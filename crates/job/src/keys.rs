@@ -243,6 +243,8 @@ pub(crate) fn known_names() -> Vec<String> {
         "solver",
         "grid",
         "optimize",
+        "reduce",
+        "reduce.pareto",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -892,7 +894,7 @@ mod tests {
     #[test]
     fn every_known_key_resolves_and_round_trips() {
         for name in known_names().iter().filter(|n| n.matches('.').count() >= 1) {
-            if name == "support.left" || name == "support.right" {
+            if name == "support.left" || name == "support.right" || name == "reduce.pareto" {
                 continue;
             }
             let f = Field::lookup(name).unwrap_or_else(|| panic!("{name}"));

@@ -22,6 +22,7 @@
 
 mod grid;
 mod keys;
+pub mod objectives;
 
 pub use grid::{Axis, AxisValue, Grid};
 
@@ -51,7 +52,7 @@ pub enum JobError {
     /// A key or section the job format does not have.
     #[error("unknown key {key}{}", match suggestion {
         Some(s) => format!("; did you mean {s}?"),
-        None => "; the sections are [bridge], [pedestrian], [support] ([support.left], [support.right]), [solver], [grid], [optimize]".to_string(),
+        None => "; the sections are [bridge], [pedestrian], [support] ([support.left], [support.right]), [solver], [grid], [optimize], [reduce]".to_string(),
     })]
     UnknownKey {
         /// The dotted key as written.
@@ -160,6 +161,26 @@ impl From<SolverError> for JobError {
     }
 }
 
+/// The dotted key of the sweep's Pareto objectives.
+pub const REDUCE_PARETO_KEY: &str = "reduce.pareto";
+
+/// Parses `[reduce] pareto`: a list of objective names (checked later, with the whole job).
+fn parse_pareto(v: &Value) -> Result<Vec<String>, JobError> {
+    let bad = || JobError::Invalid {
+        key: REDUCE_PARETO_KEY.to_string(),
+        value: v.to_string(),
+        allowed: format!(
+            "a list of 1 to {} objective names out of {}",
+            objectives::MAX_OBJECTIVES,
+            objectives::names_text()
+        ),
+    };
+    let a = v.as_array().ok_or_else(bad)?;
+    a.iter()
+        .map(|x| x.as_str().map(str::to_string).ok_or_else(bad))
+        .collect()
+}
+
 /// A parsed, validated job.
 #[derive(Debug, Clone)]
 pub struct Job {
@@ -169,6 +190,7 @@ pub struct Job {
     pub grid: Grid,
     settings: Settings,
     optimize: Option<Table>,
+    reduce_pareto: Vec<String>,
     source: String,
 }
 
@@ -178,6 +200,7 @@ impl PartialEq for Job {
         self.settings == other.settings
             && self.grid == other.grid
             && self.optimize == other.optimize
+            && self.reduce_pareto == other.reduce_pareto
     }
 }
 
@@ -356,6 +379,7 @@ impl Job {
         let mut s = Settings::default();
         let mut grid_table = None;
         let mut optimize = None;
+        let mut reduce_pareto = None;
 
         // Layer 1: the file.
         let mut layer = Layer::default();
@@ -376,6 +400,14 @@ impl Job {
                 }
                 "grid" => grid_table = Some(expect_table(section, v)?.clone()),
                 "optimize" => optimize = Some(expect_table(section, v)?.clone()),
+                "reduce" => {
+                    for (k, x) in expect_table(section, v)? {
+                        match k.as_str() {
+                            "pareto" => reduce_pareto = Some(parse_pareto(x)?),
+                            _ => return Err(unknown(&format!("reduce.{k}"))),
+                        }
+                    }
+                }
                 other => return Err(unknown(other)),
             }
         }
@@ -397,6 +429,10 @@ impl Job {
                 insert_path(optimize.get_or_insert_with(Table::new), arg, &path, v)?;
                 continue;
             }
+            if key == "reduce.pareto" {
+                reduce_pareto = Some(parse_pareto(&v)?);
+                continue;
+            }
             if key == "grid" || key.starts_with("grid.") {
                 return Err(JobError::BadSet {
                     arg: arg.clone(),
@@ -409,6 +445,10 @@ impl Job {
         }
 
         keys::validate(&s)?;
+        let reduce_pareto = reduce_pareto.unwrap_or_default();
+        if !reduce_pareto.is_empty() {
+            objectives::validate(REDUCE_PARETO_KEY, &reduce_pareto, 1)?;
+        }
         // An empty [optimize] is the same job as none.
         let optimize = optimize.filter(|t| !t.is_empty());
         let grid = match &grid_table {
@@ -433,6 +473,7 @@ impl Job {
             grid,
             settings: s,
             optimize,
+            reduce_pareto,
             source: text.to_string(),
         })
     }
@@ -450,6 +491,11 @@ impl Job {
     /// The raw `[optimize]` section (with `--set optimize.*` applied), unvalidated: qzs-optimize owns it.
     pub fn optimize_table(&self) -> Option<&Table> {
         self.optimize.as_ref()
+    }
+
+    /// The objectives of the sweep's Pareto flags (`[reduce] pareto`), empty when not asked for.
+    pub fn reduce_pareto(&self) -> &[String] {
+        &self.reduce_pareto
     }
 
     /// The canonical text of the job: every key with its effective value (defaults included) in sorted
@@ -492,6 +538,20 @@ impl Job {
 
         if let Some(o) = &self.optimize {
             root.insert("optimize".into(), Value::Table(sorted(o)));
+        }
+
+        if !self.reduce_pareto.is_empty() {
+            let mut t = Table::new();
+            t.insert(
+                "pareto".into(),
+                Value::Array(
+                    self.reduce_pareto
+                        .iter()
+                        .map(|n| Value::String(n.clone()))
+                        .collect(),
+                ),
+            );
+            root.insert("reduce".into(), Value::Table(t));
         }
 
         let p = &s.pedestrian;

@@ -576,3 +576,34 @@ fn canonical_round_trip_on_generated_jobs() {
         assert_eq!(again.canonical_text(), canon);
     }
 }
+
+#[test]
+fn reduce_pareto_is_checked_and_part_of_the_hash() {
+    let plain = parse("").unwrap();
+    assert!(plain.reduce_pareto().is_empty());
+    assert!(!plain.canonical_text().contains("[reduce]"));
+    let j = parse("[reduce]\npareto = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\n").unwrap();
+    assert_eq!(
+        j.reduce_pareto(),
+        ["worst_max_defl_m", "worst_max_acc_m_s2"]
+    );
+    assert_ne!(j.hash(), plain.hash());
+    let back = parse(&j.canonical_text()).unwrap();
+    assert_eq!(back, j);
+    let set = with_sets("", &["reduce.pareto=[\"worst_max_stroke_m\"]"]).unwrap();
+    assert_eq!(set.reduce_pareto(), ["worst_max_stroke_m"]);
+    for bad in [
+        "[reduce]\npareto = [\"speed\"]\n",
+        "[reduce]\npareto = [\"worst_max_defl_m\", \"worst_max_defl_m\"]\n",
+        "[reduce]\npareto = \"worst_max_defl_m\"\n",
+    ] {
+        match parse(bad) {
+            Err(JobError::Invalid { key, .. }) => assert_eq!(key, "reduce.pareto", "{bad}"),
+            other => panic!("{bad}: {other:?}"),
+        }
+    }
+    assert!(matches!(
+        parse("[reduce]\nflags = 1\n"),
+        Err(JobError::UnknownKey { .. })
+    ));
+}

@@ -390,6 +390,80 @@ impl Problem for BridgeProblem {
     }
 }
 
+/// Derived columns of a multi-objective bridge evaluation, before every design-level response
+/// of [`qzs_job::objectives::OBJECTIVES`].
+pub const MULTI_DERIVED: [&str; 3] = ["k_v_n_per_m", "k_h_n_per_m", "beta_s"];
+
+/// The bridge design problem on the design-level objectives of `[optimize] objectives`
+/// (NSGA-II): the same evaluation, constraints and infeasible statuses as [`BridgeProblem`].
+#[derive(Debug, Clone)]
+pub struct MultiBridge {
+    /// The single-objective problem it evaluates with.
+    pub inner: BridgeProblem,
+}
+
+/// The value of a design-level column (`worst_<response>`) from the worst cases of a run band.
+fn design_value(worst: &[(&str, f64)], column: &str) -> Option<f64> {
+    let r = column.strip_prefix("worst_")?;
+    worst.iter().find(|(n, _)| *n == r).map(|(_, v)| *v)
+}
+
+impl crate::nsga2::MultiProblem for MultiBridge {
+    fn dim(&self) -> usize {
+        Problem::dim(&self.inner)
+    }
+
+    fn bounds(&self) -> Vec<[f64; 2]> {
+        Problem::bounds(&self.inner)
+    }
+
+    fn objective_names(&self) -> Vec<String> {
+        self.inner.config.objectives.clone()
+    }
+
+    fn evaluate(&self, x: &[f64]) -> crate::nsga2::MultiEvaluation {
+        let d = self.inner.evaluate_detail(x);
+        let value = |n: &str| qzs_job::objectives::value(n, |c| design_value(&d.worst, c));
+        let mut derived: Vec<f64> = d
+            .eval
+            .derived
+            .iter()
+            .take(MULTI_DERIVED.len())
+            .copied()
+            .collect();
+        derived.extend(
+            qzs_job::objectives::OBJECTIVES
+                .iter()
+                .map(|(n, _)| value(n)),
+        );
+        crate::nsga2::MultiEvaluation {
+            objectives: self
+                .inner
+                .config
+                .objectives
+                .iter()
+                .map(|n| value(n))
+                .collect(),
+            feasible: d.eval.feasible,
+            violation: d.eval.violation,
+            status: d.eval.status,
+            derived,
+        }
+    }
+
+    fn variable_names(&self) -> Vec<String> {
+        Problem::variable_names(&self.inner)
+    }
+
+    fn derived_names(&self) -> Vec<String> {
+        MULTI_DERIVED
+            .iter()
+            .chain(qzs_job::objectives::OBJECTIVES.iter().map(|(n, _)| n))
+            .map(|s| s.to_string())
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,12 +5,19 @@
 use crate::de::{DeSettings, Strategy, Weight};
 use crate::error::OptimizeError;
 use crate::nelder_mead::{LocalMethod, LocalSettings};
+use crate::nsga2::Nsga2Settings;
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
 /// Every key allowed directly in `[optimize]`.
-pub const KEYS: [&str; 15] = [
+pub const KEYS: [&str; 21] = [
     "objective",
+    "objectives",
+    "crossover_probability",
+    "crossover_eta",
+    "mutation_probability",
+    "mutation_eta",
+    "reference_point",
     "population",
     "generations",
     "seed",
@@ -85,11 +92,39 @@ pub struct Constraint {
     pub high: f64,
 }
 
+/// Keys of the single-objective search only (DE and Nelder–Mead).
+pub const SINGLE_KEYS: [&str; 8] = [
+    "objective",
+    "strategy",
+    "f",
+    "cr",
+    "local_method",
+    "local_tolerance",
+    "local_max_evaluations",
+    "local_initial_step",
+];
+
+/// Keys of the multi-objective search only (NSGA-II).
+pub const MULTI_KEYS: [&str; 5] = [
+    "crossover_probability",
+    "crossover_eta",
+    "mutation_probability",
+    "mutation_eta",
+    "reference_point",
+];
+
 /// The parsed `[optimize]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptimizeConfig {
-    /// Response minimized (its maximum over the band).
+    /// Response minimized (its maximum over the band) by the single-objective search.
     pub objective: String,
+    /// The design-level objectives of `[optimize] objectives` (names of
+    /// [`qzs_job::objectives`]); two or more run NSGA-II. Empty: not given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub objectives: Vec<String>,
+    /// The NSGA-II settings, when two or more objectives are given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nsga: Option<Nsga2Settings>,
     /// The DE settings.
     pub de: DeSettings,
     /// The local refinement settings.
@@ -108,6 +143,8 @@ impl Default for OptimizeConfig {
     fn default() -> Self {
         OptimizeConfig {
             objective: "max_defl_m".into(),
+            objectives: Vec::new(),
+            nsga: None,
             de: DeSettings::default(),
             local: LocalSettings::default(),
             fp_hz: range(1.5, 3.0, 0.03),
@@ -247,6 +284,63 @@ pub fn parse_band(key: &str, v: &Value) -> Result<Vec<f64>, OptimizeError> {
     Ok(values)
 }
 
+fn parse_nsga(t: &Table, c: &OptimizeConfig) -> Result<Nsga2Settings, OptimizeError> {
+    let mut n = Nsga2Settings {
+        population: c.de.population,
+        generations: c.de.generations,
+        seed: c.de.seed,
+        ..Nsga2Settings::default()
+    };
+    let prob = |k: &str| -> Result<Option<f64>, OptimizeError> {
+        t.get(k)
+            .map(|v| {
+                let x = number(k, v)?;
+                if (0.0..=1.0).contains(&x) {
+                    Ok(x)
+                } else {
+                    Err(invalid(k, v, "a probability in [0, 1]"))
+                }
+            })
+            .transpose()
+    };
+    let eta = |k: &str| -> Result<Option<f64>, OptimizeError> {
+        t.get(k)
+            .map(|v| {
+                let x = number(k, v)?;
+                if x > 0.0 && x <= 1000.0 {
+                    Ok(x)
+                } else {
+                    Err(invalid(k, v, "a distribution index in (0, 1000]"))
+                }
+            })
+            .transpose()
+    };
+    if let Some(x) = prob("crossover_probability")? {
+        n.crossover_probability = x;
+    }
+    if let Some(x) = eta("crossover_eta")? {
+        n.crossover_eta = x;
+    }
+    n.mutation_probability = prob("mutation_probability")?;
+    if let Some(x) = eta("mutation_eta")? {
+        n.mutation_eta = x;
+    }
+    if let Some(v) = t.get("reference_point") {
+        let m = c.objectives.len();
+        let allowed = format!("a list of {m} finite numbers, one per objective");
+        let a = v
+            .as_array()
+            .filter(|a| a.len() == m)
+            .ok_or_else(|| invalid("reference_point", v, &allowed))?;
+        n.reference_point = Some(
+            a.iter()
+                .map(|x| number("reference_point", x))
+                .collect::<Result<Vec<f64>, _>>()?,
+        );
+    }
+    Ok(n)
+}
+
 impl OptimizeConfig {
     /// Parses an `[optimize]` table (`None`: every default). Checks the
     /// section's own values; [`crate::bridge::BridgeProblem::new`] checks the
@@ -262,6 +356,60 @@ impl OptimizeConfig {
                     &format!("unknown key; allowed: {}", KEYS.join(", ")),
                 ));
             }
+        }
+        if let Some(v) = t.get("objectives") {
+            let names: Option<Vec<String>> = v
+                .as_array()
+                .and_then(|a| a.iter().map(|x| x.as_str().map(str::to_string)).collect());
+            let allowed = format!(
+                "a list of 1 to {} names out of {}",
+                qzs_job::objectives::MAX_OBJECTIVES,
+                qzs_job::objectives::names_text()
+            );
+            let names = names.ok_or_else(|| invalid("objectives", v, &allowed))?;
+            qzs_job::objectives::validate("objectives", &names, 1).map_err(|e| match e {
+                qzs_job::JobError::Invalid { allowed, .. } => invalid("objectives", v, &allowed),
+                e => OptimizeError::Job(e),
+            })?;
+            let multi = names.len() > 1;
+            for k in if multi {
+                &SINGLE_KEYS[..]
+            } else {
+                &MULTI_KEYS[..]
+            } {
+                if let Some(x) = t.get(*k) {
+                    let why = if multi {
+                        "a key of the single-objective search (DE and Nelder–Mead); with two or more objectives NSGA-II runs: remove it"
+                    } else {
+                        "a key of the multi-objective search (NSGA-II), which needs two or more objectives"
+                    };
+                    return Err(invalid(k, x, why));
+                }
+            }
+            if !multi {
+                // One design-level objective: today's DE + Nelder–Mead on its response.
+                match qzs_job::objectives::source(&names[0]) {
+                    Some(qzs_job::objectives::Source::Column(col))
+                        if RESPONSES.contains(&col.trim_start_matches("worst_")) =>
+                    {
+                        c.objective = col.trim_start_matches("worst_").to_string();
+                    }
+                    _ => {
+                        return Err(invalid(
+                            "objectives",
+                            v,
+                            "a single objective must be the worst case of one response (worst_<response>); give two or more for NSGA-II",
+                        ))
+                    }
+                }
+            }
+            c.objectives = names;
+        } else if let Some((k, x)) = MULTI_KEYS.iter().find_map(|k| t.get(*k).map(|x| (k, x))) {
+            return Err(invalid(
+                k,
+                x,
+                "a key of the multi-objective search (NSGA-II), which needs two or more objectives",
+            ));
         }
         if let Some(v) = t.get("objective") {
             match v.as_str() {
@@ -420,7 +568,15 @@ impl OptimizeConfig {
             }
             c.constraints.sort_by_key(|c| c.name != "beta_s");
         }
+        if c.objectives.len() > 1 {
+            c.nsga = Some(parse_nsga(t, &c)?);
+        }
         Ok(c)
+    }
+
+    /// Whether this is a multi-objective (NSGA-II) search.
+    pub fn is_multi(&self) -> bool {
+        self.nsga.is_some()
     }
 
     /// A stable fingerprint of the settings (stored in the checkpoint).
@@ -486,6 +642,60 @@ beta_s = [0.7, 0.95]
         );
         assert_eq!(c.constraints[0].name, "beta_s");
         assert_eq!(c.constraints[1].high, 0.05);
+    }
+
+    #[test]
+    fn objectives_choose_the_search() {
+        let single = parse("[optimize]\nobjective = \"max_acc_m_s2\"\n").unwrap();
+        assert!(!single.is_multi());
+        assert_eq!(
+            single.fingerprint(),
+            OptimizeConfig {
+                objective: "max_acc_m_s2".into(),
+                ..OptimizeConfig::default()
+            }
+            .fingerprint()
+        );
+        assert!(
+            !single.fingerprint().contains("objectives"),
+            "old fingerprints unchanged"
+        );
+        let one = parse("[optimize]\nobjectives = [\"worst_max_acc_m_s2\"]\n").unwrap();
+        assert!(!one.is_multi());
+        assert_eq!(one.objective, "max_acc_m_s2");
+        let two = parse(
+            "[optimize]\nobjectives = [\"worst_max_defl_m\", \"worst_max_stroke_m\"]\npopulation = 20\nmutation_eta = 10\nreference_point = [0.1, 0.2]\n",
+        )
+        .unwrap();
+        let n = two.nsga.clone().unwrap();
+        assert_eq!((n.population, n.mutation_eta), (20, 10.0));
+        assert_eq!(n.reference_point, Some(vec![0.1, 0.2]));
+        let cases = [
+            ("objectives = []", "objectives", "1 to 4"),
+            ("objectives = [\"loud\", \"worst_max_defl_m\"]", "objectives", "unknown objective"),
+            ("objectives = [\"worst_max_defl_m\", \"worst_max_defl_m\"]", "objectives", "twice"),
+            (
+                "objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\", \"worst_rms_acc_m_s2\", \"worst_max_stroke_m\", \"worst_max_flex_m\"]",
+                "objectives",
+                "1 to 4",
+            ),
+            ("objectives = [\"worst_max_stroke_m\"]", "objectives", "single objective"),
+            ("objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\ncr = 0.5", "cr", "NSGA-II"),
+            ("crossover_eta = 5", "crossover_eta", "two or more"),
+            ("objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\nreference_point = [1.0]", "reference_point", "2 finite"),
+            ("objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\nmutation_probability = 2", "mutation_probability", "[0, 1]"),
+        ];
+        for (line, key, allowed) in cases {
+            match parse(&format!("[optimize]\n{line}\n")) {
+                Err(OptimizeError::Invalid {
+                    key: k, allowed: a, ..
+                }) => {
+                    assert_eq!(k, key, "{line}");
+                    assert!(a.contains(allowed), "{line}: {a}");
+                }
+                other => panic!("{line}: {other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -128,6 +128,103 @@ impl Problem for TestProblem {
     }
 }
 
+/// Which ZDT problem (Zitzler, Deb, Thiele 2000): two objectives on [0, 1]ⁿ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Zdt {
+    /// Convex front f₂ = 1 − √f₁.
+    Zdt1,
+    /// Non-convex front f₂ = 1 − f₁².
+    Zdt2,
+}
+
+/// A ZDT problem in `dim` variables, with its analytic Pareto front.
+///
+/// ## References
+/// - E. Zitzler, K. Deb, L. Thiele, "Comparison of multiobjective evolutionary
+///   algorithms: empirical results", Evol. Comput. 8 (2000) 173–195.
+#[derive(Debug, Clone)]
+pub struct ZdtProblem {
+    /// Which problem.
+    pub which: Zdt,
+    /// Number of variables (30 in the original definition).
+    pub dim: usize,
+    /// Artificial cost of one evaluation, ms.
+    pub delay_ms: u64,
+}
+
+impl ZdtProblem {
+    /// A problem without artificial delay.
+    pub fn new(which: Zdt, dim: usize) -> ZdtProblem {
+        ZdtProblem {
+            which,
+            dim,
+            delay_ms: 0,
+        }
+    }
+
+    /// Parses `zdt1` or `zdt2`.
+    pub fn from_name(name: &str) -> Option<Zdt> {
+        match name {
+            "zdt1" => Some(Zdt::Zdt1),
+            "zdt2" => Some(Zdt::Zdt2),
+            _ => None,
+        }
+    }
+
+    /// `n` points of the analytic Pareto front, f₁ evenly spaced on [0, 1].
+    pub fn front(&self, n: usize) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let f1 = i as f64 / (n - 1).max(1) as f64;
+                let f2 = match self.which {
+                    Zdt::Zdt1 => 1.0 - f1.sqrt(),
+                    Zdt::Zdt2 => 1.0 - f1 * f1,
+                };
+                [f1, f2]
+            })
+            .collect()
+    }
+}
+
+/// Inverted generational distance: the mean, over the points of `front`, of the Euclidean
+/// distance to the nearest point of `found`.
+pub fn igd(front: &[[f64; 2]], found: &[Vec<f64>]) -> f64 {
+    let sum: f64 = front
+        .iter()
+        .map(|r| {
+            found
+                .iter()
+                .map(|p| ((p[0] - r[0]).powi(2) + (p[1] - r[1]).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    sum / front.len() as f64
+}
+
+impl crate::nsga2::MultiProblem for ZdtProblem {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+    fn bounds(&self) -> Vec<[f64; 2]> {
+        vec![[0.0, 1.0]; self.dim]
+    }
+    fn objective_names(&self) -> Vec<String> {
+        vec!["f1".into(), "f2".into()]
+    }
+    fn evaluate(&self, x: &[f64]) -> crate::nsga2::MultiEvaluation {
+        if self.delay_ms > 0 {
+            std::thread::sleep(std::time::Duration::from_millis(self.delay_ms));
+        }
+        let f1 = x[0];
+        let g = 1.0 + 9.0 * x[1..].iter().sum::<f64>() / (self.dim - 1).max(1) as f64;
+        let h = match self.which {
+            Zdt::Zdt1 => 1.0 - (f1 / g).sqrt(),
+            Zdt::Zdt2 => 1.0 - (f1 / g).powi(2),
+        };
+        crate::nsga2::MultiEvaluation::feasible(vec![f1, g * h])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

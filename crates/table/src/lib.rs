@@ -20,13 +20,16 @@
 
 mod chunk;
 mod error;
+mod frame;
 mod history;
 mod layout;
+pub mod pareto;
 mod reduce;
 mod rows;
 
 pub use chunk::{chunk_is_valid, read_chunk, temp_path, write_chunk};
 pub use error::TableError;
+pub use frame::{concat_frames, mark_pareto, read_frame, write_frame, Frame, PARETO_COLUMN};
 pub use history::write_history;
 pub use layout::{Layout, RESPONSES, WORST};
 pub use reduce::{reduce, ReduceSummary};
@@ -34,7 +37,8 @@ pub use reduce::{reduce, ReduceSummary};
 use parquet::file::metadata::KeyValue;
 
 /// Version of the table schema (columns, types, metadata keys); bumped on any change.
-pub const SCHEMA_VERSION: u32 = 2;
+/// 3: the optional `pareto` column of `designs.parquet` (`[reduce] pareto`).
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Key-value metadata written into every file (chunks, runs, designs, history).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

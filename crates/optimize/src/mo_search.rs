@@ -1,0 +1,699 @@
+//! The checkpointed NSGA-II search in an output folder, like
+//! [`crate::search`]: every generation is committed as
+//! `evaluations/gen-NNNN.parquet` and then recorded in `state.json` (both
+//! written atomically); at the end `evaluations.parquet` (every evaluation,
+//! its rank and its `pareto` flag), `pareto.parquet` (the non-dominated
+//! feasible set) and `history.parquet` (the hypervolume per generation).
+//!
+//! Running again in the same folder continues from the last committed
+//! generation on the same trajectory (the checkpoint holds the population,
+//! its ranks and crowding distances, the archive and the random state bit for
+//! bit); a folder of another job, settings or problem is refused.
+
+use crate::error::OptimizeError;
+use crate::nsga2::{self, MultiEvaluation, MultiProblem, MultiRecord, Nsga2Settings, Nsga2State};
+use crate::output::{atomic_write_text, TMP_SUFFIX};
+use crate::rng::Rng;
+use crate::search::{evaluations_path, generation_path, state_path, Identity};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Version of the layout of the NSGA-II tables (`evaluations.parquet` with `rank` and
+/// `pareto`, `pareto.parquet`, `history.parquet`).
+pub const MO_SCHEMA_VERSION: u32 = 1;
+
+/// Version of the NSGA-II `state.json`.
+pub const MO_CHECKPOINT_FORMAT_VERSION: u32 = 1;
+
+/// How the hypervolume is computed (written into `history.parquet`'s metadata).
+pub const HYPERVOLUME_METHOD: &str = "exact: a sweep in 2-D; slicing along the last objective (HSO, While et al. 2006) in 3-D and 4-D";
+
+/// How the default reference point is chosen (written into the metadata).
+pub const REFERENCE_RULE: &str = "per objective: the largest feasible value of the first generation with a feasible evaluation, plus a tenth of that generation's range (a tenth of the value, or 1, if the range is 0); fixed for the whole search";
+
+/// How to run a multi-objective search in a folder.
+#[derive(Debug, Clone)]
+pub struct MoSpec {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// NSGA-II settings.
+    pub nsga: Nsga2Settings,
+    /// Identity recorded in and checked against `state.json`.
+    pub identity: Identity,
+    /// Key-value metadata of the Parquet files.
+    pub metadata: Vec<(String, String)>,
+}
+
+/// A progress report, after each generation.
+#[derive(Debug, Clone)]
+pub struct MoProgress {
+    /// Generations completed.
+    pub generations_done: usize,
+    /// Generations in all.
+    pub generations: usize,
+    /// Evaluations so far.
+    pub evaluations: u64,
+    /// Budget of evaluations.
+    pub budget: u64,
+    /// Size of the non-dominated feasible set so far.
+    pub front_size: usize,
+    /// Hypervolume of that set (NaN before a feasible evaluation).
+    pub hypervolume: f64,
+}
+
+/// The result of [`run_mo_search`].
+#[derive(Debug, Clone)]
+pub struct MoOutcome {
+    /// The non-dominated feasible set, sorted by the objectives (lexicographically).
+    pub pareto: Vec<MultiRecord>,
+    /// Evaluations in all.
+    pub evaluations: u64,
+    /// The generation the run continued from, if it resumed a folder.
+    pub resumed_at: Option<usize>,
+    /// Everything done (false: stopped by the progress callback).
+    pub finished: bool,
+    /// The hypervolume reference point, if set.
+    pub reference: Option<Vec<f64>>,
+    /// Hypervolume after each generation.
+    pub hypervolume: Vec<f64>,
+}
+
+/// Path of the Pareto set.
+pub fn pareto_path(dir: &Path) -> PathBuf {
+    dir.join("pareto.parquet")
+}
+
+/// Path of the hypervolume history.
+pub fn history_path(dir: &Path) -> PathBuf {
+    dir.join("history.parquet")
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn unbits(v: &[u64]) -> Vec<f64> {
+    v.iter().map(|b| f64::from_bits(*b)).collect()
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StoredEval {
+    objectives_bits: Vec<u64>,
+    feasible: bool,
+    violation_bits: u64,
+    status: String,
+    derived_bits: Vec<u64>,
+}
+
+impl StoredEval {
+    fn from(e: &MultiEvaluation) -> StoredEval {
+        StoredEval {
+            objectives_bits: bits(&e.objectives),
+            feasible: e.feasible,
+            violation_bits: e.violation.to_bits(),
+            status: e.status.clone(),
+            derived_bits: bits(&e.derived),
+        }
+    }
+    fn to(&self) -> MultiEvaluation {
+        MultiEvaluation {
+            objectives: unbits(&self.objectives_bits),
+            feasible: self.feasible,
+            violation: f64::from_bits(self.violation_bits),
+            status: self.status.clone(),
+            derived: unbits(&self.derived_bits),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StoredRecord {
+    generation: usize,
+    index: usize,
+    rank: usize,
+    x_bits: Vec<u64>,
+    eval: StoredEval,
+}
+
+impl StoredRecord {
+    fn from(r: &MultiRecord) -> StoredRecord {
+        StoredRecord {
+            generation: r.generation,
+            index: r.index,
+            rank: r.rank,
+            x_bits: bits(&r.x),
+            eval: StoredEval::from(&r.eval),
+        }
+    }
+    fn to(&self) -> MultiRecord {
+        MultiRecord {
+            generation: self.generation,
+            index: self.index,
+            rank: self.rank,
+            x: unbits(&self.x_bits),
+            eval: self.eval.to(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Checkpoint {
+    format_version: u32,
+    algorithm: String,
+    engine_version: String,
+    job_hash: String,
+    settings: String,
+    problem: String,
+    /// `evolution` or `done`.
+    phase: String,
+    generations_done: usize,
+    evaluations: u64,
+    rng: Rng,
+    population_bits: Vec<Vec<u64>>,
+    fitness: Vec<StoredEval>,
+    rank: Vec<usize>,
+    crowding_bits: Vec<u64>,
+    archive: Vec<StoredRecord>,
+    reference_bits: Option<Vec<u64>>,
+    hypervolume_bits: Vec<u64>,
+    /// Human-readable copies (not read back).
+    reference_point: Option<Vec<f64>>,
+    hypervolume: Vec<Option<f64>>,
+}
+
+fn load(spec: &MoSpec) -> Result<Option<Checkpoint>, OptimizeError> {
+    let dir = &spec.dir;
+    let path = state_path(dir);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| OptimizeError::io(&path, e))?;
+    let unreadable = |reason: String| OptimizeError::Checkpoint {
+        path: path.display().to_string(),
+        reason,
+    };
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
+    let changed = |what: &str, stored: &str, current: &str| OptimizeError::Changed {
+        dir: dir.display().to_string(),
+        what: what.to_string(),
+        stored: stored.to_string(),
+        current: current.to_string(),
+    };
+    let field = |k: &str| v[k].as_str().unwrap_or("").to_string();
+    let algorithm = v["algorithm"].as_str().unwrap_or("de");
+    if algorithm != "nsga2" {
+        return Err(changed("search algorithm", algorithm, "nsga2"));
+    }
+    let id = &spec.identity;
+    for (what, stored, current) in [
+        ("problem", field("problem"), &id.problem),
+        ("job hash", field("job_hash"), &id.job_hash),
+        ("[optimize] settings", field("settings"), &id.settings),
+    ] {
+        if &stored != current {
+            return Err(changed(what, &stored, current));
+        }
+    }
+    let c: Checkpoint = serde_json::from_value(v).map_err(|e| unreadable(e.to_string()))?;
+    if c.format_version != MO_CHECKPOINT_FORMAT_VERSION {
+        return Err(changed(
+            "checkpoint format version",
+            &c.format_version.to_string(),
+            &MO_CHECKPOINT_FORMAT_VERSION.to_string(),
+        ));
+    }
+    Ok(Some(c))
+}
+
+fn save(spec: &MoSpec, state: &Nsga2State, done: bool) -> Result<(), OptimizeError> {
+    let c = Checkpoint {
+        format_version: MO_CHECKPOINT_FORMAT_VERSION,
+        algorithm: "nsga2".into(),
+        engine_version: env!("CARGO_PKG_VERSION").to_string(),
+        job_hash: spec.identity.job_hash.clone(),
+        settings: spec.identity.settings.clone(),
+        problem: spec.identity.problem.clone(),
+        phase: if done { "done" } else { "evolution" }.into(),
+        generations_done: state.generations_done,
+        evaluations: state.evaluations,
+        rng: state.rng.clone(),
+        population_bits: state.population.iter().map(|x| bits(x)).collect(),
+        fitness: state.fitness.iter().map(StoredEval::from).collect(),
+        rank: state.rank.clone(),
+        crowding_bits: bits(&state.crowding),
+        archive: state.archive.iter().map(StoredRecord::from).collect(),
+        reference_bits: state.reference.as_ref().map(|r| bits(r)),
+        hypervolume_bits: bits(&state.hypervolume),
+        reference_point: state.reference.clone(),
+        hypervolume: state
+            .hypervolume
+            .iter()
+            .map(|h| h.is_finite().then_some(*h))
+            .collect(),
+    };
+    let text = serde_json::to_string_pretty(&c).expect("checkpoint serializes");
+    atomic_write_text(&state_path(&spec.dir), &text)
+}
+
+fn restore(c: &Checkpoint) -> Nsga2State {
+    Nsga2State {
+        generations_done: c.generations_done,
+        population: c.population_bits.iter().map(|x| unbits(x)).collect(),
+        fitness: c.fitness.iter().map(StoredEval::to).collect(),
+        rank: c.rank.clone(),
+        crowding: unbits(&c.crowding_bits),
+        rng: c.rng.clone(),
+        evaluations: c.evaluations,
+        archive: c.archive.iter().map(StoredRecord::to).collect(),
+        reference: c.reference_bits.as_ref().map(|r| unbits(r)),
+        hypervolume: unbits(&c.hypervolume_bits),
+    }
+}
+
+fn table_err(e: qzs_table::TableError) -> OptimizeError {
+    OptimizeError::Parquet {
+        path: String::new(),
+        reason: e.to_string(),
+    }
+}
+
+/// Names of the columns of a record table: variables, derived values (those not named like a
+/// variable or an objective), objectives.
+struct Columns {
+    vars: Vec<String>,
+    derived: Vec<(usize, String)>,
+    objectives: Vec<String>,
+}
+
+impl Columns {
+    fn of<P: MultiProblem + ?Sized>(p: &P) -> Columns {
+        let vars = p.variable_names();
+        let objectives = p.objective_names();
+        let derived = p
+            .derived_names()
+            .into_iter()
+            .enumerate()
+            .filter(|(_, d)| !vars.contains(d) && !objectives.contains(d))
+            .collect();
+        Columns {
+            vars,
+            derived,
+            objectives,
+        }
+    }
+
+    fn build(&self, records: &[MultiRecord], with_rank: bool) -> Vec<(String, ArrayRef)> {
+        let f64col = |f: &dyn Fn(&MultiRecord) -> f64| -> ArrayRef {
+            Arc::new(Float64Array::from_iter_values(records.iter().map(f)))
+        };
+        let mut cols: Vec<(String, ArrayRef)> = vec![
+            (
+                "generation".into(),
+                Arc::new(UInt32Array::from_iter_values(
+                    records.iter().map(|r| r.generation as u32),
+                )),
+            ),
+            (
+                "index".into(),
+                Arc::new(UInt32Array::from_iter_values(
+                    records.iter().map(|r| r.index as u32),
+                )),
+            ),
+        ];
+        for (j, n) in self.vars.iter().enumerate() {
+            cols.push((n.clone(), f64col(&|r| r.x[j])));
+        }
+        for (i, n) in &self.derived {
+            cols.push((
+                n.clone(),
+                f64col(&|r| r.eval.derived.get(*i).copied().unwrap_or(f64::NAN)),
+            ));
+        }
+        for (k, n) in self.objectives.iter().enumerate() {
+            cols.push((n.clone(), f64col(&|r| r.eval.objectives[k])));
+        }
+        cols.push(("violation".into(), f64col(&|r| r.eval.violation)));
+        cols.push((
+            "feasible".into(),
+            Arc::new(BooleanArray::from(
+                records.iter().map(|r| r.eval.feasible).collect::<Vec<_>>(),
+            )),
+        ));
+        cols.push((
+            "status".into(),
+            Arc::new(StringArray::from_iter_values(
+                records.iter().map(|r| r.eval.status.as_str()),
+            )),
+        ));
+        if with_rank {
+            cols.push((
+                "rank".into(),
+                Arc::new(UInt32Array::from_iter_values(
+                    records.iter().map(|r| r.rank as u32),
+                )),
+            ));
+        }
+        cols
+    }
+}
+
+fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
+    for d in [dir.to_path_buf(), dir.join("evaluations")] {
+        let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.ends_with(TMP_SUFFIX) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn sorted_front(archive: &[MultiRecord]) -> Vec<MultiRecord> {
+    let mut p = archive.to_vec();
+    p.sort_by(|a, b| {
+        for (x, y) in a.eval.objectives.iter().zip(&b.eval.objectives) {
+            match x.total_cmp(y) {
+                std::cmp::Ordering::Equal => continue,
+                o => return o,
+            }
+        }
+        (a.generation, a.index).cmp(&(b.generation, b.index))
+    });
+    p
+}
+
+fn finish_outputs<P: MultiProblem + ?Sized>(
+    problem: &P,
+    spec: &MoSpec,
+    state: &Nsga2State,
+) -> Result<(), OptimizeError> {
+    let dir = &spec.dir;
+    let cols = Columns::of(problem);
+    let gens = state.generations_done;
+    let parts: Vec<PathBuf> = (0..gens).map(|g| generation_path(dir, g)).collect();
+    let in_front: HashSet<(usize, usize)> = state
+        .archive
+        .iter()
+        .map(|a| (a.generation, a.index))
+        .collect();
+    let mut flags = Vec::new();
+    for p in &parts {
+        let f = qzs_table::read_frame(p).map_err(table_err)?;
+        let g = f.f64("generation").unwrap_or_default();
+        let i = f.f64("index").unwrap_or_default();
+        flags.extend(
+            g.iter()
+                .zip(&i)
+                .map(|(g, i)| in_front.contains(&(*g as usize, *i as usize))),
+        );
+    }
+    let objectives = serde_json::to_string(&cols.objectives).expect("strings serialize");
+    let reference = serde_json::to_string(&state.reference).expect("numbers serialize");
+    let mut meta = spec.metadata.clone();
+    meta.push(("algorithm".into(), "nsga2".into()));
+    meta.push(("objectives".into(), objectives));
+    let mut eval_meta = meta.clone();
+    eval_meta.push(("table".into(), "evaluations".into()));
+    qzs_table::concat_frames(
+        &evaluations_path(dir),
+        &parts,
+        vec![(
+            qzs_table::PARETO_COLUMN.to_string(),
+            Arc::new(BooleanArray::from(flags)) as ArrayRef,
+        )],
+        &eval_meta,
+    )
+    .map_err(table_err)?;
+    let mut pareto_meta = meta.clone();
+    pareto_meta.push(("table".into(), "pareto".into()));
+    let front = sorted_front(&state.archive);
+    qzs_table::write_frame(&pareto_path(dir), cols.build(&front, false), &pareto_meta)
+        .map_err(table_err)?;
+    let mut hist_meta = meta;
+    hist_meta.push(("table".into(), "history".into()));
+    hist_meta.push(("reference_point".into(), reference));
+    hist_meta.push(("hypervolume_method".into(), HYPERVOLUME_METHOD.into()));
+    hist_meta.push((
+        "reference_rule".into(),
+        if spec.nsga.reference_point.is_some() {
+            "given: [optimize] reference_point".into()
+        } else {
+            REFERENCE_RULE.into()
+        },
+    ));
+    let n = state.hypervolume.len();
+    let pop = spec.nsga.population as u64;
+    let hist: Vec<(String, ArrayRef)> = vec![
+        (
+            "generation".into(),
+            Arc::new(UInt32Array::from_iter_values((0..n).map(|g| g as u32))),
+        ),
+        (
+            "evaluations".into(),
+            Arc::new(UInt64Array::from_iter_values(
+                (0..n).map(|g| (g as u64 + 1) * pop),
+            )),
+        ),
+        (
+            "hypervolume".into(),
+            Arc::new(Float64Array::from(
+                state
+                    .hypervolume
+                    .iter()
+                    .map(|h| h.is_finite().then_some(*h))
+                    .collect::<Vec<_>>(),
+            )),
+        ),
+    ];
+    qzs_table::write_frame(&history_path(dir), hist, &hist_meta).map_err(table_err)
+}
+
+/// Runs (or continues) the NSGA-II search of `problem` in `spec.dir`, in the current rayon
+/// pool. `progress` is called after each generation; it may stop the search
+/// (`ControlFlow::Break`), leaving a folder that a later call continues.
+pub fn run_mo_search<P: MultiProblem + ?Sized>(
+    problem: &P,
+    spec: &MoSpec,
+    progress: &mut dyn FnMut(&MoProgress) -> ControlFlow<()>,
+) -> Result<MoOutcome, OptimizeError> {
+    let dir = &spec.dir;
+    let eval_dir = dir.join("evaluations");
+    std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
+    remove_tmp_files(dir)?;
+    let cols = Columns::of(problem);
+    let gens = spec.nsga.generations;
+    let budget = (spec.nsga.population * gens) as u64;
+    let stored = load(spec)?;
+    let resumed_at = stored.as_ref().map(|c| c.generations_done);
+    let mut state = match &stored {
+        Some(c) => {
+            for g in 0..c.generations_done {
+                let p = generation_path(dir, g);
+                crate::output::row_count(&p).map_err(|e| OptimizeError::Checkpoint {
+                    path: p.display().to_string(),
+                    reason: format!("committed generation {g} is missing or corrupt ({e}); start again in a new folder"),
+                })?;
+            }
+            restore(c)
+        }
+        None => Nsga2State::new(&spec.nsga),
+    };
+    let done_before = stored.as_ref().is_some_and(|c| c.phase == "done");
+    // Files past the checkpoint were written by an interrupted run: they will be rewritten.
+    for g in state.generations_done..gens.max(state.generations_done + 1) {
+        let _ = std::fs::remove_file(generation_path(dir, g));
+    }
+    let outcome = |state: &Nsga2State, finished: bool| MoOutcome {
+        pareto: sorted_front(&state.archive),
+        evaluations: state.evaluations,
+        resumed_at,
+        finished,
+        reference: state.reference.clone(),
+        hypervolume: state.hypervolume.clone(),
+    };
+    let report = |state: &Nsga2State| MoProgress {
+        generations_done: state.generations_done,
+        generations: gens,
+        evaluations: state.evaluations,
+        budget,
+        front_size: state.archive.len(),
+        hypervolume: state.hypervolume.last().copied().unwrap_or(f64::NAN),
+    };
+    if !done_before {
+        if progress(&report(&state)).is_break() {
+            return Ok(outcome(&state, false));
+        }
+        while !state.finished(&spec.nsga) {
+            let g = state.generations_done;
+            let records = nsga2::generation(problem, &spec.nsga, &mut state);
+            let mut meta = spec.metadata.clone();
+            meta.push(("generation".into(), g.to_string()));
+            qzs_table::write_frame(&generation_path(dir, g), cols.build(&records, true), &meta)
+                .map_err(table_err)?;
+            save(spec, &state, false)?;
+            if progress(&report(&state)).is_break() && !state.finished(&spec.nsga) {
+                return Ok(outcome(&state, false));
+            }
+        }
+    }
+    finish_outputs(problem, spec, &state)?;
+    if !done_before {
+        save(spec, &state, true)?;
+    }
+    let _ = progress(&report(&state));
+    Ok(outcome(&state, true))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_problems::{igd, Zdt, ZdtProblem};
+
+    fn spec(dir: &Path, nsga: Nsga2Settings) -> MoSpec {
+        MoSpec {
+            dir: dir.to_path_buf(),
+            identity: Identity {
+                job_hash: "h".into(),
+                settings: format!("{nsga:?}"),
+                problem: "zdt".into(),
+            },
+            nsga,
+            metadata: vec![],
+        }
+    }
+
+    fn zdt_settings() -> Nsga2Settings {
+        Nsga2Settings {
+            population: 100,
+            generations: 200,
+            seed: 1,
+            ..Default::default()
+        }
+    }
+
+    fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    fn front_igd(which: Zdt, o: &MoOutcome) -> f64 {
+        let p = ZdtProblem::new(which, 30);
+        let found: Vec<Vec<f64>> = o.pareto.iter().map(|r| r.eval.objectives.clone()).collect();
+        igd(&p.front(1000), &found)
+    }
+
+    #[test]
+    fn zdt1_and_zdt2_reach_the_analytic_front() {
+        for which in [Zdt::Zdt1, Zdt::Zdt2] {
+            let d = tempfile::tempdir().unwrap();
+            let p = ZdtProblem::new(which, 30);
+            let o = run_mo_search(&p, &spec(d.path(), zdt_settings()), &mut |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+            let igd = front_igd(which, &o);
+            eprintln!(
+                "{which:?}: IGD {igd:.5}, {} points, hypervolume {:?} at reference {:?}",
+                o.pareto.len(),
+                o.hypervolume.last(),
+                o.reference
+            );
+            assert!(igd < 0.01, "{which:?}: IGD {igd}");
+            let hv = &o.hypervolume;
+            assert!(
+                hv.windows(2).all(|w| w[1] >= w[0]),
+                "archive hypervolume never falls"
+            );
+            for f in ["evaluations.parquet", "pareto.parquet", "history.parquet"] {
+                assert!(d.path().join(f).exists(), "{f}");
+            }
+            let e = qzs_table::read_frame(&evaluations_path(d.path())).unwrap();
+            assert_eq!(e.rows(), 100 * 200);
+            let flags = e.bool("pareto").unwrap();
+            assert_eq!(
+                flags.iter().filter(|f| **f == Some(true)).count(),
+                o.pareto.len()
+            );
+            let h = qzs_table::read_frame(&history_path(d.path())).unwrap();
+            assert_eq!(h.rows(), 200);
+            assert!(h.meta("reference_point").unwrap().starts_with('['));
+        }
+    }
+
+    #[test]
+    fn one_and_two_threads_and_an_interruption_give_the_same_bits() {
+        let s = Nsga2Settings {
+            population: 40,
+            generations: 30,
+            seed: 7,
+            ..Default::default()
+        };
+        let p = ZdtProblem::new(Zdt::Zdt1, 30);
+        let d1 = tempfile::tempdir().unwrap();
+        let d2 = tempfile::tempdir().unwrap();
+        in_pool(1, || {
+            run_mo_search(&p, &spec(d1.path(), s.clone()), &mut |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap()
+        });
+        in_pool(2, || {
+            run_mo_search(&p, &spec(d2.path(), s.clone()), &mut |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap()
+        });
+        let d3 = tempfile::tempdir().unwrap();
+        let sp = spec(d3.path(), s.clone());
+        let o = run_mo_search(&p, &sp, &mut |pr| {
+            if pr.generations_done >= 11 {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+        assert!(!o.finished);
+        std::fs::write(generation_path(d3.path(), 11), b"garbage").unwrap();
+        std::fs::write(d3.path().join("state.json.tmp"), b"{").unwrap();
+        let o = in_pool(2, || {
+            run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(()))
+        })
+        .unwrap();
+        assert_eq!(o.resumed_at, Some(11));
+        for f in [
+            "state.json",
+            "evaluations.parquet",
+            "pareto.parquet",
+            "history.parquet",
+        ] {
+            let a = std::fs::read(d1.path().join(f)).unwrap();
+            assert_eq!(
+                a,
+                std::fs::read(d2.path().join(f)).unwrap(),
+                "{f}: 1 vs 2 threads"
+            );
+            assert_eq!(a, std::fs::read(d3.path().join(f)).unwrap(), "{f}: resumed");
+        }
+        // A finished folder gives the same result again; another seed another one; another
+        // setting is refused.
+        let again = run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(())).unwrap();
+        assert_eq!(again.pareto, o.pareto);
+        let mut other = sp.clone();
+        other.identity.settings = "x".into();
+        assert!(matches!(
+            run_mo_search(&p, &other, &mut |_| ControlFlow::Continue(())),
+            Err(OptimizeError::Changed { .. })
+        ));
+    }
+}
