@@ -399,8 +399,17 @@ impl Backend for QzsBackend {
         }
         let s = qzs_table::reduce(chunks, out_dir, &self.layout, &meta)
             .map_err(|e| table_err(out_dir, e))?;
+        // `[reduce] pareto`: flag the non-dominated feasible designs (no column otherwise).
+        let objectives = self.job.reduce_pareto();
+        let pareto = if objectives.is_empty() {
+            String::new()
+        } else {
+            let n = qzs_table::mark_pareto(&s.designs_path, objectives)
+                .map_err(|e| table_err(&s.designs_path, e))?;
+            format!("; {n} non-dominated in {}", objectives.join(", "))
+        };
         Ok(format!(
-            "wrote runs.parquet ({} rows) and designs.parquet ({} rows) from {} chunks{}",
+            "wrote runs.parquet ({} rows) and designs.parquet ({} rows) from {} chunks{}{pareto}",
             s.runs,
             s.designs,
             s.chunks,

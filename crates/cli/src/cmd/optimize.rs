@@ -5,15 +5,19 @@
 //!
 //! Outputs in the folder: `evaluations.parquet`, `best.toml`,
 //! `best_response.parquet`, `best.json` (plus `state.json` and
-//! `evaluations/`, the checkpoint).
+//! `evaluations/`, the checkpoint). With two to four `objectives` it runs
+//! NSGA-II instead and writes `evaluations.parquet` (with `rank` and
+//! `pareto`), `pareto.parquet`, `history.parquet` and `pareto.json`.
 
 use super::modes::JobArgs;
 use crate::exit::CliError;
-use qzs_optimize::bridge::BridgeProblem;
+use qzs_optimize::bridge::{BridgeProblem, MultiBridge};
 use qzs_optimize::config::OptimizeConfig;
 use qzs_optimize::de::Record;
+use qzs_optimize::mo_search::{run_mo_search, MoOutcome, MoProgress, MoSpec};
+use qzs_optimize::nsga2::MultiProblem;
 use qzs_optimize::search::{run_search, Identity, Phase, Progress, SearchSpec};
-use qzs_optimize::test_problems::{TestFunction, TestProblem};
+use qzs_optimize::test_problems::{TestFunction, TestProblem, ZdtProblem};
 use qzs_optimize::{OptimizeError, Problem};
 use serde_json::{json, Value};
 use std::io::IsTerminal;
@@ -33,7 +37,8 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
     /// Testing aid: optimize an analytic function (sphere, rosenbrock, rastrigin,
-    /// constrained-sphere) instead of the bridge, with the job's DE settings.
+    /// constrained-sphere; zdt1, zdt2 with two or more objectives) instead of the
+    /// bridge, with the job's search settings.
     #[arg(long, hide = true, value_name = "NAME")]
     test_problem: Option<String>,
     /// Testing aid: number of variables of --test-problem.
@@ -178,6 +183,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .num_threads(args.threads)
         .build()
         .map_err(|e| CliError::bad_input(format!("--threads {}: {e}", args.threads)))?;
+    if config.is_multi() {
+        return run_multi(&args, &job, &config, &pool);
+    }
     let metadata = vec![
         ("job_text".to_string(), job.canonical_text()),
         ("job_hash".to_string(), job.hash()),
@@ -293,6 +301,146 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!(
         "  {} evaluations; wrote {}/evaluations.parquet, best.toml, best_response.parquet, best.json",
         outcome.evaluations,
+        dir.display()
+    );
+    Ok(())
+}
+
+fn mo_line(p: &MoProgress) -> String {
+    let hv = if p.hypervolume.is_finite() {
+        format!("hypervolume {:.6e}", p.hypervolume)
+    } else {
+        "no feasible design yet".to_string()
+    };
+    format!(
+        "generation {}/{}, {} evaluations, {} non-dominated, {hv}",
+        p.generations_done, p.generations, p.evaluations, p.front_size
+    )
+}
+
+fn pareto_json(problem: &dyn MultiProblem, o: &MoOutcome) -> Value {
+    let vars = problem.variable_names();
+    let objs = problem.objective_names();
+    let front: Vec<Value> = o
+        .pareto
+        .iter()
+        .map(|r| {
+            let x: serde_json::Map<String, Value> = vars
+                .iter()
+                .cloned()
+                .zip(r.x.iter().map(|v| num(*v)))
+                .collect();
+            let f: serde_json::Map<String, Value> = objs
+                .iter()
+                .cloned()
+                .zip(r.eval.objectives.iter().map(|v| num(*v)))
+                .collect();
+            json!({"generation": r.generation, "index": r.index, "variables": x, "objectives": f})
+        })
+        .collect();
+    json!({
+        "algorithm": "nsga2",
+        "objectives": objs,
+        "evaluations": o.evaluations,
+        "pareto_size": o.pareto.len(),
+        "reference_point": o.reference.as_ref().map(|r| r.iter().map(|v| num(*v)).collect::<Vec<_>>()),
+        "hypervolume": o.hypervolume.last().map(|v| num(*v)),
+        "pareto": front,
+    })
+}
+
+/// `qzs optimize` with two to four objectives: NSGA-II.
+fn run_multi(
+    args: &Args,
+    job: &qzs_job::Job,
+    config: &OptimizeConfig,
+    pool: &rayon::ThreadPool,
+) -> anyhow::Result<()> {
+    let nsga = config.nsga.clone().expect("a multi-objective config");
+    let metadata = vec![
+        ("job_text".to_string(), job.canonical_text()),
+        ("job_hash".to_string(), job.hash()),
+        (
+            "engine_version".to_string(),
+            qzs_sweep::ENGINE_VERSION.to_string(),
+        ),
+        ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
+        (
+            "schema_version".to_string(),
+            qzs_optimize::mo_search::MO_SCHEMA_VERSION.to_string(),
+        ),
+        ("command".to_string(), "optimize".to_string()),
+    ];
+    let dir = args.out.clone();
+    let mut spec = MoSpec {
+        dir: dir.clone(),
+        nsga,
+        identity: Identity {
+            job_hash: job.hash(),
+            settings: config.fingerprint(),
+            problem: "bridge".into(),
+        },
+        metadata,
+    };
+    let bridge;
+    let zdt;
+    let problem: &dyn MultiProblem = match &args.test_problem {
+        Some(name) => {
+            let which = ZdtProblem::from_name(name).ok_or_else(|| {
+                CliError::bad_input(format!(
+                    "--test-problem {name}: with two or more objectives allowed zdt1, zdt2"
+                ))
+            })?;
+            if args.test_dim < 2 {
+                return Err(CliError::bad_input(
+                    "--test-dim: allowed ≥ 2 for zdt1, zdt2",
+                ));
+            }
+            spec.identity.problem = format!("test:{name}:{}", args.test_dim);
+            zdt = ZdtProblem {
+                which,
+                dim: args.test_dim,
+                delay_ms: args.test_delay_ms,
+            };
+            &zdt
+        }
+        None => {
+            bridge = MultiBridge {
+                inner: BridgeProblem::new(job.clone(), config.clone()).map_err(map_err)?,
+            };
+            &bridge
+        }
+    };
+    let mut last = Instant::now() - Duration::from_secs(60);
+    let outcome = pool.install(|| {
+        run_mo_search(problem, &spec, &mut |p| {
+            if last.elapsed() >= Duration::from_secs(3) || p.generations_done == p.generations {
+                eprintln!("optimize: {}", mo_line(p));
+                last = Instant::now();
+            }
+            ControlFlow::Continue(())
+        })
+    });
+    let outcome = outcome.map_err(map_err)?;
+    if let Some(at) = outcome.resumed_at {
+        eprintln!(
+            "optimize: continued the search in {} from generation {at}",
+            dir.display()
+        );
+    }
+    let j = pareto_json(problem, &outcome);
+    write_text(&dir.join("pareto.json"), &format!("{j:#}\n"))?;
+    println!(
+        "{} non-dominated feasible designs of {} evaluations ({})",
+        outcome.pareto.len(),
+        outcome.evaluations,
+        problem.objective_names().join(", ")
+    );
+    if let (Some(r), Some(h)) = (&outcome.reference, outcome.hypervolume.last()) {
+        println!("  hypervolume {h:.6e} with reference point {r:?}");
+    }
+    println!(
+        "  wrote {}/evaluations.parquet, pareto.parquet, history.parquet, pareto.json",
         dir.display()
     );
     Ok(())
