@@ -32,6 +32,8 @@ enum Command {
     Optimize(cmd::optimize::Args),
     /// Charts from the engine's outputs (SVG or PNG).
     Plot(cmd::plot::Args),
+    /// One self-contained HTML page about a sweep or optimize folder.
+    Report(cmd::report::Args),
     /// Solver throughput and accuracy on a design at 51 pacing frequencies, with a work-precision table.
     Bench(cmd::bench::Args),
 }
@@ -48,6 +50,7 @@ fn main() {
         Command::Optimize(a) => cmd::optimize::run(a),
         Command::Plot(a) => cmd::plot::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Report(a) => cmd::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

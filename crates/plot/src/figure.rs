@@ -139,6 +139,21 @@ pub fn save<F: Figure>(figure: &F, path: &Path, size: Size) -> Result<(), PlotEr
     }
 }
 
+/// Draws `figure` as SVG text at `size` (for pages that embed their figures).
+pub fn svg_string<F: Figure>(figure: &F, size: Size) -> Result<String, PlotError> {
+    let size = size.check()?;
+    register_font();
+    let mut out = String::new();
+    {
+        let area =
+            SVGBackend::with_string(&mut out, (size.width_px, size.height_px)).into_drawing_area();
+        area.fill(&WHITE).map_err(PlotError::draw)?;
+        figure.draw(&area, size)?;
+        area.present().map_err(PlotError::draw)?;
+    }
+    Ok(out)
+}
+
 /// Line colours, in order of the series (Okabe–Ito, colour-blind safe, then tab10).
 pub const PALETTE: [RGBColor; 10] = [
     RGBColor(0, 114, 178),

@@ -20,10 +20,12 @@ pub mod frequencies;
 pub mod heatmap;
 pub mod history;
 pub mod response;
+pub mod scatter;
 pub mod table;
 pub mod units;
 
 pub use error::PlotError;
-pub use figure::{save, Figure, Format, LineChart, Marker, Panels, Series, Size};
+pub use figure::{save, svg_string, Figure, Format, LineChart, Marker, Panels, Series, Size};
 pub use heatmap::{Cell, HeatMap};
+pub use scatter::{Group, Scatter};
 pub use table::{Column, Table};

@@ -4,5 +4,6 @@ pub mod bench;
 pub mod modes;
 pub mod optimize;
 pub mod plot;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
