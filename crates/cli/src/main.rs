@@ -33,6 +33,7 @@ enum Command {
     /// Charts from the engine's outputs (SVG or PNG).
     Plot(cmd::plot::Args),
     /// One self-contained HTML page about a sweep or optimize folder.
+    #[command(long_about = cmd::report::LONG_ABOUT)]
     Report(cmd::report::Args),
     /// Solver throughput and accuracy on a design at 51 pacing frequencies, with a work-precision table.
     Bench(cmd::bench::Args),

@@ -145,11 +145,14 @@ fn non_white_fraction(png_bytes: &[u8]) -> f64 {
 
 fn check_page(page: &Path, tmp: &Path, headings: &[&str], min_svg: usize) {
     let html = std::fs::read_to_string(page).unwrap();
+    // (The SVG namespace `xmlns="http://www.w3.org/2000/svg"` is a name, not a load.)
     for bad in [
-        "<script src",
+        "<script",
         "<link",
-        "http://",
-        "https://",
+        "<img",
+        "<iframe",
+        "src=\"",
+        "href=\"http",
         "@import",
         "url(",
     ] {

@@ -13,10 +13,8 @@ use qzs_plot::{svg_string, Column, Figure, Group, LineChart, Scatter, Series, Si
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `qzs report`.
-#[derive(clap::Args)]
-#[command(
-    long_about = "Writes one self-contained HTML page about a finished (or reduced) sweep or optimize \
+/// The long `--help` text of `qzs report`.
+pub const LONG_ABOUT: &str = "Writes one self-contained HTML page about a finished (or reduced) sweep or optimize \
 folder: the job (canonical text, hash, engine version, git commit), completion and statuses, the best \
 designs per objective, heatmaps of the worst deflection, acceleration, stroke and comfort class over \
 the two leading axes, the response against f_p of the best designs, the Pareto front of each \
@@ -25,8 +23,10 @@ generation. The page loads nothing from the network: figures are inline SVG, no 
 It says what it could not show (e.g. no crowd columns, one axis only).\n\n\
 Exit codes: 0 written; 2 DIR is not a sweep or optimize folder; 3 the folder has no final tables \
 yet (run `qzs reduce DIR` or finish the search).\n\n\
-Example:\n  qzs sweep jobs/small.toml --out out/small\n  qzs report out/small            # writes out/small/report.html\n  qzs report out/opt --out opt.html"
-)]
+Example:\n  qzs sweep jobs/small.toml --out out/small\n  qzs report out/small            # writes out/small/report.html\n  qzs report out/opt --out opt.html";
+
+/// Arguments of `qzs report`.
+#[derive(clap::Args)]
 pub struct Args {
     /// A sweep folder (manifest.json, designs.parquet) or an optimize folder (state.json, evaluations.parquet).
     #[arg(value_name = "DIR")]
