@@ -37,8 +37,8 @@ pub use reduce::{reduce, ReduceSummary};
 use parquet::file::metadata::KeyValue;
 
 /// Version of the table schema (columns, types, metadata keys); bumped on any change.
-/// 3: the optional `pareto` column of `designs.parquet` (`[reduce] pareto`).
-pub const SCHEMA_VERSION: u32 = 3;
+/// 4: the optional `pareto` column of `designs.parquet` (`[reduce] pareto`).
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Key-value metadata written into every file (chunks, runs, designs, history).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
