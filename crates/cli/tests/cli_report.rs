@@ -186,7 +186,7 @@ fn check_page(page: &Path, tmp: &Path, headings: &[&str], min_svg: usize) {
         );
     }
     let f = non_white_fraction(&r.png);
-    assert!(f > 0.02, "the screenshot is not blank: {:.3} non-white", f);
+    assert!(f > 0.02, "the screenshot is not blank: {f:.3} non-white");
 }
 
 const SWEEP: &str = r#"[pedestrian]

@@ -215,7 +215,7 @@ fn load(spec: &MoSpec) -> Result<Option<Checkpoint>, OptimizeError> {
         ("job hash", field("job_hash"), &id.job_hash),
         ("[optimize] settings", field("settings"), &id.settings),
     ] {
-        if &stored != current {
+        if stored != *current {
             return Err(changed(what, &stored, current));
         }
     }

@@ -382,6 +382,8 @@ fn tournament(state: &mut Nsga2State, n: usize) -> usize {
 
 /// SBX of two parents within bounds (Deb's reference implementation: each variable crossed
 /// with probability 1/2, children swapped with probability 1/2).
+// One index runs over both parents, both children and the bounds.
+#[allow(clippy::needless_range_loop)]
 fn sbx(p1: &[f64], p2: &[f64], bounds: &[[f64; 2]], eta: f64, rng: &mut Rng) -> [Vec<f64>; 2] {
     let mut c1 = p1.to_vec();
     let mut c2 = p2.to_vec();
@@ -421,12 +423,11 @@ fn sbx(p1: &[f64], p2: &[f64], bounds: &[[f64; 2]], eta: f64, rng: &mut Rng) -> 
 
 /// Polynomial mutation within bounds (Deb's reference implementation).
 fn mutate(x: &mut [f64], bounds: &[[f64; 2]], prob: f64, eta: f64, rng: &mut Rng) {
-    for j in 0..x.len() {
+    for (xj, &[yl, yu]) in x.iter_mut().zip(bounds) {
         if rng.uniform() >= prob {
             continue;
         }
-        let [yl, yu] = bounds[j];
-        let y = x[j];
+        let y = *xj;
         let (d1, d2) = ((y - yl) / (yu - yl), (yu - y) / (yu - yl));
         let r = rng.uniform();
         let pow = 1.0 / (eta + 1.0);
@@ -437,7 +438,7 @@ fn mutate(x: &mut [f64], bounds: &[[f64; 2]], prob: f64, eta: f64, rng: &mut Rng
             let v = 2.0 * (1.0 - r) + 2.0 * (r - 0.5) * (1.0 - d2).powf(eta + 1.0);
             1.0 - v.powf(pow)
         };
-        x[j] = (y + dq * (yu - yl)).clamp(yl, yu);
+        *xj = (y + dq * (yu - yl)).clamp(yl, yu);
     }
 }
 
