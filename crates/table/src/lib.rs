@@ -20,13 +20,16 @@
 
 mod chunk;
 mod error;
+mod frame;
 mod history;
 mod layout;
+pub mod pareto;
 mod reduce;
 mod rows;
 
 pub use chunk::{chunk_is_valid, read_chunk, temp_path, write_chunk};
 pub use error::TableError;
+pub use frame::{concat_frames, mark_pareto, read_frame, write_frame, Frame, PARETO_COLUMN};
 pub use history::write_history;
 pub use layout::{Layout, RESPONSES, WORST};
 pub use reduce::{reduce, ReduceSummary};
@@ -34,6 +37,9 @@ pub use reduce::{reduce, ReduceSummary};
 use parquet::file::metadata::KeyValue;
 
 /// Version of the table schema (columns, types, metadata keys); bumped on any change.
+/// 3: error control's columns (`steps_per_period`, `est_rel_err`, `tolerance_met`) and
+/// the status `tolerance_not_met`; 4: the crowd check's `crowd_*` columns and the optional
+/// `pareto` column of `designs.parquet` (`[reduce] pareto`).
 pub const SCHEMA_VERSION: u32 = 4;
 
 /// Key-value metadata written into every file (chunks, runs, designs, history).

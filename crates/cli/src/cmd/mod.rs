@@ -5,5 +5,6 @@ pub mod crowd;
 pub mod modes;
 pub mod optimize;
 pub mod plot;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
