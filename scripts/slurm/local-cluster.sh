@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A throw-away single-node Slurm cluster on this machine, for tests and for
-# trying scripts/slurm/ without a real cluster (see ../shared/SLURM.md).
+# trying scripts/slurm/ without a real cluster (see docs/slurm.md).
 #
 #   scripts/slurm/local-cluster.sh start [STATE_DIR]   start munged, slurmctld, slurmd; wait until the node is idle
 #   scripts/slurm/local-cluster.sh stop  [STATE_DIR]   wait for the queue to drain, stop the daemons by their PIDs

@@ -1,4 +1,4 @@
-"""scripts/study.py on a reduced frequency set: every case of STUDY.md is on the page with both numbers.
+"""scripts/study.py on a reduced frequency set: every case of docs/study.md is on the page with both numbers.
 
 Runs `python3 scripts/study.py --quick --out <tmp>/page.md` with the binary $QZS
 (default target/release/qzs). Skips when pyarrow or the binary is missing,
@@ -16,7 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 QZS = os.environ.get("QZS", os.path.join(ROOT, "target", "release", "qzs"))
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
-# Case id on the page -> the study's reported deflection (mm), as printed in STUDY.md.
+# Case id on the page -> the study's reported deflection (mm), as printed in docs/study.md.
 CASES = {
     "4.1": "5.92", "4.2": "6.56", "4.3": "5.26",
     "5.1": "1.01", "5.2": "1.08", "5.3": "1.05", "5.4": "0.56", "5.5": "0.68",
@@ -104,6 +104,6 @@ def test_page_judges_the_study_conclusions_with_numbers(page):
     for line in items:
         assert re.search(r"\*\*(supported|partly supported|not supported)\*\*", line), line
         assert re.search(r"\d+\.\d+", line), line
-    assert "MODEL.md §8" in page
+    assert "docs/model.md §8" in page
     for heading in ("## Ranking of the support types", "## 4 modes against 20", "## The study's design search"):
         assert heading in page

@@ -180,7 +180,7 @@ fn modes_json_shape_and_reference_values() {
     }
     assert_eq!(j["frequencies_hz"].as_array().unwrap().len(), 4);
     assert_eq!(j["status"], "ok");
-    // Analytic design at 42.5°: k_v* = 363.02 kN/m, k_h = k_h,QZSS = 460.58 kN/m (MODEL.md §2).
+    // Analytic design at 42.5°: k_v* = 363.02 kN/m, k_h = k_h,QZSS = 460.58 kN/m (docs/model.md §2).
     assert!(
         (j["k_v_n_per_m"].as_f64().unwrap() - 363_015.9).abs() < 1.0,
         "{j}"

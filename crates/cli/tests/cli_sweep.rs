@@ -514,7 +514,7 @@ fn unstable_grid_points_are_rows_not_a_crash_and_partial_reduce() {
             "{k}"
         );
     }
-    // β_s = 1.2 with the analytic k_v is statically unstable (MODEL.md §2): a third of the runs.
+    // β_s = 1.2 with the analytic k_v is statically unstable (docs/model.md §2): a third of the runs.
     assert_eq!(
         by.get("unstable").and_then(|v| v.as_u64()),
         Some(12),

@@ -18,7 +18,7 @@ pub(crate) const BRIDGE_KEYS: [&str; 6] = [
     "gravity_m_per_s2",
     "width_m",
 ];
-/// Keys of `[crowd]` (MODEL.md §4b).
+/// Keys of `[crowd]` (docs/model.md §4b).
 pub(crate) const CROWD_KEYS: [&str; 4] =
     ["traffic_class", "density_p_per_m2", "mass_kg", "duration_s"];
 /// Allowed traffic classes, as written in the job.
@@ -331,7 +331,7 @@ pub(crate) fn unknown(key: &str) -> JobError {
             since: "0.6".to_string(),
             note: format!(
                 "the walker's load now rises smoothly after entry and falls before exit over \
-                 transfer_s, MODEL.md §4; it takes {TRANSFER_ALLOWED}"
+                 transfer_s, docs/model.md §4; it takes {TRANSFER_ALLOWED}"
             ),
         };
     }

@@ -1,8 +1,8 @@
-//! Job files of qzs: the TOML format version 1 (ENGINE.md "The job file,
+//! Job files of qzs: the TOML format version 1 (docs/guarantees.md "The job file,
 //! version 1"), `--set` overrides, validation with clear errors, the sweep
 //! grid, the optimizer section and the canonical hash.
 //!
-//! A job is resolved in layers: the defaults (MODEL.md), the file, then the
+//! A job is resolved in layers: the defaults (docs/model.md), the file, then the
 //! `--set dotted.key=value` overrides in the order given, and, per design,
 //! the grid values. Alternatives (`pedestrian.step_length_m` /
 //! `pedestrian.speed_m_per_s`, `support.beta_s` / `support.k_h_n_per_m`)
@@ -34,7 +34,7 @@ use thiserror::Error;
 use toml::{Table, Value};
 
 /// The text of the built-in default job: the study's footbridge and grid (an empty file)
-/// with the crowd check of traffic class TC2 (MODEL.md §4b).
+/// with the crowd check of traffic class TC2 (docs/model.md §4b).
 pub const DEFAULT_JOB_TEXT: &str = "[crowd]\ntraffic_class = \"TC2\"\n";
 
 /// The dotted key of the pacing-frequency axis.

@@ -1,5 +1,5 @@
 //! The footbridge as a [`Problem`]: the worst case of one response over a
-//! pacing-frequency band (MODEL.md §7), with the β_s window, optional
+//! pacing-frequency band (docs/model.md §7), with the β_s window, optional
 //! response windows, and every unstable / non-equilibrium / stroke-exceeded /
 //! diverged design infeasible.
 

@@ -1,5 +1,5 @@
 //! The `[optimize]` section of a job: parsing, defaults (the study's search,
-//! MODEL.md §7) and validation with errors that name the key, the value and
+//! docs/model.md §7) and validation with errors that name the key, the value and
 //! the allowed range.
 
 use crate::de::{DeSettings, Strategy, Weight};
@@ -34,7 +34,7 @@ pub const KEYS: [&str; 21] = [
     "response_fp_hz",
 ];
 
-/// Responses that can be the objective or a constraint (MODEL.md §6, all but `t_at_max_s`).
+/// Responses that can be the objective or a constraint (docs/model.md §6, all but `t_at_max_s`).
 pub const RESPONSES: [&str; 10] = {
     const fn same(a: &str, b: &str) -> bool {
         let (a, b) = (a.as_bytes(), b.as_bytes());

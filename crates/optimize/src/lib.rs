@@ -1,6 +1,6 @@
 //! # qzs-optimize
 //!
-//! The qzs design search (MODEL.md §7): differential evolution followed by a
+//! The qzs design search (docs/model.md §7): differential evolution followed by a
 //! bounded Nelder–Mead refinement from the best point, seeded and
 //! reproducible whatever the thread count, checkpointed after every
 //! generation so that an interrupted search continues on the same trajectory.

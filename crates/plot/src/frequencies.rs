@@ -66,7 +66,7 @@ impl Range {
     }
 }
 
-/// S / (n·L_bar·sin θ0·(1 − cos θ0)): k_h of the ideal QZS design (MODEL.md §2), N/m.
+/// S / (n·L_bar·sin θ0·(1 − cos θ0)): k_h of the ideal QZS design (docs/model.md §2), N/m.
 pub fn k_h_qzss_n_per_m(model: &Model) -> f64 {
     let s = &model.left;
     let load = s

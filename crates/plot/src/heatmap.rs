@@ -57,7 +57,7 @@ pub struct HeatMap {
     pub categories: Vec<String>,
 }
 
-/// The comfort classes of MODEL.md §6, in order.
+/// The comfort classes of docs/model.md §6, in order.
 pub const COMFORT_CLASSES: [&str; 4] = ["CL1", "CL2", "CL3", "CL4"];
 
 /// Fills of the comfort classes CL1 (maximum comfort) to CL4 (unacceptable).

@@ -43,7 +43,7 @@ pub fn running_rms(t: &[f64], x: &[f64], how: Rms) -> Vec<f64> {
         .collect()
 }
 
-/// Vertical marks where the walker's transfer (MODEL.md §4) ends after entry and begins
+/// Vertical marks where the walker's transfer (docs/model.md §4) ends after entry and begins
 /// before exit, and where they leave, from the history's metadata (`transfer_s`,
 /// `t_cross_s`, written by `qzs simulate --out`); none for a sudden transfer or a file
 /// without them.

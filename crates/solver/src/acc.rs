@@ -1,4 +1,4 @@
-//! The mid-span acceleration's responses (MODEL.md §6): its peak located between
+//! The mid-span acceleration's responses (docs/model.md §6): its peak located between
 //! samples, its RMS over the crossing and its maximum transient vibration value (the
 //! largest 1 s running RMS), from a chain of polynomial pieces of a(t) = w_tt(L/2, t).
 //!
@@ -420,7 +420,7 @@ impl PointPieces {
     }
 }
 
-/// The comfort class of a peak vertical acceleration (MODEL.md §6; Sétra 2006, HiVoSS
+/// The comfort class of a peak vertical acceleration (docs/model.md §6; Sétra 2006, HiVoSS
 /// 2008): `"CL1"` below 0.5 m/s², `"CL2"` to 1.0, `"CL3"` to 2.5, `"CL4"` above; `None`
 /// for NaN (a run that was not integrated).
 pub fn comfort_class(acc_m_s2: f64) -> Option<&'static str> {

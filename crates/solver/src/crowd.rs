@@ -1,4 +1,4 @@
-//! The crowd check of MODEL.md §4b (HiVoSS 2008, Sétra 2006): a stream of
+//! The crowd check of docs/model.md §4b (HiVoSS 2008, Sétra 2006): a stream of
 //! pedestrians as an equivalent stationary harmonic load, one natural mode of
 //! the crowd-loaded deck at a time, integrated on the full nonlinear model of
 //! §5 (supports, dashpots, no walker) and graded into comfort classes (§6).
@@ -46,7 +46,7 @@ pub const DECK_POINTS: usize = 21;
 /// Steps per period of the loaded mode (the load's period).
 pub const STEPS_PER_PERIOD: usize = 16;
 
-/// A HiVoSS traffic class (MODEL.md §4b).
+/// A HiVoSS traffic class (docs/model.md §4b).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum TrafficClass {
     /// A group of 15 pedestrians: d = 15/S.
@@ -190,7 +190,7 @@ impl Crowd {
     }
 }
 
-/// The reduction coefficient ψ(f) of MODEL.md §4b for a natural frequency `f_hz`.
+/// The reduction coefficient ψ(f) of docs/model.md §4b for a natural frequency `f_hz`.
 pub fn psi(f_hz: f64) -> f64 {
     let lin = |f: f64, f0: f64, f1: f64, v0: f64, v1: f64| v0 + (v1 - v0) * (f - f0) / (f1 - f0);
     let f = f_hz;
@@ -213,7 +213,7 @@ pub fn psi(f_hz: f64) -> f64 {
     }
 }
 
-/// The equivalent number of pedestrians per m², n′ (MODEL.md §4b), for `n` pedestrians at
+/// The equivalent number of pedestrians per m², n′ (docs/model.md §4b), for `n` pedestrians at
 /// density `d` on a deck of area `area_m2` with damping ratio `xi`.
 pub fn n_equivalent_per_m2(d: f64, n: f64, area_m2: f64, xi: f64) -> f64 {
     if d < 1.0 {
@@ -326,7 +326,7 @@ pub struct CrowdResult {
 }
 
 impl CrowdResult {
-    /// The comfort class of the peak (MODEL.md §6); `None` unless the check ran to the end.
+    /// The comfort class of the peak (docs/model.md §6); `None` unless the check ran to the end.
     pub fn comfort_class(&self) -> Option<&'static str> {
         if self.status.integrated() {
             crate::acc::comfort_class(self.max_acc_m_s2)
@@ -373,7 +373,7 @@ fn loaded_support(s: &Support, unloaded: &SupportStatics, weight_n: f64) -> (Sup
     (st, exceeded)
 }
 
-/// Runs the crowd check of MODEL.md §4b on a design.
+/// Runs the crowd check of docs/model.md §4b on a design.
 ///
 /// Invalid model or crowd values are an error; a design that the crowd's weight leaves
 /// without a stable equilibrium is a result with that status and no peaks.
@@ -910,7 +910,7 @@ mod tests {
         }
     }
 
-    /// MODEL.md §4b's check value: on rigid supports mode 1 is a sine, and the steady-state
+    /// docs/model.md §4b's check value: on rigid supports mode 1 is a sine, and the steady-state
     /// peak at mid-span is (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ).
     #[test]
     fn rigid_supports_match_the_closed_form_within_one_percent() {
@@ -964,7 +964,7 @@ mod tests {
         );
     }
 
-    /// MODEL.md §4b's reference figures: TC2 moves the default design's z_s from 0.338 to
+    /// docs/model.md §4b's reference figures: TC2 moves the default design's z_s from 0.338 to
     /// 0.495 m and k_lin from 0 to about 173 kN/m.
     #[test]
     fn the_default_design_under_tc2_stiffens_as_the_model_says() {

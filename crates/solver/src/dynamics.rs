@@ -1,4 +1,4 @@
-//! The equations of motion of MODEL.md §5 in modal coordinates, assembled once
+//! The equations of motion of docs/model.md §5 in modal coordinates, assembled once
 //! per design: M(t)·q̈ + D·q̇ + Ω²·q = −φ(0)·r_L(u_0) − φ(L)·r_R(u_L) + φ(x_p)·G(t),
 //! with D = diag(2ξω) + λ_L·φ(0)φ(0)ᵀ + λ_R·φ(L)φ(L)ᵀ and r(u) = f(u) − k_lin·u
 //! the nonlinear remainder of each support.

@@ -1,4 +1,4 @@
-//! The fast integrator (MODEL.md §6a): the linear modal part, dashpots
+//! The fast integrator (docs/model.md §6a): the linear modal part, dashpots
 //! included, is propagated exactly in the eigenbasis of the 2N×2N first-order
 //! system; the pedestrian force is integrated exactly against a quadratic
 //! interpolant of the mode shapes at three Gauss nodes per step, with its
@@ -67,7 +67,7 @@ const GL8: [(f64, f64); 8] = [
 /// The fractions of a step at which [`transfer_correction`] takes ψ.
 pub(crate) const CORRECTION_PSI_AT: [f64; 5] = [0.0, NODES[0], NODES[1], NODES[2], 1.0];
 
-/// Transfers (MODEL.md §4) shorter than this many steps are not followed by the node
+/// Transfers (docs/model.md §4) shorter than this many steps are not followed by the node
 /// quadratic of a step; the steps they touch take [`transfer_correction`].
 const TRANSFER_RESOLVED_STEPS: f64 = 4.0;
 
@@ -122,7 +122,7 @@ pub(crate) fn transfer_steps(
 ///
 /// The scheme integrates g(τ)·Σ_k ℓ_k(τ/h)·ψ_k·K_k (the product ψ·K interpolated at the
 /// nodes, the harmonic factor g exactly), with K = W·e the load under the transfer
-/// envelope e (MODEL.md §4). Where e rises or falls within a few steps no quadratic
+/// envelope e (docs/model.md §4). Where e rises or falls within a few steps no quadratic
 /// follows it, so the state at each fraction θ of `THETAS` gets
 /// J_i(θ) = ∫₀^{θh} e^{μ_i(θh−τ)} g(τ)·[ψ_i(τ)·K(τ) − Σ_k ℓ_k ψ_ik K_k] dτ added:
 /// Gauss–Legendre on the pieces between the fractions and the envelope's joins, with
@@ -603,7 +603,7 @@ fn exp_c(z: C) -> C {
     }
 }
 
-/// Most harmonics a load carries (MODEL.md §4).
+/// Most harmonics a load carries (docs/model.md §4).
 pub(crate) const MAX_HARMONICS: usize = 4;
 
 /// The weights of one coordinate at one fraction of a step (see [`SubWeights`]).

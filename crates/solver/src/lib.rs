@@ -2,7 +2,7 @@
 //!
 //! The pure numerical core of qzs: an Euler–Bernoulli footbridge on
 //! quasi-zero-stiffness (or linear, or rigid) end supports under one walking
-//! pedestrian, as specified in `MODEL.md`. No I/O, no threads: values in,
+//! pedestrian, as specified in `docs/model.md`. No I/O, no threads: values in,
 //! values out.
 //!
 //! ```no_run

@@ -1,4 +1,4 @@
-//! The walking pedestrian's vertical force (MODEL.md §4, study Eqs. 14–16).
+//! The walking pedestrian's vertical force (docs/model.md §4, study Eqs. 14–16).
 
 use crate::model::Pedestrian;
 use std::f64::consts::PI;
@@ -13,7 +13,7 @@ pub fn dynamic_load_factors(fp_hz: f64) -> [f64; 4] {
     ]
 }
 
-/// The raised-cosine step s(u) = (1 − cos(π·clamp(u, 0, 1)))/2 of MODEL.md §4.
+/// The raised-cosine step s(u) = (1 − cos(π·clamp(u, 0, 1)))/2 of docs/model.md §4.
 #[inline(always)]
 fn smooth_step(u: f64) -> f64 {
     if u >= 1.0 {
@@ -25,7 +25,7 @@ fn smooth_step(u: f64) -> f64 {
     }
 }
 
-/// The walker's transfer envelope e(t) = s(t/τ)·s((T − t)/τ) (MODEL.md §4) for a crossing
+/// The walker's transfer envelope e(t) = s(t/τ)·s((T − t)/τ) (docs/model.md §4) for a crossing
 /// that ends at T = `t_cross_s`; 1 throughout when τ = `transfer_s` is 0 (the study's
 /// sudden arrival and departure). e and its derivative are continuous.
 #[inline(always)]
@@ -37,7 +37,7 @@ pub fn envelope(t_s: f64, transfer_s: f64, t_cross_s: f64) -> f64 {
 }
 
 /// The resolved load of one run: G(t) = W·e(t)·(1 + Σ η_k cos(2π k f_p t + φ_k)) while
-/// 0 ≤ t ≤ L/v, with the walker's mass m_p·e(t) on the deck (MODEL.md §4).
+/// 0 ≤ t ≤ L/v, with the walker's mass m_p·e(t) on the deck (docs/model.md §4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PedestrianLoad {
     /// Weight W = m_p·g, N.

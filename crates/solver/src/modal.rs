@@ -1,4 +1,4 @@
-//! Modal basis of the beam on end springs (MODEL.md §3).
+//! Modal basis of the beam on end springs (docs/model.md §3).
 //!
 //! Euler–Bernoulli beam of span `L`, mass per length `m`, bending stiffness
 //! `EI`, zero bending moment at both ends and a vertical spring at each end:
@@ -59,7 +59,7 @@
 //! including k → 0 and k → ∞. Consequences: rigid–rigid modes are exactly
 //! `+sqrt(2/(mL))·sin(rπx/L)`; the free–free pitch mode is
 //! `sqrt(12/(mL³))·(L/2 − x)` (the negative of the expression written in
-//! MODEL.md, which fixes the shape but not the sign); a free left end over a
+//! docs/model.md, which fixes the shape but not the sign); a free left end over a
 //! stiff right end gives `sqrt(3/(mL³))·(L − x)`, a free right end gives
 //! `sqrt(3/(mL³))·x`.
 //!
@@ -995,7 +995,7 @@ mod tests {
             let x = l * i as f64 / 10.0;
             b.shapes_at(x, &mut p);
             assert_relative_eq!(p[0], 1.0 / (m * l).sqrt(), max_relative = 1e-14);
-            // Sign convention: φ(0) > 0, i.e. the negative of MODEL.md's (x − L/2).
+            // Sign convention: φ(0) > 0, i.e. the negative of docs/model.md's (x − L/2).
             let pitch = (12.0 / (m * l.powi(3))).sqrt() * (x - l / 2.0);
             assert!((p[1] + pitch).abs() < 1e-15, "pitch at {x}");
             b.derivatives_at(x, 1, &mut d);

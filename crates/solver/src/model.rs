@@ -1,9 +1,9 @@
 //! Problem definition: the bridge, its end supports, the pedestrian and the
-//! solver options (MODEL.md §1–5). Plain immutable values, SI units inside.
+//! solver options (docs/model.md §1–5). Plain immutable values, SI units inside.
 
 use serde::{Deserialize, Serialize};
 
-/// The Euler–Bernoulli deck (MODEL.md §1).
+/// The Euler–Bernoulli deck (docs/model.md §1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Bridge {
     /// Span, m.
@@ -37,7 +37,7 @@ impl Bridge {
     }
 }
 
-/// The kind of an end support (MODEL.md §2).
+/// The kind of an end support (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SupportKind {
@@ -63,7 +63,7 @@ impl SupportKind {
 /// How the vertical spring stiffness k_v is given.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum VerticalStiffness {
-    /// k_v = k_v* = S / (L_bar·sin θ0) (MODEL.md §2, study Eq. 10).
+    /// k_v = k_v* = S / (L_bar·sin θ0) (docs/model.md §2, study Eq. 10).
     Analytic,
     /// A given value, N/m.
     Value(f64),
@@ -78,7 +78,7 @@ pub enum HorizontalStiffness {
     Value(f64),
 }
 
-/// One end support as given in the job (MODEL.md §2).
+/// One end support as given in the job (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Support {
     /// Support kind.
@@ -120,7 +120,7 @@ impl Default for Support {
     }
 }
 
-/// How the pedestrian load enters (MODEL.md §4).
+/// How the pedestrian load enters (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LoadModel {
     /// Moving force G(t) only.
@@ -151,7 +151,7 @@ pub enum Speed {
     Constant(f64),
 }
 
-/// The walking pedestrian (MODEL.md §4).
+/// The walking pedestrian (docs/model.md §4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Pedestrian {
     /// Pedestrian mass m_p, kg.
@@ -168,12 +168,12 @@ pub struct Pedestrian {
     pub speed: Speed,
     /// Time simulated after the pedestrian leaves, s.
     pub tail_s: f64,
-    /// How the walker steps on and off the deck (MODEL.md §4).
+    /// How the walker steps on and off the deck (docs/model.md §4).
     pub transfer: Transfer,
 }
 
 /// The time τ over which a walker's load rises after entry and falls before exit
-/// (MODEL.md §4: the raised-cosine envelope e(t)).
+/// (docs/model.md §4: the raised-cosine envelope e(t)).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Transfer {
     /// One step, τ = 1/f_p (the default).

@@ -1,9 +1,9 @@
-//! What a design and a run produce (MODEL.md §2 statics, §6 responses).
+//! What a design and a run produce (docs/model.md §2 statics, §6 responses).
 
 use crate::model::SupportKind;
 use serde::{Deserialize, Serialize};
 
-/// Outcome status of a design or run (MODEL.md §6).
+/// Outcome status of a design or run (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
@@ -58,7 +58,7 @@ impl std::fmt::Display for Status {
     }
 }
 
-/// Static results of one end support (MODEL.md §2 "Static equilibrium and stability").
+/// Static results of one end support (docs/model.md §2 "Static equilibrium and stability").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SupportStatics {
     /// Support kind.
@@ -102,7 +102,7 @@ pub struct Statics {
     pub status: Status,
 }
 
-/// Responses of one simulation (MODEL.md §6). NaN where not computed.
+/// Responses of one simulation (docs/model.md §6). NaN where not computed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Responses {
     /// max over t of |w(L/2, t)|, m.
@@ -146,7 +146,7 @@ impl Responses {
         max_support_force_right_n: f64::NAN,
     };
 
-    /// The names of the responses (MODEL.md §6), in the documented order.
+    /// The names of the responses (docs/model.md §6), in the documented order.
     pub const NAMES: [&'static str; 11] = [
         "max_defl_m",
         "t_at_max_s",

@@ -1,5 +1,5 @@
 //! End supports: the QZS force law, its analytic design and the static
-//! equilibrium and stability of every support kind (MODEL.md §2).
+//! equilibrium and stability of every support kind (docs/model.md §2).
 //!
 //! ## References
 //! - Saber, Zippo, Samani, Pellicano, "Enhancing Bridge Vibration Control
@@ -305,7 +305,7 @@ fn qzs_statics(support: &Support, static_load_n: f64) -> SupportStatics {
     let fast = law.prepared();
     let g = |z: f64| fast.force_n(z) - static_load_n;
     // The analytic design (k_v = k_v*) puts the bars horizontal at equilibrium for
-    // every k_h (MODEL.md §2): P(L_bar·sin θ0) = S exactly, and the stability is judged
+    // every k_h (docs/model.md §2): P(L_bar·sin θ0) = S exactly, and the stability is judged
     // there (k_lin = k_v*·(1 − β_s), negative for β_s > 1). Any other k_v: load
     // quasi-statically from z = 0 and take the first sign change of P − S on a fine grid.
     let analytic = support.k_v == VerticalStiffness::Analytic;
@@ -489,7 +489,7 @@ mod tests {
 
     #[test]
     fn analytic_design_matches_formulas_and_study() {
-        // MODEL.md reference values: 1e-9 against the formulas, 0.7 % against the study's printed figures.
+        // docs/model.md reference values: 1e-9 against the formulas, 0.7 % against the study's printed figures.
         for (deg, kv, kh, kv_study, kh_study) in [
             (30.0, 490.50e3, 1220.38e3, 490.3e3, 1220e3),
             (42.5, 363.02e3, 460.58e3, 362.78e3, 460.10e3),
@@ -499,7 +499,7 @@ mod tests {
             let kh_f = S / (3.0 * 0.5 * t.sin() * (1.0 - t.cos()));
             assert_relative_eq!(k_v_star(S, 0.5, t), kv_f, max_relative = 1e-9);
             assert_relative_eq!(k_h_qzss(S, 0.5, 3, t), kh_f, max_relative = 1e-9);
-            // The MODEL.md figures are rounded to 0.01 kN/m.
+            // The docs/model.md figures are rounded to 0.01 kN/m.
             assert_relative_eq!(k_v_star(S, 0.5, t), kv, max_relative = 2e-5);
             assert_relative_eq!(k_h_qzss(S, 0.5, 3, t), kh, max_relative = 2e-5);
             assert_relative_eq!(k_v_star(S, 0.5, t), kv_study, max_relative = 7e-3);
@@ -565,7 +565,7 @@ mod tests {
 
     #[test]
     fn analytic_design_above_beta_one_is_unstable_at_the_horizontal() {
-        // MODEL.md §2: with k_v = k_v* the bars are horizontal at equilibrium for every
+        // docs/model.md §2: with k_v = k_v* the bars are horizontal at equilibrium for every
         // k_h, and the linearized stiffness there is k_v*·(1 − β_s) < 0 for β_s > 1.
         let (deg, beta) = (42.5f64, 1.2);
         let st = support_statics(&qzs(deg, HorizontalStiffness::BetaS(beta)), S);

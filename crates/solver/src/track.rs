@@ -1,4 +1,4 @@
-//! Accumulates the responses of MODEL.md §6 from a stream of samples; peaks of
+//! Accumulates the responses of docs/model.md §6 from a stream of samples; peaks of
 //! the mid-span deflection and bending deflection are located between samples
 //! by quintic Hermite interpolation (value, slope and curvature at both ends), and
 //! the acceleration's responses by [`AccTrack`] from the integrator's pieces.

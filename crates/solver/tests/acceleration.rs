@@ -1,4 +1,4 @@
-//! The acceleration a footbridge is judged by (MODEL.md §4, §6; issue "Acceleration you
+//! The acceleration a footbridge is judged by (docs/model.md §4, §6; issue "Acceleration you
 //! can design by"): with the walker stepping on and off over one step, the peak
 //! acceleration converges with the mode count, and the fast scheme's peak and MTVV hold
 //! 1e-4 of a tight reference integration, by the lockstep kernel and the per-run scheme.

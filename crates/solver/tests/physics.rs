@@ -1,4 +1,4 @@
-//! Validation of the solver against known answers (MODEL.md; issue "Solver").
+//! Validation of the solver against known answers (docs/model.md; issue "Solver").
 //! Each test says which physical fact it pins.
 
 use approx::assert_relative_eq;
@@ -217,7 +217,7 @@ fn peak_is_converged_and_matches_the_reference_integrator() {
 
 #[test]
 fn ideal_qzs_sags_under_the_walkers_weight() {
-    // MODEL.md §8: with zero linear stiffness, the static weight alone moves the
+    // docs/model.md §8: with zero linear stiffness, the static weight alone moves the
     // deck by tens of millimetres (hardening cubic spring).
     let m = default_qzs();
     let r = run(&m, Integrator::Fast, 1e-8);
@@ -232,7 +232,7 @@ fn ideal_qzs_sags_under_the_walkers_weight() {
 
 #[test]
 fn a_transfer_ending_inside_a_step_matches_the_reference_integrator() {
-    // MODEL.md §4: the envelope's second derivative jumps where the transfer ends and
+    // docs/model.md §4: the envelope's second derivative jumps where the transfer ends and
     // where it begins again before exit; a transfer in seconds puts both inside steps
     // (also inside the crossing's last, shorter step). Step-length walkers run in
     // lockstep, constant-speed ones on the per-run scheme: both are held to the

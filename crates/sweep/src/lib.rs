@@ -1,5 +1,5 @@
 //! The qzs sweep scheduler: chunks of designs, worker pool, checkpoints,
-//! resume, shards, locks and progress (ENGINE.md "Identity and sharding",
+//! resume, shards, locks and progress (docs/guarantees.md "Identity and sharding",
 //! "Checkpoint and resume: the guarantees", "Progress").
 //!
 //! The scheduler is generic over a [`Backend`], which computes and stores one

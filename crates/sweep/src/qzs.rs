@@ -190,7 +190,7 @@ impl QzsBackend {
         }
     }
 
-    /// The crowd check of a design (MODEL.md §4b), `None` when the job has none; an error
+    /// The crowd check of a design (docs/model.md §4b), `None` when the job has none; an error
     /// or a panic of the check is a `diverged` row with its peaks NaN.
     fn crowd_row(&self, design_id: u64, model: &Model) -> Option<CrowdRow> {
         if !self.job.has_crowd() {

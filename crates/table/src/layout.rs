@@ -5,7 +5,7 @@ use qzs_job::{AxisValue, Grid, FP_KEY};
 use std::collections::HashSet;
 use std::sync::Arc;
 
-/// The responses of MODEL.md §6, in column order (all f64, null where not computed).
+/// The responses of docs/model.md §6, in column order (all f64, null where not computed).
 pub const RESPONSES: [&str; 11] = qzs_solver::Responses::NAMES;
 
 /// The responses whose worst case over f_p is in `designs.parquet`:
@@ -94,7 +94,7 @@ pub(crate) fn design_worst_fields() -> Vec<Field> {
             true,
         ));
     }
-    // The comfort class of the worst peak acceleration (MODEL.md §6).
+    // The comfort class of the worst peak acceleration (docs/model.md §6).
     f.push(Field::new("comfort_class", DataType::Utf8, true));
     for name in COUNT_COLUMNS {
         f.push(Field::new(name, DataType::UInt32, false));
@@ -170,7 +170,7 @@ pub(crate) fn chunk_static_fields() -> Vec<Field> {
     f
 }
 
-/// The crowd-check columns of `designs.parquet` (MODEL.md §4b), after every other column;
+/// The crowd-check columns of `designs.parquet` (docs/model.md §4b), after every other column;
 /// null where the job has no `[crowd]`.
 pub(crate) fn design_crowd_fields() -> Vec<Field> {
     let mut f = vec![

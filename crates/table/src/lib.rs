@@ -1,6 +1,6 @@
 //! The on-disk contract of qzs: the Parquet schema of chunk files and of the
 //! `runs.parquet` / `designs.parquet` tables, their key-value metadata, and the
-//! streaming reducer from chunks to tables (ENGINE.md "Outputs").
+//! streaming reducer from chunks to tables (docs/guarantees.md "Outputs").
 //!
 //! The schema is documented for analysts in `README.md` ("Output tables"); any change
 //! of it bumps [`SCHEMA_VERSION`].
@@ -97,7 +97,7 @@ pub struct DesignOutput {
     pub statics: qzs_solver::Statics,
     /// Its runs (one per f_p); stored in run-id order.
     pub runs: Vec<RunOutput>,
-    /// Its crowd check (MODEL.md §4b), when the job has one.
+    /// Its crowd check (docs/model.md §4b), when the job has one.
     pub crowd: Option<CrowdRow>,
 }
 

@@ -1,4 +1,4 @@
-//! `qzs crowd`: the crowd check of one design (MODEL.md §4b, HiVoSS/Sétra).
+//! `qzs crowd`: the crowd check of one design (docs/model.md §4b, HiVoSS/Sétra).
 //!
 //! JSON output: the crowd (`traffic_class`, `density_p_per_m2`, `n_pedestrians`,
 //! `n_equivalent_per_m2`), the statics of the crowd-loaded deck with the fields of
@@ -14,7 +14,7 @@ use serde_json::{Map, Value};
 /// Arguments of `qzs crowd`.
 #[derive(clap::Args)]
 #[command(
-    long_about = "The crowd check of one design (MODEL.md §4b; HiVoSS 2008, Sétra 2006).\n\n\
+    long_about = "The crowd check of one design (docs/model.md §4b; HiVoSS 2008, Sétra 2006).\n\n\
 The crowd of the job's [crowd] section (traffic_class \"TC1\"…\"TC5\" or density_p_per_m2, \
 mass_kg, duration_s; TC2 when the job has none) stands on the deck of width bridge.width_m: \
 its mass is added to the deck and its weight to the supports, which stay the ones built for \

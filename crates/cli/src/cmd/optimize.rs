@@ -1,4 +1,4 @@
-//! `qzs optimize`: the study's design search (MODEL.md §7) over the job's
+//! `qzs optimize`: the study's design search (docs/model.md §7) over the job's
 //! `[optimize]` section: differential evolution, then bounded Nelder–Mead
 //! from the best point; checkpointed after every generation in `--out`, so
 //! running the same command again continues an interrupted search.

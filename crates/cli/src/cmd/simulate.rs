@@ -1,9 +1,9 @@
 //! `qzs simulate`: one pedestrian crossing one design at `pedestrian.fp_hz`.
 //!
 //! JSON output: the fields of `qzs modes --json` (the design's own status as
-//! `design_status`), `speed_m_per_s`, `fp_hz`, every response of MODEL.md §6,
+//! `design_status`), `speed_m_per_s`, `fp_hz`, every response of docs/model.md §6,
 //! the run's `status` and `error`, and the comfort class of the peak acceleration
-//! (`comfort_class`, MODEL.md §6). Non-finite
+//! (`comfort_class`, docs/model.md §6). Non-finite
 //! numbers are `null`.
 
 use super::modes::{num, show, statics_json, statics_text, JobArgs};
@@ -60,7 +60,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 ("fp_hz".into(), pedestrian.fp_hz.to_string()),
                 ("sample_dt_s".into(), args.sample_dt.to_string()),
                 ("status".into(), result.status.name().to_string()),
-                // Where the walker steps on and off (MODEL.md §4), for `qzs plot history`.
+                // Where the walker steps on and off (docs/model.md §4), for `qzs plot history`.
                 ("transfer_s".into(), load.transfer_s.to_string()),
                 ("t_cross_s".into(), load.t_cross_s.to_string()),
             ],

@@ -1,5 +1,5 @@
 //! `qzs sweep`, `resume`, `status`, `reduce`: the parameter sweep over the
-//! job's grid, checkpointed per chunk, resumable, shardable (ENGINE.md). The
+//! job's grid, checkpointed per chunk, resumable, shardable (docs/guarantees.md). The
 //! scheduler lives in `qzs-sweep`; this module maps arguments and errors.
 
 use crate::cmd::modes::JobArgs;

@@ -1,5 +1,5 @@
 //! The fast scheme run for up to [`LANES`] pacing frequencies of one design at
-//! once (MODEL.md §6a). With the walking speed tied to the pacing frequency
+//! once (docs/model.md §6a). With the walking speed tied to the pacing frequency
 //! (v = step length · f_p) and h = T_p / M, every lane sits at the same load
 //! positions at the same step index, so the mode-shape data of a step is
 //! shared; only the step weights (which depend on h) differ per lane. The lanes
