@@ -162,8 +162,34 @@ fn history_from_simulate_out() {
     ok(&["plot", "history", th_s, "--out", f_s, "--height", "800"]);
     let s = svg(&f);
     assert_eq!((s.width, s.height), (1000, 800));
-    // Two panels, each the signal and its running RMS with legend samples.
-    assert_eq!(s.coloured_polylines, 8);
+    // Two panels, each the signal and its running RMS with legend samples (8 lines), and
+    // the walker's transfer marked in each: on the deck, stepping off, off the deck, each
+    // a line with its legend sample (12).
+    assert_eq!(s.coloured_polylines, 8 + 12);
+    // A sudden arrival (transfer_s = 0) has no transfer to mark.
+    let th0 = dir.path().join("th0.parquet");
+    let f0 = dir.path().join("h0.svg");
+    ok(&[
+        "simulate",
+        "--set",
+        "pedestrian.fp_hz=2.5",
+        "--set",
+        "bridge.length_m=20",
+        "--set",
+        "pedestrian.transfer_s=0",
+        "--out",
+        th0.to_str().unwrap(),
+    ]);
+    ok(&[
+        "plot",
+        "history",
+        th0.to_str().unwrap(),
+        "--out",
+        f0.to_str().unwrap(),
+        "--height",
+        "800",
+    ]);
+    assert_eq!(svg(&f0).coloured_polylines, 8);
     assert!(
         s.text.contains("w(L/2) (mm)")
             && s.text.contains("acceleration (m/s²)")
