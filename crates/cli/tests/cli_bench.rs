@@ -12,7 +12,7 @@ fn qzs(args: &[&str]) -> Output {
 }
 
 fn bench_json(extra: &[&str]) -> Value {
-    let mut args = vec!["bench", "--json", "--repeat", "1"];
+    let mut args = vec!["bench", "--json", "--repeat", "1", "--no-grid"];
     args.extend_from_slice(extra);
     let out = qzs(&args);
     assert!(
@@ -45,8 +45,15 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
     assert_eq!(j["support"], "qzs");
     assert_eq!(j["load_model"], "mass");
     assert_eq!(num(&j, "runs"), 51.0);
-    assert_eq!(num(&j, "rtol"), 1e-7);
-    assert_eq!(num(&j, "steps_per_period"), 16.0);
+    assert_eq!(num(&j, "rtol"), 1e-6);
+    // Error control's count (one of the ladder) and estimate, and the true error against
+    // the reference within what the tolerance allows, on every response of every run.
+    let m = num(&j, "steps_per_period");
+    assert!(qzs_solver::STEP_LADDER.contains(&(m as usize)), "{m}");
+    assert!(num(&j, "est_rel_err") <= 1e-6, "{j}");
+    let ratio = num(&j, "true_to_allowed_error");
+    assert!(ratio > 0.0 && ratio <= 1.0, "{ratio}");
+    assert!(["avx512", "avx2", "baseline"].contains(&j["isa"].as_str().unwrap_or("")));
     assert!(num(&j, "runs_per_s_per_core") > 0.0);
     assert!(num(&j, "us_per_run") > 0.0);
     assert!(
@@ -58,9 +65,8 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
     for key in ["best_runs_per_s_per_core", "mean_runs_per_s_per_core"] {
         assert_eq!(num(&j, key), num(&j, "runs_per_s_per_core"), "{key}: {j}");
     }
-    // README's table: 8.5e-9 at the default tolerance.
     let err = num(&j, "peak_rel_err");
-    assert!(err > 0.0 && err < 3e-8, "peak_rel_err {err}");
+    assert!(err > 0.0 && err <= 1e-6, "peak_rel_err {err}");
     let at = num(&j, "peak_rel_err_at_fp_hz");
     assert!((1.5..=3.0).contains(&at), "worst f_p {at}");
     // Per pacing frequency: the 51 of the issue, and the errors whose worst is the above.
@@ -87,21 +93,17 @@ fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
         .as_array()
         .expect("work_precision is an array");
     let steps: Vec<f64> = table.iter().map(|p| num(p, "steps_per_period")).collect();
-    assert_eq!(steps, [16.0, 12.0, 10.0, 8.0, 6.0, 5.0]);
+    assert_eq!(steps, [32.0, 24.0, 16.0, 12.0, 10.0, 8.0, 6.0, 5.0]);
     for p in table {
-        let (m, rtol) = (num(p, "steps_per_period"), num(p, "rtol"));
-        // Each entry's tolerance is the one that gives its step count (16 at 1e-7, 4th order).
-        assert!(
-            (rtol / (1e-7 * (16.0 / m).powi(4)) - 1.0).abs() < 1e-12,
-            "{p}"
-        );
+        // Fixed counts: no error control, so no estimate.
+        assert!(p["est_rel_err"].is_null(), "{p}");
         assert!(num(p, "runs_per_s_per_core") > 0.0);
         let err = num(p, "peak_rel_err");
         assert!(err > 0.0 && err < 1e-5, "{p}");
         assert_eq!(p["peak_rel_err_by_fp"].as_array().map(Vec::len), Some(51));
     }
-    // Errors grow as the steps coarsen, from 16 to 6 steps (README: 8.5e-9 to 7.0e-7).
-    let errs: Vec<f64> = table[..5].iter().map(|p| num(p, "peak_rel_err")).collect();
+    // Errors grow as the steps coarsen, from 16 to 6 steps.
+    let errs: Vec<f64> = table[2..7].iter().map(|p| num(p, "peak_rel_err")).collect();
     assert!(errs.windows(2).all(|w| w[0] < w[1]), "{errs:?}");
     assert_eq!(num(&j, "target_peak_rel_err"), 1e-6);
     let best = &j["fastest_within_target"];
@@ -120,7 +122,14 @@ fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
 
 #[test]
 fn the_timings_are_the_median_fastest_and_mean_of_the_sweeps() {
-    let out = qzs(&["bench", "--json", "--repeat", "4", "--skip-reference"]);
+    let out = qzs(&[
+        "bench",
+        "--json",
+        "--repeat",
+        "4",
+        "--skip-reference",
+        "--no-grid",
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -145,13 +154,13 @@ fn the_timings_are_the_median_fastest_and_mean_of_the_sweeps() {
 }
 
 #[test]
-fn the_coarse_tolerances_take_six_and_five_steps_and_hold_1e_6() {
-    // README's table: 7.0e-7 at 6 steps, 3.9e-7 at 5.
-    for (rtol, steps) in [("5e-6", 6.0), ("1e-5", 5.0), ("0.01", 5.0)] {
+fn a_looser_tolerance_takes_no_more_steps_and_holds_it() {
+    let default = num(&bench_json(&[]), "steps_per_period");
+    for rtol in ["1e-5", "1e-4"] {
         let j = bench_json(&["--set", &format!("solver.rtol={rtol}")]);
-        assert_eq!(num(&j, "steps_per_period"), steps, "rtol {rtol}");
-        let err = num(&j, "peak_rel_err");
-        assert!(err > 1e-7 && err <= 1e-6, "rtol {rtol}: peak_rel_err {err}");
+        assert!(num(&j, "steps_per_period") <= default, "rtol {rtol}: {j}");
+        let ratio = num(&j, "true_to_allowed_error");
+        assert!(ratio <= 1.0, "rtol {rtol}: {ratio} of the allowed error");
     }
 }
 
