@@ -19,6 +19,7 @@ enum Command {
     /// Static results and natural frequencies of one design.
     Modes(cmd::modes::Args),
     /// The crowd check of one design (HiVoSS/Sétra): peak acceleration and comfort class.
+    #[command(long_about = cmd::crowd::LONG_ABOUT)]
     Crowd(cmd::crowd::Args),
     /// One run: a pedestrian crossing one design at one pacing frequency.
     Simulate(cmd::simulate::Args),

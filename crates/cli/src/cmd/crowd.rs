@@ -11,10 +11,8 @@ use super::modes::{num, show, statics_json, JobArgs};
 use qzs_solver::crowd::{crowd_check, CrowdResult};
 use serde_json::{Map, Value};
 
-/// Arguments of `qzs crowd`.
-#[derive(clap::Args)]
-#[command(
-    long_about = "The crowd check of one design (docs/model.md §4b; HiVoSS 2008, Sétra 2006).\n\n\
+/// The long help of `qzs crowd` (attached to its subcommand in main.rs).
+pub const LONG_ABOUT: &str = "The crowd check of one design (docs/model.md §4b; HiVoSS 2008, Sétra 2006).\n\n\
 The crowd of the job's [crowd] section (traffic_class \"TC1\"…\"TC5\" or density_p_per_m2, \
 mass_kg, duration_s; TC2 when the job has none) stands on the deck of width bridge.width_m: \
 its mass is added to the deck and its weight to the supports, which stay the ones built for \
@@ -23,8 +21,10 @@ stroke. Each mode of the loaded deck with ψ(f) > 0 gets the equivalent harmonic
 P·n′·B·ψ·cos(2πf·t)·sign(φ(x)) for duration_s on the full nonlinear model; the peak |w_tt| \
 over time and the deck points x = 0, L/20, …, L is reported per mode, the largest governs, \
 and its comfort class (CL1 < 0.5, CL2 < 1.0, CL3 < 2.5 m/s², CL4 above) is given.\n\n\
-Example:\n  qzs crowd --set crowd.traffic_class=TC3 --json\n  qzs crowd jobs/default.toml --set support.beta_s=0.9"
-)]
+Example:\n  qzs crowd --set crowd.traffic_class=TC3 --json\n  qzs crowd jobs/default.toml --set support.beta_s=0.9";
+
+/// Arguments of `qzs crowd`.
+#[derive(clap::Args)]
 pub struct Args {
     #[command(flatten)]
     job: JobArgs,

@@ -398,9 +398,13 @@ fn sweep_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
             .map(|s| s.to_string())
             .collect()
     };
-    if !designs.has("crowd_max_acc_m_s2") {
+    // The crowd columns are always written (schema 4), null where the job has no [crowd].
+    let crowd_values = designs
+        .numbers("crowd_max_acc_m_s2")
+        .is_ok_and(|v| v.iter().any(|x| !x.is_nan()));
+    if !crowd_values {
         page.missing
-            .push("crowd results: designs.parquet has no crowd_* columns (the job has no [crowd] section)".into());
+            .push("crowd results: designs.parquet has no crowd check values (the job has no [crowd] section)".into());
     }
     let flags = if designs.has(qzs_table::PARETO_COLUMN)
         && job
