@@ -28,11 +28,11 @@ pub(crate) const STEP_FRACTIONS: [f64; 5] = [0.0, G[0], G[1], G[2], 1.0];
 
 /// Five-point Gauss–Legendre nodes and weights on [0, 1] (exact to degree 9).
 const GX: [f64; 5] = [
-    0.046_910_077_030_668_0,
+    0.046_910_077_030_668,
     0.230_765_344_947_158_5,
     0.5,
     0.769_234_655_052_841_5,
-    0.953_089_922_969_332_0,
+    0.953_089_922_969_332,
 ];
 const GW: [f64; 5] = [
     0.118_463_442_528_094_5,
@@ -381,8 +381,9 @@ impl PointPieces {
             // The pieces not emitted yet: the last one (and the middle one of a stream of three
             // whose first piece is out).
             let first = if self.emitted == 0 { 1 } else { n - 2 };
+            let fit = [self.pts[n - 3], self.pts[n - 2], self.pts[n - 1]];
             for i in first..n - 1 {
-                self.emit_with(i, i + 1, &self.pts[n - 3..].to_vec(), tr);
+                self.emit_with(i, i + 1, &fit, tr);
             }
         }
         self.pts.clear();
