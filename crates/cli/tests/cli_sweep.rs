@@ -508,7 +508,8 @@ fn unstable_grid_points_are_rows_not_a_crash_and_partial_reduce() {
                 "unstable",
                 "no_equilibrium",
                 "stroke_exceeded",
-                "diverged"
+                "diverged",
+                "tolerance_not_met"
             ]
             .contains(&k.as_str()),
             "{k}"

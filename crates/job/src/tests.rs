@@ -583,11 +583,12 @@ fn canonical_round_trip_on_generated_jobs() {
     }
 }
 
-/// Jobs without `[crowd]` keep the hashes of engines before the crowd check (pinned from
-/// the engine of a1a0581), also with the default width spelled out.
+/// Jobs without `[crowd]` keep the hashes they had without the crowd check, also with the
+/// default width spelled out. (Pinned from engine 0.6 with `solver.rtol` = 1e-6; the
+/// engine of a1a0581, default 1e-7, gave 66000b07….)
 #[test]
 fn jobs_without_crowd_keep_their_hashes() {
-    let empty = "66000b07fc08cae4a73f9067e5730fc431c53b159a6e6371c4ebe6ab496e11de";
+    let empty = "ff64a12b163b629cfc964cef3904ed495e25c6d5fab0613b1ff5cd2b641785fa";
     assert_eq!(parse("").unwrap().hash(), empty);
     assert_eq!(parse("[bridge]\nwidth_m = 2.5\n").unwrap().hash(), empty);
     assert!(!parse("").unwrap().canonical_text().contains("width_m"));
