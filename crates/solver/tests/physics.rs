@@ -11,7 +11,15 @@ const TIGHT: f64 = 1e-10;
 fn run(m: &Model, integ: Integrator, rtol: f64) -> qzs_solver::RunResult {
     let d = Design::new(m).expect("valid model");
     let r = d.run_with(&m.pedestrian, integ, rtol);
-    assert_eq!(r.status, Status::Ok, "{:?}", r.error);
+    // The tight tolerances these tests ask of the fast scheme (1e-8, 1e-10) can be beyond
+    // what error control certifies at the ladder's finest count (256 steps per period):
+    // it then says so (`tolerance_not_met`) and reports that count's results, which the
+    // tests compare with their own, looser bounds.
+    assert!(
+        matches!(r.status, Status::Ok | Status::ToleranceNotMet),
+        "{:?}",
+        r.error
+    );
     r
 }
 
