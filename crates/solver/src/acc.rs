@@ -158,6 +158,9 @@ pub(crate) struct AccTrack {
     t_last: f64,
     /// The pieces that a window ending at one of the last three piece ends can reach.
     pieces: VecDeque<Piece>,
+    /// The index in `pieces` of the piece holding the start of the last end's window
+    /// (window starts only move forward, so it is found by walking, not searching).
+    lag: usize,
     /// The window integral ∫_{t−τ}^{t} a² at the last three piece ends (oldest first).
     w: [(f64, f64); 3],
     n_w: usize,
@@ -175,6 +178,7 @@ impl AccTrack {
             cum_cross: 0.0,
             t_last: 0.0,
             pieces: VecDeque::new(),
+            lag: 0,
             w: [(0.0, 0.0); 3],
             n_w: 1,
             max_window: 0.0,
@@ -230,7 +234,7 @@ impl AccTrack {
         self.t_last = end;
         self.pieces.push_back(piece);
         // The window at this end, then the search for a maximum at the previous one.
-        let w_end = self.cum - self.cum_at(end - MTVV_WINDOW_S);
+        let w_end = self.cum - self.cum_at_window_start(end - MTVV_WINDOW_S);
         self.max_window = self.max_window.max(w_end);
         if self.n_w < 3 {
             self.w[self.n_w] = (end, w_end);
@@ -245,7 +249,23 @@ impl AccTrack {
         let keep_from = self.w[0].0 - MTVV_WINDOW_S;
         while self.pieces.len() > 1 && self.pieces[0].end() <= keep_from {
             self.pieces.pop_front();
+            self.lag = self.lag.saturating_sub(1);
         }
+    }
+
+    /// [`cum_at`](Self::cum_at) for the start `t` of the window ending at the newest piece's
+    /// end: the same piece and value, found from the previous window start onwards.
+    fn cum_at_window_start(&mut self, t: f64) -> f64 {
+        if t <= 0.0 {
+            return 0.0;
+        }
+        let last = self.pieces.len() - 1;
+        while self.lag < last && self.pieces[self.lag].end() < t {
+            self.lag += 1;
+        }
+        let p = &self.pieces[self.lag];
+        let th = ((t - p.t0) / p.h).clamp(0.0, 1.0);
+        p.cum0 + p.int_sq(th)
     }
 
     /// ∫ a² from 0 to t (t at most the last piece's end; 0 before the start).

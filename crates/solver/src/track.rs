@@ -298,6 +298,13 @@ impl ForceLaw {
         if cubic_bound(fa, fb, h) * FORCE_BOUND_MARGIN <= beat {
             return None;
         }
+        // The cubic's own largest |value| (closed form) is much tighter than the triangle
+        // bound where F′·h is large; the same margin covers the cubic's error.
+        let ends = fa[0].abs().max(fb[0].abs());
+        let cubic_max = cubic_peak(fa, fb, h, 0.0).map_or(ends, |(v, _)| v.max(ends));
+        if cubic_max * FORCE_BOUND_MARGIN <= beat {
+            return None;
+        }
         let q = Quintic::new(ua, ub, h);
         let (ih, ih2) = (1.0 / h, 1.0 / (h * h));
         let rate = |t: f64| {
@@ -309,7 +316,6 @@ impl ForceLaw {
             let [u, d1, _] = q.eval(t);
             (self.parts(u).0 + self.lambda * d1 * ih).abs()
         };
-        let ends = fa[0].abs().max(fb[0].abs());
         let gm = rate(0.5);
         let mut best: Option<f64> = None;
         for (lo, hi, glo, ghi) in [(0.0, 0.5, fa[1] * h, gm * h), (0.5, 1.0, gm * h, fb[1] * h)] {
