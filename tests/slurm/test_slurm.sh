@@ -22,7 +22,7 @@ submit=$repo/scripts/slurm/submit
 job=$repo/tests/slurm/job.toml
 qzs=${1:-${QZS:-$repo/target/release/qzs}}
 # Options of `qzs sweep` for both runs: small chunks so that each shard has several.
-sweep_opts=(--chunk-runs 1400)
+sweep_opts=(--chunk-runs 240)
 tasks=4
 timeout_s=${QZS_SLURM_TEST_TIMEOUT_S:-300}
 

@@ -22,11 +22,14 @@ modes = 2
 "pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 4 }
 "#;
 
-/// 20 × 10 designs × 20 f_p = 4000 runs, 100 chunks with `--chunk-runs 40`: a few seconds on one thread.
+/// 20 × 10 designs × 20 f_p = 4000 runs, 100 chunks with `--chunk-runs 40`: a few
+/// seconds on one thread. The loose tolerance keeps the step counts (and the test) small:
+/// these tests are about chunks, locks and resume, not accuracy.
 const LONG: &str = r#"[pedestrian]
 load_model = "force"
 [solver]
 modes = 2
+rtol = 1e-3
 [grid]
 "support.theta0_deg" = { from = 30.0, to = 50.0, count = 20 }
 "support.beta_s" = { from = 0.7, to = 1.0, count = 10 }
