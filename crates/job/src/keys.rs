@@ -147,82 +147,65 @@ pub(crate) enum Field {
     SolverRtol,
 }
 
+/// The dotted key of every field but a support's, in the order of [`Field`].
+const FIELD_KEYS: [(Field, &str); 21] = [
+    (Field::BridgeLength, "bridge.length_m"),
+    (Field::BridgeMass, "bridge.mass_per_length_kg_per_m"),
+    (Field::BridgeStiffness, "bridge.bending_stiffness_n_m2"),
+    (Field::BridgeDamping, "bridge.damping_ratio"),
+    (Field::BridgeGravity, "bridge.gravity_m_per_s2"),
+    (Field::BridgeWidth, "bridge.width_m"),
+    (Field::CrowdClass, "crowd.traffic_class"),
+    (Field::CrowdPerM2, "crowd.density_p_per_m2"),
+    (Field::CrowdMass, "crowd.mass_kg"),
+    (Field::CrowdDuration, "crowd.duration_s"),
+    (Field::PedMass, "pedestrian.mass_kg"),
+    (Field::PedFp, "pedestrian.fp_hz"),
+    (Field::PedHarmonics, "pedestrian.harmonics"),
+    (Field::PedPhases, "pedestrian.phases_rad"),
+    (Field::PedLoadModel, "pedestrian.load_model"),
+    (Field::PedStepLength, "pedestrian.step_length_m"),
+    (Field::PedSpeed, "pedestrian.speed_m_per_s"),
+    (Field::PedTail, "pedestrian.tail_s"),
+    (Field::PedTransfer, "pedestrian.transfer_s"),
+    (Field::SolverModes, "solver.modes"),
+    (Field::SolverRtol, "solver.rtol"),
+];
+
 impl Field {
     /// The field of a dotted key (`bridge.length_m`, `support.left.bars`), if it is one.
     pub(crate) fn lookup(dotted: &str) -> Option<Field> {
-        use Field::*;
-        let (section, rest) = dotted.split_once('.')?;
-        Some(match (section, rest) {
-            ("bridge", "length_m") => BridgeLength,
-            ("bridge", "mass_per_length_kg_per_m") => BridgeMass,
-            ("bridge", "bending_stiffness_n_m2") => BridgeStiffness,
-            ("bridge", "damping_ratio") => BridgeDamping,
-            ("bridge", "gravity_m_per_s2") => BridgeGravity,
-            ("bridge", "width_m") => BridgeWidth,
-            ("crowd", "traffic_class") => CrowdClass,
-            ("crowd", "density_p_per_m2") => CrowdPerM2,
-            ("crowd", "mass_kg") => CrowdMass,
-            ("crowd", "duration_s") => CrowdDuration,
-            ("pedestrian", "mass_kg") => PedMass,
-            ("pedestrian", "fp_hz") => PedFp,
-            ("pedestrian", "harmonics") => PedHarmonics,
-            ("pedestrian", "phases_rad") => PedPhases,
-            ("pedestrian", "load_model") => PedLoadModel,
-            ("pedestrian", "step_length_m") => PedStepLength,
-            ("pedestrian", "speed_m_per_s") => PedSpeed,
-            ("pedestrian", "tail_s") => PedTail,
-            ("pedestrian", "transfer_s") => PedTransfer,
-            ("solver", "modes") => SolverModes,
-            ("solver", "rtol") => SolverRtol,
-            ("support", rest) => {
-                let (end, name) = if let Some(n) = rest.strip_prefix("left.") {
-                    (End::Left, n)
-                } else if let Some(n) = rest.strip_prefix("right.") {
-                    (End::Right, n)
-                } else {
-                    (End::Both, rest)
-                };
-                Support(end, SupportField::from_name(name)?)
-            }
-            _ => return None,
-        })
+        if let Some(rest) = dotted.strip_prefix("support.") {
+            let (end, name) = if let Some(n) = rest.strip_prefix("left.") {
+                (End::Left, n)
+            } else if let Some(n) = rest.strip_prefix("right.") {
+                (End::Right, n)
+            } else {
+                (End::Both, rest)
+            };
+            return Some(Field::Support(end, SupportField::from_name(name)?));
+        }
+        FIELD_KEYS
+            .iter()
+            .find(|(_, k)| *k == dotted)
+            .map(|(f, _)| *f)
     }
 
     /// The dotted key of the field.
     pub(crate) fn dotted(self) -> String {
-        use Field::*;
-        let s = match self {
-            BridgeLength => "bridge.length_m",
-            BridgeMass => "bridge.mass_per_length_kg_per_m",
-            BridgeStiffness => "bridge.bending_stiffness_n_m2",
-            BridgeDamping => "bridge.damping_ratio",
-            BridgeGravity => "bridge.gravity_m_per_s2",
-            BridgeWidth => "bridge.width_m",
-            CrowdClass => "crowd.traffic_class",
-            CrowdPerM2 => "crowd.density_p_per_m2",
-            CrowdMass => "crowd.mass_kg",
-            CrowdDuration => "crowd.duration_s",
-            PedMass => "pedestrian.mass_kg",
-            PedFp => "pedestrian.fp_hz",
-            PedHarmonics => "pedestrian.harmonics",
-            PedPhases => "pedestrian.phases_rad",
-            PedLoadModel => "pedestrian.load_model",
-            PedStepLength => "pedestrian.step_length_m",
-            PedSpeed => "pedestrian.speed_m_per_s",
-            PedTail => "pedestrian.tail_s",
-            PedTransfer => "pedestrian.transfer_s",
-            SolverModes => "solver.modes",
-            SolverRtol => "solver.rtol",
-            Support(end, f) => {
-                let prefix = match end {
-                    End::Both => "support.",
-                    End::Left => "support.left.",
-                    End::Right => "support.right.",
-                };
-                return format!("{prefix}{}", f.name());
-            }
-        };
-        s.to_string()
+        if let Field::Support(end, f) = self {
+            let prefix = match end {
+                End::Both => "support.",
+                End::Left => "support.left.",
+                End::Right => "support.right.",
+            };
+            return format!("{prefix}{}", f.name());
+        }
+        let (_, key) = FIELD_KEYS
+            .iter()
+            .find(|(f, _)| *f == self)
+            .expect("every field but a support's is in FIELD_KEYS");
+        key.to_string()
     }
 
     /// Whether the key takes a single value (may be a grid axis).
@@ -880,27 +863,9 @@ fn relevant(sup: &SupportSettings) -> &'static [SupportField] {
 
 /// Checks every range that matters for the settings (ignored support keys are not checked).
 pub(crate) fn validate(s: &Settings) -> Result<(), JobError> {
-    use Field::*;
-    for f in [
-        BridgeLength,
-        BridgeMass,
-        BridgeStiffness,
-        BridgeDamping,
-        BridgeGravity,
-        BridgeWidth,
-        CrowdPerM2,
-        CrowdMass,
-        CrowdDuration,
-        PedMass,
-        PedFp,
-        PedHarmonics,
-        PedPhases,
-        PedSpeed,
-        PedTail,
-        PedTransfer,
-        SolverModes,
-        SolverRtol,
-    ] {
+    // A key and its alternative (`crowd.traffic_class`, `pedestrian.step_length_m`) check
+    // the same value, and `pedestrian.load_model` has no range.
+    for (f, _) in FIELD_KEYS {
         check_field(s, f)?;
     }
     let same = s.left == s.right;

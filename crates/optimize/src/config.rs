@@ -594,6 +594,21 @@ mod tests {
         OptimizeConfig::parse(t.get("optimize").and_then(|v| v.as_table()))
     }
 
+    /// Each `[optimize]` line of `cases` is refused, naming its key and saying what is allowed.
+    fn assert_invalid(cases: &[(&str, &str, &str)]) {
+        for (line, key, allowed) in cases {
+            match parse(&format!("[optimize]\n{line}\n")) {
+                Err(OptimizeError::Invalid {
+                    key: k, allowed: a, ..
+                }) => {
+                    assert_eq!(k, *key, "{line}");
+                    assert!(a.contains(allowed), "{line}: {a}");
+                }
+                other => panic!("{line}: {other:?}"),
+            }
+        }
+    }
+
     #[test]
     fn defaults_are_the_study_search() {
         let c = OptimizeConfig::parse(None).unwrap();
@@ -685,17 +700,7 @@ beta_s = [0.7, 0.95]
             ("objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\nreference_point = [1.0]", "reference_point", "2 finite"),
             ("objectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\nmutation_probability = 2", "mutation_probability", "[0, 1]"),
         ];
-        for (line, key, allowed) in cases {
-            match parse(&format!("[optimize]\n{line}\n")) {
-                Err(OptimizeError::Invalid {
-                    key: k, allowed: a, ..
-                }) => {
-                    assert_eq!(k, key, "{line}");
-                    assert!(a.contains(allowed), "{line}: {a}");
-                }
-                other => panic!("{line}: {other:?}"),
-            }
-        }
+        assert_invalid(&cases);
     }
 
     #[test]
@@ -735,16 +740,6 @@ beta_s = [0.7, 0.95]
                 "beta_s",
             ),
         ];
-        for (line, key, allowed) in cases {
-            match parse(&format!("[optimize]\n{line}\n")) {
-                Err(OptimizeError::Invalid {
-                    key: k, allowed: a, ..
-                }) => {
-                    assert_eq!(k, key, "{line}");
-                    assert!(a.contains(allowed), "{line}: {a}");
-                }
-                other => panic!("{line}: {other:?}"),
-            }
-        }
+        assert_invalid(&cases);
     }
 }

@@ -12,9 +12,12 @@
 
 use crate::error::OptimizeError;
 use crate::nsga2::{self, MultiEvaluation, MultiProblem, MultiRecord, Nsga2Settings, Nsga2State};
-use crate::output::{atomic_write_text, TMP_SUFFIX};
+use crate::output::atomic_write_text;
 use crate::rng::Rng;
-use crate::search::{evaluations_path, generation_path, state_path, Identity};
+use crate::search::{
+    bits, changed, check_format_version, evaluations_path, generation_path, read_state,
+    remove_tmp_files, state_path, unbits, unreadable, Identity,
+};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -90,14 +93,6 @@ pub fn pareto_path(dir: &Path) -> PathBuf {
 /// Path of the hypervolume history.
 pub fn history_path(dir: &Path) -> PathBuf {
     dir.join("history.parquet")
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-fn unbits(v: &[u64]) -> Vec<f64> {
-    v.iter().map(|b| f64::from_bits(*b)).collect()
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -187,46 +182,20 @@ struct Checkpoint {
 
 fn load(spec: &MoSpec) -> Result<Option<Checkpoint>, OptimizeError> {
     let dir = &spec.dir;
-    let path = state_path(dir);
-    if !path.exists() {
+    let Some((path, text)) = read_state(dir)? else {
         return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| OptimizeError::io(&path, e))?;
-    let unreadable = |reason: String| OptimizeError::Checkpoint {
-        path: path.display().to_string(),
-        reason,
     };
     let v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
-    let changed = |what: &str, stored: &str, current: &str| OptimizeError::Changed {
-        dir: dir.display().to_string(),
-        what: what.to_string(),
-        stored: stored.to_string(),
-        current: current.to_string(),
-    };
-    let field = |k: &str| v[k].as_str().unwrap_or("").to_string();
+        serde_json::from_str(&text).map_err(|e| unreadable(&path, e.to_string()))?;
+    let field = |k: &str| v[k].as_str().unwrap_or("");
     let algorithm = v["algorithm"].as_str().unwrap_or("de");
     if algorithm != "nsga2" {
-        return Err(changed("search algorithm", algorithm, "nsga2"));
+        return Err(changed(dir, "search algorithm", algorithm, "nsga2"));
     }
-    let id = &spec.identity;
-    for (what, stored, current) in [
-        ("problem", field("problem"), &id.problem),
-        ("job hash", field("job_hash"), &id.job_hash),
-        ("[optimize] settings", field("settings"), &id.settings),
-    ] {
-        if stored != *current {
-            return Err(changed(what, &stored, current));
-        }
-    }
-    let c: Checkpoint = serde_json::from_value(v).map_err(|e| unreadable(e.to_string()))?;
-    if c.format_version != MO_CHECKPOINT_FORMAT_VERSION {
-        return Err(changed(
-            "checkpoint format version",
-            &c.format_version.to_string(),
-            &MO_CHECKPOINT_FORMAT_VERSION.to_string(),
-        ));
-    }
+    spec.identity
+        .check(dir, field("problem"), field("job_hash"), field("settings"))?;
+    let c: Checkpoint = serde_json::from_value(v).map_err(|e| unreadable(&path, e.to_string()))?;
+    check_format_version(dir, c.format_version, MO_CHECKPOINT_FORMAT_VERSION)?;
     Ok(Some(c))
 }
 
@@ -360,19 +329,6 @@ impl Columns {
         }
         cols
     }
-}
-
-fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
-    for d in [dir.to_path_buf(), dir.join("evaluations")] {
-        let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.ends_with(TMP_SUFFIX) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-    Ok(())
 }
 
 fn sorted_front(archive: &[MultiRecord]) -> Vec<MultiRecord> {

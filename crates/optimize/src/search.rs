@@ -103,7 +103,7 @@ impl StoredEval {
             feasible: e.feasible,
             violation_bits: e.violation.to_bits(),
             status: e.status.clone(),
-            derived_bits: e.derived.iter().map(|v| v.to_bits()).collect(),
+            derived_bits: bits(&e.derived),
         }
     }
     fn to(&self) -> Evaluation {
@@ -112,11 +112,7 @@ impl StoredEval {
             feasible: self.feasible,
             violation: f64::from_bits(self.violation_bits),
             status: self.status.clone(),
-            derived: self
-                .derived_bits
-                .iter()
-                .map(|b| f64::from_bits(*b))
-                .collect(),
+            derived: unbits(&self.derived_bits),
         }
     }
 }
@@ -138,7 +134,7 @@ impl StoredRecord {
         StoredRecord {
             generation: r.generation,
             index: r.index,
-            x_bits: r.x.iter().map(|v| v.to_bits()).collect(),
+            x_bits: bits(&r.x),
             eval: StoredEval::from(&r.eval),
             x: r.x.clone(),
             objective: r.eval.objective.is_finite().then_some(r.eval.objective),
@@ -148,7 +144,7 @@ impl StoredRecord {
         Record {
             generation: self.generation,
             index: self.index,
-            x: self.x_bits.iter().map(|b| f64::from_bits(*b)).collect(),
+            x: unbits(&self.x_bits),
             eval: self.eval.to(),
         }
     }
@@ -192,7 +188,18 @@ pub fn evaluations_path(dir: &Path) -> PathBuf {
     dir.join("evaluations.parquet")
 }
 
-fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
+/// The bit patterns of `v` (a checkpoint stores floats bit for bit).
+pub(crate) fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// The floats of the bit patterns `v`.
+pub(crate) fn unbits(v: &[u64]) -> Vec<f64> {
+    v.iter().map(|b| f64::from_bits(*b)).collect()
+}
+
+/// Removes the temporary files an interrupted write left in `dir` and `dir/evaluations`.
+pub(crate) fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
     for d in [dir.to_path_buf(), dir.join("evaluations")] {
         let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
         for e in entries.flatten() {
@@ -204,42 +211,83 @@ fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
     Ok(())
 }
 
-fn load(dir: &Path, spec: &SearchSpec) -> Result<Option<Checkpoint>, OptimizeError> {
+/// The text of `DIR/state.json` and its path, or `None` when the folder has no checkpoint yet.
+pub(crate) fn read_state(dir: &Path) -> Result<Option<(PathBuf, String)>, OptimizeError> {
     let path = state_path(dir);
     if !path.exists() {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&path).map_err(|e| OptimizeError::io(&path, e))?;
-    let c: Checkpoint = serde_json::from_str(&text).map_err(|e| OptimizeError::Checkpoint {
+    Ok(Some((path, text)))
+}
+
+/// The error of a checkpoint that does not parse.
+pub(crate) fn unreadable(path: &Path, reason: String) -> OptimizeError {
+    OptimizeError::Checkpoint {
         path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
-    let changed = |what: &str, stored: &str, current: &str| OptimizeError::Changed {
+        reason,
+    }
+}
+
+/// The refusal to resume the folder `dir` whose stored `what` differs.
+pub(crate) fn changed(dir: &Path, what: &str, stored: &str, current: &str) -> OptimizeError {
+    OptimizeError::Changed {
         dir: dir.display().to_string(),
         what: what.to_string(),
         stored: stored.to_string(),
         current: current.to_string(),
-    };
-    if c.format_version != CHECKPOINT_FORMAT_VERSION {
+    }
+}
+
+/// Refuses a checkpoint of another format version than `current`.
+pub(crate) fn check_format_version(
+    dir: &Path,
+    stored: u32,
+    current: u32,
+) -> Result<(), OptimizeError> {
+    if stored != current {
         return Err(changed(
+            dir,
             "checkpoint format version",
-            &c.format_version.to_string(),
-            &CHECKPOINT_FORMAT_VERSION.to_string(),
+            &stored.to_string(),
+            &current.to_string(),
         ));
     }
-    if c.problem != spec.identity.problem {
-        return Err(changed("problem", &c.problem, &spec.identity.problem));
+    Ok(())
+}
+
+impl Identity {
+    /// Refuses the folder `dir` whose checkpoint holds another problem, job hash or settings
+    /// (checked in that order).
+    pub(crate) fn check(
+        &self,
+        dir: &Path,
+        problem: &str,
+        job_hash: &str,
+        settings: &str,
+    ) -> Result<(), OptimizeError> {
+        for (what, stored, current) in [
+            ("problem", problem, &self.problem),
+            ("job hash", job_hash, &self.job_hash),
+            ("[optimize] settings", settings, &self.settings),
+        ] {
+            if stored != current {
+                return Err(changed(dir, what, stored, current));
+            }
+        }
+        Ok(())
     }
-    if c.job_hash != spec.identity.job_hash {
-        return Err(changed("job hash", &c.job_hash, &spec.identity.job_hash));
-    }
-    if c.settings != spec.identity.settings {
-        return Err(changed(
-            "[optimize] settings",
-            &c.settings,
-            &spec.identity.settings,
-        ));
-    }
+}
+
+fn load(dir: &Path, spec: &SearchSpec) -> Result<Option<Checkpoint>, OptimizeError> {
+    let Some((path, text)) = read_state(dir)? else {
+        return Ok(None);
+    };
+    let c: Checkpoint =
+        serde_json::from_str(&text).map_err(|e| unreadable(&path, e.to_string()))?;
+    check_format_version(dir, c.format_version, CHECKPOINT_FORMAT_VERSION)?;
+    spec.identity
+        .check(dir, &c.problem, &c.job_hash, &c.settings)?;
     Ok(Some(c))
 }
 
@@ -263,11 +311,7 @@ fn save(
         generations_done: state.generations_done,
         evaluations: state.evaluations,
         rng: state.rng.clone(),
-        population_bits: state
-            .population
-            .iter()
-            .map(|x| x.iter().map(|v| v.to_bits()).collect())
-            .collect(),
+        population_bits: state.population.iter().map(|x| bits(x)).collect(),
         fitness: state.fitness.iter().map(StoredEval::from).collect(),
         best: state.best.as_ref().map(StoredRecord::from),
         final_best: final_best.map(StoredRecord::from),
@@ -279,11 +323,7 @@ fn save(
 fn restore(c: &Checkpoint) -> DeState {
     DeState {
         generations_done: c.generations_done,
-        population: c
-            .population_bits
-            .iter()
-            .map(|x| x.iter().map(|b| f64::from_bits(*b)).collect())
-            .collect(),
+        population: c.population_bits.iter().map(|x| unbits(x)).collect(),
         fitness: c.fitness.iter().map(StoredEval::to).collect(),
         rng: c.rng.clone(),
         evaluations: c.evaluations,

@@ -2,6 +2,8 @@
 //! stacked panels, several curves each, with a legend).
 
 use crate::error::PlotError;
+use plotters::chart::MeshStyle;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -118,25 +120,74 @@ pub fn save<F: Figure>(figure: &F, path: &Path, size: Size) -> Result<(), PlotEr
         }
     }
     match format {
-        Format::Svg => {
-            let area = SVGBackend::new(path, dims).into_drawing_area();
-            area.fill(&WHITE).map_err(PlotError::draw)?;
-            figure.draw(&area, size)?;
-            area.present().map_err(|e| PlotError::Io {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
-        }
-        Format::Png => {
-            let area = BitMapBackend::new(path, dims).into_drawing_area();
-            area.fill(&WHITE).map_err(PlotError::draw)?;
-            figure.draw(&area, size)?;
-            area.present().map_err(|e| PlotError::Io {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
-        }
+        Format::Svg => draw_to_file(figure, SVGBackend::new(path, dims), size, path),
+        Format::Png => draw_to_file(figure, BitMapBackend::new(path, dims), size, path),
     }
+}
+
+/// Draws `figure` with `backend`, which writes `path`.
+fn draw_to_file<F: Figure, DB: DrawingBackend>(
+    figure: &F,
+    backend: DB,
+    size: Size,
+    path: &Path,
+) -> Result<(), PlotError> {
+    let area = backend.into_drawing_area();
+    draw_on_white(figure, &area, size)?;
+    area.present().map_err(|e| PlotError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Fills `area` white and draws `figure` on it.
+fn draw_on_white<F: Figure, DB: DrawingBackend>(
+    figure: &F,
+    area: &DrawingArea<DB, Shift>,
+    size: Size,
+) -> Result<(), PlotError> {
+    area.fill(&WHITE).map_err(PlotError::draw)?;
+    figure.draw(area, size)
+}
+
+/// The Cartesian chart of every figure on `area`: `title` above, room for the axis
+/// labels, x and y over the given ranges.
+pub(crate) fn chart_on<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    size: Size,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, PlotError> {
+    ChartBuilder::on(area)
+        .caption(title, (FAMILY, size.font(20.0)))
+        .margin(size.font(12.0) as i32)
+        .x_label_area_size(size.font(46.0) as i32)
+        .y_label_area_size(size.font(72.0) as i32)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(PlotError::draw)
+}
+
+/// The mesh of every figure: axis labels, fonts and short tick labels; the caller adds
+/// its own settings and draws it.
+pub(crate) fn mesh<'a, 'b, DB: DrawingBackend>(
+    ctx: &'b mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x_label: &str,
+    y_label: &str,
+    size: Size,
+) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    let mut m = ctx.configure_mesh();
+    m.x_desc(x_label)
+        .y_desc(y_label)
+        .axis_desc_style((FAMILY, size.font(17.0)))
+        .label_style((FAMILY, size.font(14.0)))
+        .x_label_formatter(&short_label)
+        .y_label_formatter(&short_label);
+    m
+}
+
+fn short_label(v: &f64) -> String {
+    crate::units::short(*v)
 }
 
 /// Draws `figure` as SVG text at `size` (for pages that embed their figures).
@@ -147,8 +198,7 @@ pub fn svg_string<F: Figure>(figure: &F, size: Size) -> Result<String, PlotError
     {
         let area =
             SVGBackend::with_string(&mut out, (size.width_px, size.height_px)).into_drawing_area();
-        area.fill(&WHITE).map_err(PlotError::draw)?;
-        figure.draw(&area, size)?;
+        draw_on_white(figure, &area, size)?;
         area.present().map_err(PlotError::draw)?;
     }
     Ok(out)
@@ -228,23 +278,17 @@ pub struct LineChart {
 }
 
 impl LineChart {
+    /// The points of every series.
+    fn points(&self) -> impl Iterator<Item = &(f64, f64)> {
+        self.series.iter().flat_map(|s| s.points.iter())
+    }
     fn x_range(&self) -> Option<(f64, f64)> {
-        let xs = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|p| p.1.is_finite())
-            .map(|p| p.0);
+        let xs = self.points().filter(|p| p.1.is_finite()).map(|p| p.0);
         let xs = xs.chain(self.markers.iter().map(|m| m.x));
         min_max(xs)
     }
     fn y_range(&self) -> Option<(f64, f64)> {
-        let ys = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|p| p.0.is_finite())
-            .map(|p| p.1);
+        let ys = self.points().filter(|p| p.0.is_finite()).map(|p| p.1);
         let (lo, hi) = min_max(ys)?;
         Some(if self.y_from_zero {
             (lo.min(0.0), hi.max(0.0))
@@ -406,24 +450,11 @@ fn draw_line_chart<DB: DrawingBackend>(
         pad(x_range, 0.0)
     };
     let y_range = pad(y_range, 0.05);
-    let label_font = (FAMILY, size.font(17.0));
     let tick_font = (FAMILY, size.font(14.0));
-    let mut ctx = ChartBuilder::on(area)
-        .caption(&chart.title, (FAMILY, size.font(20.0)))
-        .margin(size.font(12.0) as i32)
-        .x_label_area_size(size.font(46.0) as i32)
-        .y_label_area_size(size.font(72.0) as i32)
-        .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)
-        .map_err(PlotError::draw)?;
-    ctx.configure_mesh()
-        .x_desc(&chart.x_label)
-        .y_desc(&chart.y_label)
-        .axis_desc_style(label_font)
-        .label_style(tick_font)
+    let mut ctx = chart_on(area, &chart.title, size, x_range, y_range)?;
+    mesh(&mut ctx, &chart.x_label, &chart.y_label, size)
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(205, 205, 205))
-        .x_label_formatter(&|v| crate::units::short(*v))
-        .y_label_formatter(&|v| crate::units::short(*v))
         .x_labels(10)
         .y_labels(8)
         .draw()

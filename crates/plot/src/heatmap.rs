@@ -4,7 +4,7 @@
 //! inadmissible designs (β_s outside the window) crossed.
 
 use crate::error::PlotError;
-use crate::figure::{Figure, Size, FAMILY};
+use crate::figure::{chart_on, mesh, Figure, Size, FAMILY};
 use crate::table::{close, distinct, Table};
 use crate::units::{display, short};
 use plotters::coord::Shift;
@@ -49,7 +49,7 @@ pub struct HeatMap {
     pub xs: Vec<f64>,
     /// Cell centres along y (display units, increasing).
     pub ys: Vec<f64>,
-    /// Cells, row by row: `cells[j * xs.len() + i]` is at (xs[i], ys[j]).
+    /// Cells, row by row: `cells[j * xs.len() + i]` is at (`xs[i]`, `ys[j]`).
     pub cells: Vec<Cell>,
     /// For a categorical value (a comfort class column): the category names; a cell's
     /// value is then the index into them, drawn in [`COMFORT_COLOURS`] with a legend
@@ -388,21 +388,15 @@ impl Figure for HeatMap {
         let (main, side) = area.split_horizontally(size.width_px.saturating_sub(bar_w));
         let xe = edges(&self.xs);
         let ye = edges(&self.ys);
-        let mut ctx = ChartBuilder::on(&main)
-            .caption(&self.title, (FAMILY, size.font(20.0)))
-            .margin(size.font(12.0) as i32)
-            .x_label_area_size(size.font(46.0) as i32)
-            .y_label_area_size(size.font(72.0) as i32)
-            .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
-            .map_err(PlotError::draw)?;
-        ctx.configure_mesh()
+        let mut ctx = chart_on(
+            &main,
+            &self.title,
+            size,
+            (xe[0], xe[xe.len() - 1]),
+            (ye[0], ye[ye.len() - 1]),
+        )?;
+        mesh(&mut ctx, &self.x_label, &self.y_label, size)
             .disable_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .axis_desc_style((FAMILY, size.font(17.0)))
-            .label_style((FAMILY, size.font(14.0)))
-            .x_label_formatter(&|v| crate::units::short(*v))
-            .y_label_formatter(&|v| crate::units::short(*v))
             .x_labels(10)
             .y_labels(10)
             .draw()
@@ -502,15 +496,21 @@ fn draw_categories<DB: DrawingBackend>(
             BLACK.stroke_width(1),
         ))
         .map_err(PlotError::draw)?;
-        side.draw(&Text::new(
-            text,
-            (x0 + sw + f(6.0), y + f(1.0)),
-            font.clone(),
-        ))
-        .map_err(PlotError::draw)?;
+        swatch_label(side, text, (x0 + sw + f(6.0), y + f(1.0)), &font)?;
         y += f(24.0);
     }
     Ok(())
+}
+
+/// The text of a legend entry, at `at` right of its swatch.
+fn swatch_label<DB: DrawingBackend>(
+    side: &DrawingArea<DB, Shift>,
+    text: &str,
+    at: (i32, i32),
+    font: &TextStyle,
+) -> Result<(), PlotError> {
+    side.draw(&Text::new(text, at, font.clone()))
+        .map_err(PlotError::draw)
 }
 
 fn draw_colorbar<DB: DrawingBackend>(
@@ -597,12 +597,7 @@ fn draw_colorbar<DB: DrawingBackend>(
                     .map_err(PlotError::draw)?;
             }
         }
-        side.draw(&Text::new(
-            text,
-            (x0 + sw + f(6.0), y + f(1.0)),
-            label_font.clone(),
-        ))
-        .map_err(PlotError::draw)?;
+        swatch_label(side, text, (x0 + sw + f(6.0), y + f(1.0)), &label_font)?;
         y += f(24.0);
         let _ = w;
     }

@@ -2,7 +2,7 @@
 //! Pareto front of two objectives with the non-dominated designs marked.
 
 use crate::error::PlotError;
-use crate::figure::{min_max, pad, Figure, Size, FAMILY, PALETTE};
+use crate::figure::{chart_on, mesh, min_max, pad, Figure, Size, FAMILY, PALETTE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -48,20 +48,8 @@ impl Figure for Scatter {
             min_max(pts().filter(ok).map(|p| p.1)).unwrap_or((0.0, 1.0)),
             0.05,
         );
-        let mut ctx = ChartBuilder::on(area)
-            .caption(&self.title, (FAMILY, size.font(20.0)))
-            .margin(size.font(12.0) as i32)
-            .x_label_area_size(size.font(46.0) as i32)
-            .y_label_area_size(size.font(72.0) as i32)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .map_err(PlotError::draw)?;
-        ctx.configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .axis_desc_style((FAMILY, size.font(17.0)))
-            .label_style((FAMILY, size.font(14.0)))
-            .x_label_formatter(&|v| crate::units::short(*v))
-            .y_label_formatter(&|v| crate::units::short(*v))
+        let mut ctx = chart_on(area, &self.title, size, xr, yr)?;
+        mesh(&mut ctx, &self.x_label, &self.y_label, size)
             .draw()
             .map_err(PlotError::draw)?;
         for g in &self.groups {

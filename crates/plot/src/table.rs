@@ -4,7 +4,7 @@
 use crate::error::PlotError;
 use arrow_array::cast::AsArray;
 use arrow_array::types::*;
-use arrow_array::{Array, ArrayRef};
+use arrow_array::{Array, ArrayAccessor, ArrayRef};
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
@@ -219,6 +219,14 @@ fn numbers<T: ArrowPrimitiveType>(a: &dyn Array, f: impl Fn(T::Native) -> f64) -
     )
 }
 
+fn texts<'a>(s: impl ArrayAccessor<Item = &'a str>) -> Column {
+    Column::Text(
+        (0..s.len())
+            .map(|i| (!s.is_null(i)).then(|| s.value(i).to_string()))
+            .collect(),
+    )
+}
+
 fn convert(array: &ArrayRef) -> Option<Column> {
     let a = array.as_ref();
     Some(match a.data_type() {
@@ -240,30 +248,9 @@ fn convert(array: &ArrayRef) -> Option<Column> {
                     .collect(),
             )
         }
-        DataType::Utf8 => {
-            let s = a.as_string::<i32>();
-            Column::Text(
-                (0..s.len())
-                    .map(|i| (!s.is_null(i)).then(|| s.value(i).to_string()))
-                    .collect(),
-            )
-        }
-        DataType::LargeUtf8 => {
-            let s = a.as_string::<i64>();
-            Column::Text(
-                (0..s.len())
-                    .map(|i| (!s.is_null(i)).then(|| s.value(i).to_string()))
-                    .collect(),
-            )
-        }
-        DataType::Utf8View => {
-            let s = a.as_string_view();
-            Column::Text(
-                (0..s.len())
-                    .map(|i| (!s.is_null(i)).then(|| s.value(i).to_string()))
-                    .collect(),
-            )
-        }
+        DataType::Utf8 => texts(a.as_string::<i32>()),
+        DataType::LargeUtf8 => texts(a.as_string::<i64>()),
+        DataType::Utf8View => texts(a.as_string_view()),
         DataType::Dictionary(_, _) => {
             let d = a.as_any_dictionary();
             let values = convert(d.values())?;

@@ -1,5 +1,5 @@
 //! What the scheduler needs from the physics and the tables: compute one
-//! chunk and commit it, check a committed chunk, reduce. [`QzsBackend`] is
+//! chunk and commit it, check a committed chunk, reduce. [`QzsBackend`](crate::QzsBackend) is
 //! the real one; tests use cheap fakes.
 
 use crate::error::SweepError;

@@ -655,12 +655,7 @@ pub fn reduce_dir<B: Backend>(
     dir: &Path,
     partial: bool,
 ) -> Result<String, SweepError> {
-    let m = Manifest::load(dir)?.ok_or_else(|| {
-        SweepError::bad_input(format!(
-            "{}: no manifest.json; not a sweep folder",
-            dir.display()
-        ))
-    })?;
+    let m = Manifest::require(dir)?;
     let plan = m.plan();
     mkdir(&dir.join("locks"))?;
     let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;

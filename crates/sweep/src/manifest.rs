@@ -97,6 +97,16 @@ impl Manifest {
             })
     }
 
+    /// Reads `DIR/manifest.json`, which must exist (bad input otherwise: not a sweep folder).
+    pub fn require(dir: &Path) -> Result<Manifest, SweepError> {
+        Manifest::load(dir)?.ok_or_else(|| {
+            SweepError::bad_input(format!(
+                "{}: no manifest.json; not a sweep folder",
+                dir.display()
+            ))
+        })
+    }
+
     /// Writes `DIR/manifest.json` and `DIR/job.toml` atomically.
     pub fn store(&self, dir: &Path) -> Result<(), SweepError> {
         write_atomic(&dir.join("job.toml"), self.job_text.as_bytes())?;

@@ -87,6 +87,18 @@ struct Fixed {
     started_unix_s: f64,
 }
 
+/// Seconds until `left` runs are done at `rate` runs per second: 0 when none are left,
+/// `None` when nothing has been measured yet.
+pub(crate) fn eta_s(left: u64, rate: f64) -> Option<f64> {
+    if left == 0 {
+        Some(0.0)
+    } else if rate > 0.0 {
+        Some(left as f64 / rate)
+    } else {
+        None
+    }
+}
+
 impl Fixed {
     fn snapshot(&self, c: &Counters, state: &str) -> ProgressFile {
         let runs_s = c.runs.load(Ordering::SeqCst);
@@ -112,13 +124,7 @@ impl Fixed {
             runs_done: done,
             runs_done_session: runs_s,
             runs_per_s: rate,
-            eta_s: if left == 0 {
-                Some(0.0)
-            } else if rate > 0.0 {
-                Some(left as f64 / rate)
-            } else {
-                None
-            },
+            eta_s: eta_s(left, rate),
         }
     }
 

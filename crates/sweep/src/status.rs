@@ -96,12 +96,7 @@ pub fn read_progress_files(dir: &Path) -> Vec<ProgressFile> {
 
 /// Reads the status of a sweep folder.
 pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
-    let m = Manifest::load(dir)?.ok_or_else(|| {
-        SweepError::bad_input(format!(
-            "{}: no manifest.json; not a sweep folder",
-            dir.display()
-        ))
-    })?;
+    let m = Manifest::require(dir)?;
     let plan = m.plan();
     let chunks_dir = dir.join("chunks");
     let (mut committed, mut summarized) = (BTreeSet::new(), BTreeSet::new());
@@ -192,13 +187,7 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
             1.0
         },
         runs_per_s: rate,
-        eta_s: if left == 0 {
-            Some(0.0)
-        } else if rate > 0.0 {
-            Some(left as f64 / rate)
-        } else {
-            None
-        },
+        eta_s: crate::progress::eta_s(left, rate),
         running,
         complete,
         reduced: complete && crate::engine::reduce_marker(dir).exists(),

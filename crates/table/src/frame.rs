@@ -11,7 +11,7 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::UInt8Type;
 use arrow_array::{Array, ArrayRef, BooleanArray, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
 use parquet::file::metadata::KeyValue;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -172,15 +172,7 @@ pub fn write_frame(
 
 /// Reads a whole Parquet file.
 pub fn read_frame(path: &Path) -> Result<Frame, TableError> {
-    let f = File::open(path).map_err(|e| TableError::io(path, e))?;
-    let b =
-        ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| TableError::parquet(path, e))?;
-    let metadata = file_kv(&b);
-    let schema = b.schema().clone();
-    let reader = b
-        .with_batch_size(READ_BATCH_ROWS)
-        .build()
-        .map_err(|e| TableError::parquet(path, e))?;
+    let (schema, metadata, reader) = open_batches(path)?;
     let mut batches = Vec::new();
     for batch in reader {
         batches.push(batch.map_err(|e| TableError::arrow(path, e))?);
@@ -371,10 +363,11 @@ fn missing(path: &Path, column: &str) -> TableError {
     }
 }
 
-fn for_each_batch(
-    path: &Path,
-    mut f: impl FnMut(&SchemaRef, &[(String, String)], &RecordBatch) -> Result<(), TableError>,
-) -> Result<(), TableError> {
+/// The schema, the key-value metadata and a batch reader of a Parquet file.
+type OpenFile = (SchemaRef, Vec<(String, String)>, ParquetRecordBatchReader);
+
+/// Opens the Parquet file `path` for reading by batches.
+fn open_batches(path: &Path) -> Result<OpenFile, TableError> {
     let file = File::open(path).map_err(|e| TableError::io(path, e))?;
     let b =
         ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| TableError::parquet(path, e))?;
@@ -384,6 +377,14 @@ fn for_each_batch(
         .with_batch_size(READ_BATCH_ROWS)
         .build()
         .map_err(|e| TableError::parquet(path, e))?;
+    Ok((schema, meta, reader))
+}
+
+fn for_each_batch(
+    path: &Path,
+    mut f: impl FnMut(&SchemaRef, &[(String, String)], &RecordBatch) -> Result<(), TableError>,
+) -> Result<(), TableError> {
+    let (schema, meta, reader) = open_batches(path)?;
     for batch in reader {
         f(
             &schema,

@@ -522,6 +522,18 @@ pub(crate) fn designs_batch(
 
 // ---------------------------------------------------------------- reading
 
+/// `pub fn NAME(&self, column) -> Result<&'a ARRAY, TableError>` for each `NAME: ARRAY = "TYPE"`:
+/// the column as that array, or an error saying it is not of type `TYPE`.
+macro_rules! typed_columns {
+    ($($name:ident: $array:ty = $expected:literal;)*) => {
+        $(
+            pub fn $name(&self, name: &str) -> Result<&'a $array, TableError> {
+                self.typed(name, $expected)
+            }
+        )*
+    };
+}
+
 /// Typed access to the columns of a batch read from `path`.
 pub(crate) struct Cols<'a> {
     pub batch: &'a RecordBatch,
@@ -541,6 +553,13 @@ impl<'a> Cols<'a> {
                 found: "<missing>".to_string(),
             })
     }
+    /// The column `name` as an array of type `T` (called `expected` in the error).
+    fn typed<T: Array + 'static>(&self, name: &str, expected: &str) -> Result<&'a T, TableError> {
+        self.col(name)?
+            .as_any()
+            .downcast_ref::<T>()
+            .ok_or_else(|| self.wrong(name, expected))
+    }
     fn wrong(&self, name: &str, expected: &str) -> TableError {
         TableError::BadValue {
             path: self.path.to_path_buf(),
@@ -557,50 +576,17 @@ impl<'a> Cols<'a> {
             message: "null where a value is required".to_string(),
         }
     }
-    pub fn u64(&self, name: &str) -> Result<&'a UInt64Array, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<UInt64Array>()
-            .ok_or_else(|| self.wrong(name, "UInt64"))
-    }
-    pub fn u32(&self, name: &str) -> Result<&'a UInt32Array, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<UInt32Array>()
-            .ok_or_else(|| self.wrong(name, "UInt32"))
-    }
-
-    pub fn f64(&self, name: &str) -> Result<&'a Float64Array, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<Float64Array>()
-            .ok_or_else(|| self.wrong(name, "Float64"))
-    }
-    pub fn bool(&self, name: &str) -> Result<&'a BooleanArray, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<BooleanArray>()
-            .ok_or_else(|| self.wrong(name, "Boolean"))
-    }
-    pub fn str(&self, name: &str) -> Result<&'a StringArray, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<StringArray>()
-            .ok_or_else(|| self.wrong(name, "Utf8"))
-    }
-    pub fn list(&self, name: &str) -> Result<&'a ListArray, TableError> {
-        self.col(name)?
-            .as_any()
-            .downcast_ref::<ListArray>()
-            .ok_or_else(|| self.wrong(name, "List<Float64>"))
+    typed_columns! {
+        u64: UInt64Array = "UInt64";
+        u32: UInt32Array = "UInt32";
+        f64: Float64Array = "Float64";
+        bool: BooleanArray = "Boolean";
+        str: StringArray = "Utf8";
+        list: ListArray = "List<Float64>";
     }
     /// Statuses of a dictionary status column.
     pub fn statuses(&self, name: &str) -> Result<Vec<Status>, TableError> {
-        let d = self
-            .col(name)?
-            .as_any()
-            .downcast_ref::<DictionaryArray<UInt8Type>>()
-            .ok_or_else(|| self.wrong(name, "Dictionary<UInt8, Utf8>"))?;
+        let d: &DictionaryArray<UInt8Type> = self.typed(name, "Dictionary<UInt8, Utf8>")?;
         let values = d
             .values()
             .as_any()

@@ -129,24 +129,24 @@ pub fn design(grid: &Grid, id: u64) -> DesignOutput {
         })
         .collect();
     // Every third design carries a crowd check, with NaNs where a check stopped early.
-    let crowd = (id % 3 == 0).then(|| crate::CrowdRow {
-        traffic_class: (id % 2 == 0).then(|| "TC2".to_string()),
+    let crowd = id.is_multiple_of(3).then(|| crate::CrowdRow {
+        traffic_class: id.is_multiple_of(2).then(|| "TC2".to_string()),
         density_p_per_m2: 0.2,
-        design_status: if id % 2 == 0 {
+        design_status: if id.is_multiple_of(2) {
             "stiffened"
         } else {
             "no_equilibrium"
         }
         .to_string(),
-        max_acc_m_s2: if id % 2 == 0 {
+        max_acc_m_s2: if id.is_multiple_of(2) {
             0.01 * id as f64
         } else {
             f64::NAN
         },
-        mode: (id % 2 == 0).then_some(3),
-        f_hz: if id % 2 == 0 { 4.4 } else { f64::NAN },
-        at_x_m: if id % 2 == 0 { 25.0 } else { f64::NAN },
-        comfort_class: (id % 2 == 0).then(|| "CL1".to_string()),
+        mode: id.is_multiple_of(2).then_some(3),
+        f_hz: if id.is_multiple_of(2) { 4.4 } else { f64::NAN },
+        at_x_m: if id.is_multiple_of(2) { 25.0 } else { f64::NAN },
+        comfort_class: id.is_multiple_of(2).then(|| "CL1".to_string()),
         k_lin_n_per_m: [173e3, f64::INFINITY],
         z_s_m: [0.495, f64::NAN],
     });

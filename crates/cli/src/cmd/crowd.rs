@@ -7,7 +7,7 @@
 //! the governing peak (`crowd_max_acc_m_s2`, `crowd_mode`, `crowd_f_hz`, `crowd_at_x_m`) and
 //! `comfort_class`. Non-finite numbers are `null`.
 
-use super::modes::{num, show, statics_json, JobArgs};
+use super::modes::{num, show, statics_json, stroke, EndsTable};
 use qzs_solver::crowd::{crowd_check, CrowdResult};
 use serde_json::{Map, Value};
 
@@ -23,15 +23,8 @@ over time and the deck points x = 0, L/20, …, L is reported per mode, the larg
 and its comfort class (CL1 < 0.5, CL2 < 1.0, CL3 < 2.5 m/s², CL4 above) is given.\n\n\
 Example:\n  qzs crowd --set crowd.traffic_class=TC3 --json\n  qzs crowd jobs/default.toml --set support.beta_s=0.9";
 
-/// Arguments of `qzs crowd`.
-#[derive(clap::Args)]
-pub struct Args {
-    #[command(flatten)]
-    job: JobArgs,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    json: bool,
-}
+/// Arguments of `qzs crowd`: those of `qzs modes`.
+pub use super::modes::Args;
 
 /// Runs `qzs crowd`.
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -120,50 +113,17 @@ pub(crate) fn crowd_text(r: &CrowdResult) -> String {
         show(r.loaded_mass_per_length_kg_per_m, 1.0, 1),
     ));
     out.push_str(&format!("crowd design status: {}\n", r.status));
-    let (l, rr) = (&r.statics.left, &r.statics.right);
-    out.push_str(&format!(
-        "{:<34} {:>14} {:>14}\n",
-        "support under the crowd", "left", "right"
-    ));
-    let mut row = |name: &str, a: String, b: String| {
-        out.push_str(&format!("{name:<34} {a:>14} {b:>14}\n"));
-    };
-    row(
-        "static load S, kN",
-        show(l.static_load_n, 1e-3, 3),
-        show(rr.static_load_n, 1e-3, 3),
-    );
-    row(
-        "z_s unloaded -> loaded, mm",
+    let mut t = EndsTable::new(&mut out, "support under the crowd", &r.statics);
+    t.row("static load S, kN", |_, s| show(s.static_load_n, 1e-3, 3));
+    t.row("z_s unloaded -> loaded, mm", |i, s| {
         format!(
             "{} -> {}",
-            show(r.unloaded_z_s_m[0], 1e3, 1),
-            show(l.z_s_m, 1e3, 1)
-        ),
-        format!(
-            "{} -> {}",
-            show(r.unloaded_z_s_m[1], 1e3, 1),
-            show(rr.z_s_m, 1e3, 1)
-        ),
-    );
-    row(
-        "k_lin loaded, kN/m",
-        show(l.k_lin_n_per_m, 1e-3, 3),
-        show(rr.k_lin_n_per_m, 1e-3, 3),
-    );
-    row(
-        "stroke down / up, mm",
-        format!(
-            "{} / {}",
-            show(l.stroke_down_m, 1e3, 1),
-            show(l.stroke_up_m, 1e3, 1)
-        ),
-        format!(
-            "{} / {}",
-            show(rr.stroke_down_m, 1e3, 1),
-            show(rr.stroke_up_m, 1e3, 1)
-        ),
-    );
+            show(r.unloaded_z_s_m[i], 1e3, 1),
+            show(s.z_s_m, 1e3, 1)
+        )
+    });
+    t.row("k_lin loaded, kN/m", |_, s| show(s.k_lin_n_per_m, 1e-3, 3));
+    t.row("stroke down / up, mm", |_, s| stroke(s));
     if !r.modes.is_empty() {
         out.push_str(&format!(
             "{:>4} {:>10} {:>7} {:>7} {:>14} {:>8}\n",

@@ -29,14 +29,14 @@ impl JobArgs {
     }
 }
 
-/// Arguments of `qzs modes`.
+/// Arguments of `qzs modes` and `qzs crowd`.
 #[derive(clap::Args)]
 pub struct Args {
     #[command(flatten)]
-    job: JobArgs,
+    pub(crate) job: JobArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
 }
 
 /// Runs `qzs modes`.
@@ -130,82 +130,63 @@ pub(crate) fn show(x: f64, scale: f64, decimals: usize) -> String {
     }
 }
 
-fn yes_no(b: bool) -> &'static str {
-    if b {
-        "yes"
-    } else {
-        "no"
+fn yes_no(b: bool) -> String {
+    if b { "yes" } else { "no" }.to_string()
+}
+
+/// A support's stroke down and up, mm.
+pub(crate) fn stroke(s: &SupportStatics) -> String {
+    format!(
+        "{} / {}",
+        show(s.stroke_down_m, 1e3, 1),
+        show(s.stroke_up_m, 1e3, 1)
+    )
+}
+
+/// A text table of the two supports: a row is a name and its value at each end.
+pub(crate) struct EndsTable<'a> {
+    out: &'a mut String,
+    ends: [&'a SupportStatics; 2],
+}
+
+impl<'a> EndsTable<'a> {
+    /// Writes the header (`heading`, `left`, `right`) to `out`.
+    pub(crate) fn new(out: &'a mut String, heading: &str, statics: &'a Statics) -> EndsTable<'a> {
+        out.push_str(&format!("{heading:<34} {:>14} {:>14}\n", "left", "right"));
+        EndsTable {
+            out,
+            ends: [&statics.left, &statics.right],
+        }
+    }
+
+    /// A row of what `value` gives at each end (0 left, 1 right).
+    pub(crate) fn row(&mut self, name: &str, value: impl Fn(usize, &SupportStatics) -> String) {
+        let [a, b] = [0, 1].map(|i| value(i, self.ends[i]));
+        self.out.push_str(&format!("{name:<34} {a:>14} {b:>14}\n"));
     }
 }
 
 /// The static results as a readable table with units.
 pub(crate) fn statics_text(st: &Statics) -> String {
-    let (l, r) = (&st.left, &st.right);
     let mut out = String::new();
     out.push_str(&format!("design status: {}\n", st.status));
-    out.push_str(&format!(
-        "{:<34} {:>14} {:>14}\n",
-        "support", "left", "right"
-    ));
-    let mut row = |name: &str, a: String, b: String| {
-        out.push_str(&format!("{name:<34} {a:>14} {b:>14}\n"));
-    };
-    row("kind", l.kind.name().into(), r.kind.name().into());
-    row(
-        "k_v, kN/m",
-        show(l.k_v_n_per_m, 1e-3, 3),
-        show(r.k_v_n_per_m, 1e-3, 3),
-    );
-    row(
-        "k_h, kN/m",
-        show(l.k_h_n_per_m, 1e-3, 3),
-        show(r.k_h_n_per_m, 1e-3, 3),
-    );
-    row("beta_s (-)", show(l.beta_s, 1.0, 4), show(r.beta_s, 1.0, 4));
-    row(
-        "static load S, kN",
-        show(l.static_load_n, 1e-3, 3),
-        show(r.static_load_n, 1e-3, 3),
-    );
-    row(
-        "static travel z_s, mm",
-        show(l.z_s_m, 1e3, 3),
-        show(r.z_s_m, 1e3, 3),
-    );
-    row(
-        "k_lin = P'(z_s), kN/m",
-        show(l.k_lin_n_per_m, 1e-3, 3),
-        show(r.k_lin_n_per_m, 1e-3, 3),
-    );
-    row(
-        "equilibrium found",
-        yes_no(l.equilibrium_found).into(),
-        yes_no(r.equilibrium_found).into(),
-    );
-    row("stable", yes_no(l.stable).into(), yes_no(r.stable).into());
-    row(
-        "negative stiffness in stroke",
-        yes_no(l.negative_stiffness_in_stroke).into(),
-        yes_no(r.negative_stiffness_in_stroke).into(),
-    );
-    row(
-        "beta_s admissible",
-        yes_no(l.admissible).into(),
-        yes_no(r.admissible).into(),
-    );
-    row(
-        "stroke down / up, mm",
-        format!(
-            "{} / {}",
-            show(l.stroke_down_m, 1e3, 1),
-            show(l.stroke_up_m, 1e3, 1)
-        ),
-        format!(
-            "{} / {}",
-            show(r.stroke_down_m, 1e3, 1),
-            show(r.stroke_up_m, 1e3, 1)
-        ),
-    );
+    let mut t = EndsTable::new(&mut out, "support", st);
+    t.row("kind", |_, s| s.kind.name().into());
+    t.row("k_v, kN/m", |_, s| show(s.k_v_n_per_m, 1e-3, 3));
+    t.row("k_h, kN/m", |_, s| show(s.k_h_n_per_m, 1e-3, 3));
+    t.row("beta_s (-)", |_, s| show(s.beta_s, 1.0, 4));
+    t.row("static load S, kN", |_, s| show(s.static_load_n, 1e-3, 3));
+    t.row("static travel z_s, mm", |_, s| show(s.z_s_m, 1e3, 3));
+    t.row("k_lin = P'(z_s), kN/m", |_, s| {
+        show(s.k_lin_n_per_m, 1e-3, 3)
+    });
+    t.row("equilibrium found", |_, s| yes_no(s.equilibrium_found));
+    t.row("stable", |_, s| yes_no(s.stable));
+    t.row("negative stiffness in stroke", |_, s| {
+        yes_no(s.negative_stiffness_in_stroke)
+    });
+    t.row("beta_s admissible", |_, s| yes_no(s.admissible));
+    t.row("stroke down / up, mm", |_, s| stroke(s));
     if st.frequencies_hz.is_empty() {
         out.push_str("natural frequencies: not computed (design not integrable)\n");
     } else {

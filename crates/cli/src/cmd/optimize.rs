@@ -9,14 +9,14 @@
 //! NSGA-II instead and writes `evaluations.parquet` (with `rank` and
 //! `pareto`), `pareto.parquet`, `history.parquet` and `pareto.json`.
 
-use super::modes::JobArgs;
+use super::modes::{num, JobArgs};
 use crate::exit::CliError;
 use qzs_optimize::bridge::{BridgeProblem, MultiBridge};
 use qzs_optimize::config::OptimizeConfig;
 use qzs_optimize::de::Record;
 use qzs_optimize::mo_search::{run_mo_search, MoOutcome, MoProgress, MoSpec};
 use qzs_optimize::nsga2::MultiProblem;
-use qzs_optimize::search::{run_search, Identity, Phase, Progress, SearchSpec};
+use qzs_optimize::search::{run_search, Identity, Outcome, Phase, Progress, SearchSpec};
 use qzs_optimize::test_problems::{TestFunction, TestProblem, ZdtProblem};
 use qzs_optimize::{OptimizeError, Problem};
 use serde_json::{json, Value};
@@ -57,8 +57,28 @@ fn map_err(e: OptimizeError) -> anyhow::Error {
     }
 }
 
-fn num(x: f64) -> Value {
-    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+/// The metadata of the Parquet files of a search of `job` (tables of version `schema_version`).
+fn metadata(job: &qzs_job::Job, schema_version: u32) -> Vec<(String, String)> {
+    vec![
+        ("job_text".to_string(), job.canonical_text()),
+        ("job_hash".to_string(), job.hash()),
+        (
+            "engine_version".to_string(),
+            qzs_sweep::ENGINE_VERSION.to_string(),
+        ),
+        ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
+        ("schema_version".to_string(), schema_version.to_string()),
+        ("command".to_string(), "optimize".to_string()),
+    ]
+}
+
+/// The identity of a search of the bridge of `job` (a test problem replaces `problem`).
+fn identity(job: &qzs_job::Job, config: &OptimizeConfig) -> Identity {
+    Identity {
+        job_hash: job.hash(),
+        settings: config.fingerprint(),
+        problem: "bridge".into(),
+    }
 }
 
 /// Progress: a bar on a terminal, a plain line every few seconds otherwise.
@@ -171,6 +191,25 @@ impl<P: Problem> ProblemNames for P {
     }
 }
 
+/// Runs the search of `problem` in `pool`, reporting progress on `objective`.
+fn search<P: Problem>(
+    problem: &P,
+    spec: &SearchSpec,
+    pool: &rayon::ThreadPool,
+    budget: u64,
+    objective: &str,
+) -> anyhow::Result<Outcome> {
+    let mut rep = Reporter::new(budget, objective);
+    let outcome = pool.install(|| {
+        run_search(problem, spec, &mut |p| {
+            rep.update(p);
+            ControlFlow::Continue(())
+        })
+    });
+    rep.finish();
+    outcome.map_err(map_err)
+}
+
 fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
     qzs_optimize::output::atomic_write_text(path, text).map_err(map_err)
 }
@@ -186,31 +225,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if config.is_multi() {
         return run_multi(&args, &job, &config, &pool);
     }
-    let metadata = vec![
-        ("job_text".to_string(), job.canonical_text()),
-        ("job_hash".to_string(), job.hash()),
-        (
-            "engine_version".to_string(),
-            qzs_sweep::ENGINE_VERSION.to_string(),
-        ),
-        ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
-        (
-            "schema_version".to_string(),
-            qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION.to_string(),
-        ),
-        ("command".to_string(), "optimize".to_string()),
-        ("objective".to_string(), config.objective.clone()),
-    ];
+    let mut metadata = metadata(&job, qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION);
+    metadata.push(("objective".to_string(), config.objective.clone()));
     let dir = args.out.clone();
     let mut spec = SearchSpec {
         dir: dir.clone(),
         de: config.de.clone(),
         local: config.local.clone(),
-        identity: Identity {
-            job_hash: job.hash(),
-            settings: config.fingerprint(),
-            problem: "bridge".into(),
-        },
+        identity: identity(&job, &config),
         metadata,
     };
     let budget =
@@ -231,15 +253,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             delay_ms: args.test_delay_ms,
         };
         spec.identity.problem = format!("test:{name}:{}", args.test_dim);
-        let mut rep = Reporter::new(budget, "f");
-        let outcome = pool.install(|| {
-            run_search(&problem, &spec, &mut |p| {
-                rep.update(p);
-                ControlFlow::Continue(())
-            })
-        });
-        rep.finish();
-        let outcome = outcome.map_err(map_err)?;
+        let outcome = search(&problem, &spec, &pool, budget, "f")?;
         let j = best_json(&problem, &outcome.best, outcome.evaluations, "f");
         write_text(&dir.join("best.json"), &format!("{j:#}\n"))?;
         println!("{j}");
@@ -247,15 +261,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     let problem = BridgeProblem::new(job.clone(), config.clone()).map_err(map_err)?;
-    let mut rep = Reporter::new(budget, &config.objective);
-    let outcome = pool.install(|| {
-        run_search(&problem, &spec, &mut |p| {
-            rep.update(p);
-            ControlFlow::Continue(())
-        })
-    });
-    rep.finish();
-    let outcome = outcome.map_err(map_err)?;
+    let outcome = search(&problem, &spec, &pool, budget, &config.objective)?;
     if let Some(at) = outcome.resumed_at {
         eprintln!(
             "optimize: continued the search in {} from generation {at}",
@@ -357,30 +363,12 @@ fn run_multi(
     pool: &rayon::ThreadPool,
 ) -> anyhow::Result<()> {
     let nsga = config.nsga.clone().expect("a multi-objective config");
-    let metadata = vec![
-        ("job_text".to_string(), job.canonical_text()),
-        ("job_hash".to_string(), job.hash()),
-        (
-            "engine_version".to_string(),
-            qzs_sweep::ENGINE_VERSION.to_string(),
-        ),
-        ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
-        (
-            "schema_version".to_string(),
-            qzs_optimize::mo_search::MO_SCHEMA_VERSION.to_string(),
-        ),
-        ("command".to_string(), "optimize".to_string()),
-    ];
     let dir = args.out.clone();
     let mut spec = MoSpec {
         dir: dir.clone(),
         nsga,
-        identity: Identity {
-            job_hash: job.hash(),
-            settings: config.fingerprint(),
-            problem: "bridge".into(),
-        },
-        metadata,
+        identity: identity(job, config),
+        metadata: metadata(job, qzs_optimize::mo_search::MO_SCHEMA_VERSION),
     };
     let bridge;
     let zdt;

@@ -129,9 +129,9 @@ fn summary(design: &Design, r: &RunResult, fp_hz: f64) -> String {
     ));
     if let Some(a) = r.accuracy {
         s.push_str(&format!(
-            "error control: {} steps per pacing period, estimated relative error {} ({})\n",
+            "error control: {} steps per pacing period, estimated relative error {:.2e} ({})\n",
             a.steps_per_period,
-            format!("{:.2e}", a.est_rel_err),
+            a.est_rel_err,
             if a.met {
                 "within solver.rtol"
             } else {

@@ -160,12 +160,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn stored_job(dir: &Path) -> anyhow::Result<Job> {
-    let m = Manifest::load(dir).map_err(cli_error)?.ok_or_else(|| {
-        CliError::bad_input(format!(
-            "{}: no manifest.json; not a sweep folder",
-            dir.display()
-        ))
-    })?;
+    let m = Manifest::require(dir).map_err(cli_error)?;
     let job = Job::parse(&m.job_text, &[]).map_err(|e| {
         CliError::bad_input(format!(
             "{}: the stored job does not parse: {e}",
