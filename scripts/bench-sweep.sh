@@ -53,11 +53,11 @@ load_model = "force"
 TOML
 echo "10-million-run grid, slice --shard 1/2000:"
 if [ -x /usr/bin/time ]; then
-  /usr/bin/time -v "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress quiet --report-memory 2> "$TMP/time.txt" || { cat "$TMP/time.txt"; exit 1; }
+  /usr/bin/time -v "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress lines --report-memory 2> "$TMP/time.txt" || { cat "$TMP/time.txt"; exit 1; }
   grep -E "^(sweep|estimate|peak memory)" "$TMP/time.txt" || true
   grep "Maximum resident set size" "$TMP/time.txt" | awk '{printf "max RSS (/usr/bin/time): %.1f MiB (target < 200 MiB)\n", $NF/1024}'
 else
-  "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress quiet --report-memory 2>&1 | grep -E "^(sweep|estimate|peak memory)"
+  "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress lines --report-memory 2>&1 | grep -E "^(sweep|estimate|peak memory)"
   echo "(target < 200 MiB; install the 'time' package for /usr/bin/time -v)"
 fi
 echo "slice throughput: $(python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['runs_per_s'])" "$TMP/big/progress-shard-1-of-2000.json") runs/s"

@@ -107,3 +107,25 @@ def test_page_judges_the_study_conclusions_with_numbers(page):
     assert "docs/model.md §8" in page
     for heading in ("## Ranking of the support types", "## 4 modes against 20", "## The study's design search"):
         assert heading in page
+
+
+def test_quick_worst_cases_do_not_exceed_the_committed_full_page(page):
+    """The quick frequency sets are subsets of the full ones (1.5–3.0 Hz step 0.3 of step
+    0.03; 1.5–12 Hz step 1.5 of step 0.05), so each case's worst deflection on the quick
+    page can only be at most the one on the committed docs/study-comparison.md (same model,
+    same engine): a larger value means the sweep, the reduction or the committed page is wrong.
+    The slack covers the pages' rounding to 0.01 mm and the solver's tolerance."""
+    with open(os.path.join(ROOT, "docs", "study-comparison.md"), encoding="utf-8") as f:
+        committed = f.read()
+    _h, full_rows = _table_rows(committed, "case | table")
+    _h, quick_rows = _table_rows(page, "case | table")
+    full = {r["case"]: r for r in full_rows}
+    compared = 0
+    for r in quick_rows:
+        if r["case"] not in full:
+            continue
+        for col in ("qzs total mm", "bending mm", "stroke mm"):
+            q, f_ = float(r[col]), float(full[r["case"]][col])
+            assert q <= f_ * (1 + 1e-4) + 0.006, (r["case"], col, q, f_)
+        compared += 1
+    assert compared == len(CASES), (compared, sorted(full))

@@ -1,5 +1,6 @@
 //! `qzs`: the command line of the qzs engine. Thin: parses arguments, turns
 //! them into library values, maps errors to documented exit codes.
+#![forbid(unsafe_code)]
 
 mod cmd;
 mod exit;

@@ -299,7 +299,6 @@ length_m = 20.0
     .unwrap();
     let mut opts = qzs_sweep::SweepOptions::new(dir);
     opts.threads = Some(1);
-    opts.display = qzs_sweep::progress::Display::Quiet;
     let outcome = qzs_sweep::run_sweep(&qzs_sweep::QzsBackend::new(job), &opts).unwrap();
     assert!(outcome.complete);
 }

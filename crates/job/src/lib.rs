@@ -19,6 +19,7 @@
 //! # Ok::<(), qzs_job::JobError>(())
 //! ```
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod grid;
 mod keys;

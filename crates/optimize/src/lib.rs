@@ -19,6 +19,7 @@
 //! assert!(state.best.unwrap().eval.objective < 1e-4);
 //! ```
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod bridge;
 pub mod config;

@@ -13,6 +13,7 @@
 //! - [`history`]: a time history from `qzs simulate --out` with running RMS;
 //! - [`heatmap`]: a design value over two axes of a sweep's `designs.parquet`.
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod error;
 pub mod figure;

@@ -25,7 +25,6 @@ fn sweep(dir: &Path) -> (Table, Table) {
     let backend = qzs_sweep::QzsBackend::new(job);
     let mut opts = qzs_sweep::SweepOptions::new(dir);
     opts.threads = Some(1);
-    opts.display = qzs_sweep::progress::Display::Quiet;
     let outcome = qzs_sweep::run_sweep(&backend, &opts).unwrap();
     assert!(outcome.complete && outcome.reduced, "{outcome:?}");
     (

@@ -1406,34 +1406,4 @@ mod tests {
         assert_eq!(b.len(), 1);
         assert_eq!(b.omega_rad_s(), &[0.0]);
     }
-
-    /// Not an assertion: prints timings (`cargo test -p qzs-solver modal_timing -- --nocapture`).
-    #[test]
-    fn modal_timing() {
-        let br = bridge();
-        for n in [4usize, 20] {
-            let reps = if n == 4 { 2000 } else { 200 };
-            let t = std::time::Instant::now();
-            let mut acc = 0.0;
-            for i in 0..reps {
-                let k = 1e4 * (1.0 + i as f64 * 1e-3);
-                acc += ModalBasis::new(&br, k, k, n).unwrap().omega_rad_s()[n - 1];
-            }
-            let per_new = t.elapsed().as_secs_f64() / reps as f64;
-            let b = basis(490.5e3, 490.5e3, n);
-            let mut out = vec![0.0; n];
-            let evals = 100_000;
-            let t = std::time::Instant::now();
-            for i in 0..evals {
-                b.shapes_at(50.0 * i as f64 / evals as f64, &mut out);
-                acc += out[0];
-            }
-            let per_eval = t.elapsed().as_secs_f64() / evals as f64;
-            println!(
-                "modal N={n}: new {:.1} µs, shapes_at {:.0} ns (checksum {acc:.3e})",
-                per_new * 1e6,
-                per_eval * 1e9
-            );
-        }
-    }
 }

@@ -7,19 +7,18 @@ use crate::manifest::{
     engine_compatible, job_differences, Manifest, OverrideRecord, MANIFEST_FORMAT,
 };
 use crate::plan::ChunkPlan;
-use crate::progress::{format_duration, Display, Reporter};
+use crate::progress::{format_duration, Level, Observer, Reporter, Silent};
 use crate::shard::Shard;
-use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT, TRACE_ENV};
+use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT};
 use rayon::prelude::*;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
 
 /// Options of one sweep process.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct SweepOptions {
     /// The output folder.
     pub out_dir: PathBuf,
@@ -35,14 +34,30 @@ pub struct SweepOptions {
     pub force_engine_change: bool,
     /// Target runs per chunk for a new folder (None: [`DEFAULT_CHUNK_RUNS`]; an existing folder keeps its own).
     pub chunk_runs: Option<u64>,
-    /// How progress is shown.
-    pub display: Display,
-    /// Interval of plain progress lines.
-    pub line_interval: Duration,
+    /// Receives the sweep's messages and progress (the library prints nothing itself).
+    pub observer: Arc<dyn Observer>,
+    /// A debugging trace: when set, every computed chunk appends `computed <chunk index>`
+    /// to this file (the tests use it to stop a sweep at a known point).
+    pub trace_file: Option<PathBuf>,
+}
+
+impl std::fmt::Debug for SweepOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SweepOptions")
+            .field("out_dir", &self.out_dir)
+            .field("threads", &self.threads)
+            .field("shard", &self.shard)
+            .field("retry_failed", &self.retry_failed)
+            .field("force_job_change", &self.force_job_change)
+            .field("force_engine_change", &self.force_engine_change)
+            .field("chunk_runs", &self.chunk_runs)
+            .field("trace_file", &self.trace_file)
+            .finish_non_exhaustive()
+    }
 }
 
 impl SweepOptions {
-    /// Defaults for a folder: all cores, whole sweep, progress auto, lines every 5 s.
+    /// Defaults for a folder: all cores, the whole sweep, nothing shown.
     pub fn new(out_dir: impl Into<PathBuf>) -> SweepOptions {
         SweepOptions {
             out_dir: out_dir.into(),
@@ -52,9 +67,13 @@ impl SweepOptions {
             force_job_change: false,
             force_engine_change: false,
             chunk_runs: None,
-            display: Display::Auto,
-            line_interval: Duration::from_secs(5),
+            observer: Arc::new(Silent),
+            trace_file: None,
         }
+    }
+
+    fn say(&self, level: Level, text: &str) {
+        self.observer.message(level, text);
     }
 }
 
@@ -274,33 +293,6 @@ fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
     }
 }
 
-/// A lock every running sweep holds shared; taking it exclusively proves no other sweep runs.
-struct RunningLock {
-    file: fs::File,
-}
-
-impl RunningLock {
-    /// Takes the lock shared; returns whether this process is the only sweep (temp files are safe to remove).
-    fn take(dir: &Path) -> Result<(RunningLock, bool), SweepError> {
-        use std::os::unix::io::AsRawFd;
-        let p = dir.join("locks").join("running.lock");
-        let file = fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&p)
-            .map_err(|e| SweepError::io(&p, e))?;
-        // SAFETY: flock on our own descriptor.
-        let alone = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0;
-        Ok((RunningLock { file }, alone))
-    }
-    fn share(&self) {
-        use std::os::unix::io::AsRawFd;
-        // SAFETY: flock on our own descriptor.
-        unsafe { libc::flock(self.file.as_raw_fd(), libc::LOCK_SH) };
-    }
-}
-
 /// Removes temporary files in `DIR/chunks` (all of them when `all`, else only those of `shard`'s chunks)
 /// and in `DIR` itself (when `all`).
 fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
@@ -353,8 +345,8 @@ fn read_summary<B: Backend>(
     Ok(s)
 }
 
-fn trace(line: &str) {
-    if let Some(p) = std::env::var_os(TRACE_ENV) {
+fn trace(file: Option<&Path>, line: &str) {
+    if let Some(p) = file {
         if let Ok(mut f) = fs::OpenOptions::new().create(true).append(true).open(p) {
             let _ = f.write_all(format!("{line}\n").as_bytes());
         }
@@ -364,15 +356,64 @@ fn trace(line: &str) {
 /// Runs (or continues) a sweep of `backend`'s grid in `opts.out_dir` for `opts.shard`;
 /// writes the final tables when every chunk of every shard is committed.
 pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOutcome, SweepError> {
-    let dir = opts.out_dir.as_path();
-    let shard = opts.shard;
-
     // Phase A, read-only: validate, check an existing folder, estimate.
     backend.validate()?;
-    let existing = Manifest::load(dir)?;
-    let plan = match &existing {
+    let plan = chunk_plan(backend, opts)?;
+    let threads = opts.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    if threads == 0 {
+        return Err(SweepError::bad_input("--threads 0: must be at least 1"));
+    }
+    estimate(backend, opts, &plan, threads)?;
+    // Phase B: folder, locks, manifest. The locks are held to the end.
+    let _locks = open_folder(backend, opts, &plan)?;
+    // Phase C: what is left to compute, then compute it.
+    let scan = resume_scan(backend, opts, &plan)?;
+    let (computed, runs_computed) = compute(backend, opts, &plan, &scan, threads)?;
+    // Phase D: reduce when every chunk of every shard is there.
+    let missing = missing_chunks(&opts.out_dir, plan.chunk_count);
+    let mut outcome = SweepOutcome {
+        chunks_computed: computed,
+        runs_computed,
+        chunks_skipped: scan.chunks_before,
+        chunks_missing: missing.len() as u64,
+        reduced: false,
+        complete: false,
+    };
+    let dir = opts.out_dir.as_path();
+    if missing.is_empty() {
+        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+        if reduce_marker(dir).exists() {
+            opts.say(
+                Level::Info,
+                &format!("final tables are current: {}", dir.display()),
+            );
+        } else {
+            let line = reduce_locked(backend, dir, &plan, false)?;
+            opts.say(Level::Info, &line);
+            outcome.reduced = true;
+        }
+        outcome.complete = true;
+    } else {
+        opts.say(Level::Info, &format!(
+            "shard {} done; {} chunk(s) of other shards still missing, the last shard to finish writes the final tables",
+            opts.shard,
+            missing.len()
+        ));
+    }
+    Ok(outcome)
+}
+
+/// The chunk plan: the existing folder's (checked against the job and `--chunk-runs`), or a
+/// new one.
+fn chunk_plan<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<ChunkPlan, SweepError> {
+    let dir = opts.out_dir.as_path();
+    match Manifest::load(dir)? {
         Some(m) => {
-            check_compatible(backend, m, opts)?;
+            check_compatible(backend, &m, opts)?;
             if let Some(t) = opts.chunk_runs {
                 if t != m.chunk_target_runs {
                     return Err(SweepError::refused(format!(
@@ -382,24 +423,31 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
                     )));
                 }
             }
-            m.plan()
+            Ok(m.plan())
         }
         None => {
             let target = opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS);
             if target == 0 {
                 return Err(SweepError::bad_input("--chunk-runs 0: must be at least 1"));
             }
-            ChunkPlan::new(backend.design_count(), backend.fp_count(), target)
+            Ok(ChunkPlan::new(
+                backend.design_count(),
+                backend.fp_count(),
+                target,
+            ))
         }
-    };
-    let threads = opts.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    if threads == 0 {
-        return Err(SweepError::bad_input("--threads 0: must be at least 1"));
     }
+}
+
+/// Says what the shard will compute, with the disk space and time it needs, and refuses
+/// when the disk cannot hold it (before anything is written).
+fn estimate<B: Backend>(
+    backend: &B,
+    opts: &SweepOptions,
+    plan: &ChunkPlan,
+    threads: usize,
+) -> Result<(), SweepError> {
+    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
     let shard_runs = plan.shard_runs(shard);
     // Committed chunks of this shard, from the folder listing (bounded by what is on disk).
     let committed_mine: Vec<u64> = committed_chunks(dir, plan.chunk_count)
@@ -427,16 +475,19 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     let rate = first_todo.and_then(|c| backend.calibrate_runs_per_s(plan.designs(c).start));
     let eta = rate
         .map(|r| missing_runs as f64 / (r * threads.min(plan.chunk_count.max(1) as usize) as f64));
-    eprintln!(
+    opts.say(Level::Info, &format!(
         "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {shard}: {} runs, {} to compute on {threads} thread(s)",
         plan.design_count, plan.fp_count, plan.run_count(), plan.chunk_count, plan.designs_per_chunk, shard_runs, missing_runs
-    );
-    eprintln!(
-        "estimate: {} on disk (chunks{}), {} free; time ~{}",
-        mib(need),
-        if reduced { "" } else { " + final tables" },
-        mib(free as f64),
-        eta.map(format_duration).unwrap_or_else(|| "unknown".into())
+    ));
+    opts.say(
+        Level::Info,
+        &format!(
+            "estimate: {} on disk (chunks{}), {} free; time ~{}",
+            mib(need),
+            if reduced { "" } else { " + final tables" },
+            mib(free as f64),
+            eta.map(format_duration).unwrap_or_else(|| "unknown".into())
+        ),
     );
     if need > free as f64 {
         return Err(SweepError::bad_input(format!(
@@ -446,21 +497,36 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
             mib(free as f64)
         )));
     }
+    Ok(())
+}
 
-    // Phase B: folder, locks, manifest.
+/// The locks a sweep process holds while it runs: its shard's, and the running lock
+/// (shared by every running sweep of the folder).
+struct FolderLocks {
+    _shard: FileLock,
+    _running: FileLock,
+}
+
+/// Creates the folder (or checks it again under its lock), writes or amends the manifest,
+/// removes leftover temporary files, and takes the shard's lock.
+fn open_folder<B: Backend>(
+    backend: &B,
+    opts: &SweepOptions,
+    plan: &ChunkPlan,
+) -> Result<FolderLocks, SweepError> {
+    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
     mkdir(&dir.join("chunks"))?;
     mkdir(&dir.join("locks"))?;
-    let _shard_lock = take_shard_lock(dir, shard)?;
-    let (running, alone) = RunningLock::take(dir)?;
+    let shard_lock = take_shard_lock(dir, shard)?;
+    // Every running sweep holds this lock shared; holding it exclusively proves no other
+    // sweep runs (and temporary files are safe to remove).
+    let (running, alone) =
+        FileLock::try_exclusive_or_open(&dir.join("locks").join("running.lock"))?;
     {
         let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
         match Manifest::load(dir)? {
-            None => new_manifest(
-                backend,
-                &plan,
-                opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS),
-            )
-            .store(dir)?,
+            None => new_manifest(backend, plan, opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS))
+                .store(dir)?,
             Some(mut m) => {
                 let records = check_compatible(backend, &m, opts)?;
                 if !records.is_empty() {
@@ -469,7 +535,7 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
                     m.overrides.extend(records);
                     m.store(dir)?;
                 }
-                if m.plan() != plan {
+                if m.plan() != *plan {
                     return Err(SweepError::refused(format!(
                         "{}: the manifest changed while starting; run again",
                         dir.display()
@@ -479,57 +545,100 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
         }
     }
     let removed = clean_temps(dir, shard, alone)?;
-    running.share();
+    running.share()?;
     if removed > 0 {
-        eprintln!("removed {removed} leftover temporary file(s)");
+        opts.say(
+            Level::Warning,
+            &format!("removed {removed} leftover temporary file(s)"),
+        );
     }
+    Ok(FolderLocks {
+        _shard: shard_lock,
+        _running: running,
+    })
+}
 
-    // Resume scan: what of this shard is committed, valid, and (with --retry-failed) free of failures.
-    let mut todo = vec![];
-    let (mut chunks_before, mut runs_before) = (0u64, 0u64);
+/// What the resume scan found of a shard.
+struct Scan {
+    /// The chunks to compute, in order.
+    todo: Vec<u64>,
+    /// Chunks (and their runs) committed before this process, valid and kept.
+    chunks_before: u64,
+    runs_before: u64,
+}
+
+/// The resume scan: which of the shard's chunks are committed and valid (and, with
+/// `--retry-failed`, free of failures); corrupt ones are removed to be recomputed.
+fn resume_scan<B: Backend>(
+    backend: &B,
+    opts: &SweepOptions,
+    plan: &ChunkPlan,
+) -> Result<Scan, SweepError> {
+    let dir = opts.out_dir.as_path();
+    let mut scan = Scan {
+        todo: Vec::new(),
+        chunks_before: 0,
+        runs_before: 0,
+    };
     let (mut corrupt, mut retried) = (0u64, 0u64);
-    for c in shard.chunks(plan.chunk_count) {
+    for c in opts.shard.chunks(plan.chunk_count) {
         let p = chunk_path(dir, c);
         if p.exists() {
             if !backend.chunk_is_valid(&p) {
                 remove_if_exists(&summary_path(dir, c))?;
                 remove_if_exists(&p)?;
                 corrupt += 1;
-                todo.push(c);
+                scan.todo.push(c);
                 continue;
             }
             if opts.retry_failed && read_summary(backend, dir, c)?.failed > 0 {
                 retried += 1;
-                todo.push(c);
+                scan.todo.push(c);
                 continue;
             }
-            chunks_before += 1;
-            runs_before += plan.runs_in(c);
+            scan.chunks_before += 1;
+            scan.runs_before += plan.runs_in(c);
         } else {
-            todo.push(c);
+            scan.todo.push(c);
         }
     }
     if corrupt > 0 {
-        eprintln!("{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed");
+        opts.say(
+            Level::Warning,
+            &format!(
+                "{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed"
+            ),
+        );
     }
     if opts.retry_failed {
-        eprintln!("--retry-failed: {retried} chunk(s) with failed runs will be recomputed");
+        opts.say(
+            Level::Warning,
+            &format!("--retry-failed: {retried} chunk(s) with failed runs will be recomputed"),
+        );
     }
-    if !todo.is_empty() {
+    if !scan.todo.is_empty() {
         remove_if_exists(&reduce_marker(dir))?;
     }
+    Ok(scan)
+}
 
-    // Compute.
-    let shard_chunks = shard.chunk_count_in(plan.chunk_count);
+/// Computes and commits the scan's chunks on `threads` workers, reporting progress; stops
+/// after the chunks in flight on a signal or the first error. Returns the chunks and runs
+/// committed.
+fn compute<B: Backend>(
+    backend: &B,
+    opts: &SweepOptions,
+    plan: &ChunkPlan,
+    scan: &Scan,
+    threads: usize,
+) -> Result<(u64, u64), SweepError> {
+    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
     let reporter = Reporter::start(
         dir,
         shard,
-        shard_chunks,
-        chunks_before,
-        shard_runs,
-        runs_before,
-        opts.display,
-        opts.line_interval,
+        (shard.chunk_count_in(plan.chunk_count), scan.chunks_before),
+        (plan.shard_runs(shard), scan.runs_before),
+        opts.observer.clone(),
     )?;
     let counters = reporter.counters();
     let abort = AtomicBool::new(false);
@@ -539,14 +648,15 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
         .build()
         .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))?;
     pool.install(|| {
-        todo.par_iter().with_max_len(1).for_each(|&c| {
+        scan.todo.par_iter().with_max_len(1).for_each(|&c| {
             if fsutil::stop_requested() || abort.load(Ordering::SeqCst) {
                 return;
             }
             let res = (|| -> Result<(), SweepError> {
                 remove_if_exists(&summary_path(dir, c))?;
                 let s = backend.compute_chunk(c, plan.designs(c), &chunk_path(dir, c))?;
-                trace(&format!("computed {c}"));
+                opts.observer.chunk_computed(c);
+                trace(opts.trace_file.as_deref(), &format!("computed {c}"));
                 fsutil::write_replace(
                     &summary_path(dir, c),
                     serde_json::to_string(&s)
@@ -569,43 +679,14 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
         let _ = reporter.finish("failed");
         return Err(e);
     }
-    if fsutil::stop_requested() && computed < todo.len() as u64 {
+    if fsutil::stop_requested() && computed < scan.todo.len() as u64 {
         reporter.finish("interrupted")?;
         return Err(SweepError::Interrupted {
             chunks_done: computed,
         });
     }
-    let fin = reporter.finish("finished")?;
-    eprintln!("{}", crate::progress::progress_line(&fin));
-
-    // Reduce when every chunk of every shard is there.
-    let missing = missing_chunks(dir, plan.chunk_count);
-    let mut outcome = SweepOutcome {
-        chunks_computed: computed,
-        runs_computed,
-        chunks_skipped: chunks_before,
-        chunks_missing: missing.len() as u64,
-        reduced: false,
-        complete: false,
-    };
-    if missing.is_empty() {
-        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
-        if reduce_marker(dir).exists() {
-            outcome.complete = true;
-            eprintln!("final tables are current: {}", dir.display());
-        } else {
-            let line = reduce_locked(backend, dir, &plan, false)?;
-            eprintln!("{line}");
-            outcome.reduced = true;
-            outcome.complete = true;
-        }
-    } else {
-        eprintln!(
-            "shard {shard} done; {} chunk(s) of other shards still missing, the last shard to finish writes the final tables",
-            missing.len()
-        );
-    }
-    Ok(outcome)
+    reporter.finish("finished")?;
+    Ok((computed, runs_computed))
 }
 
 /// Reduces while holding the folder lock: into a temporary folder, then renamed into place.

@@ -4,7 +4,6 @@ use crate::backend::{Backend, ChunkSummary};
 use crate::engine::{chunk_path, reduce_dir, run_sweep, summary_path, SweepOptions};
 use crate::error::SweepError;
 use crate::manifest::{AxisInfo, Manifest};
-use crate::progress::Display;
 use crate::shard::Shard;
 use crate::status::folder_status;
 use std::fs;
@@ -141,7 +140,6 @@ impl Backend for Fake {
 
 fn opts(dir: &Path) -> SweepOptions {
     let mut o = SweepOptions::new(dir);
-    o.display = Display::Quiet;
     o.chunk_runs = Some(8);
     o.threads = Some(2);
     o

@@ -3,7 +3,6 @@
 use crate::error::SweepError;
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, Write};
-use std::os::unix::io::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -89,16 +88,14 @@ impl FileLock {
     /// Tries to take the lock without waiting; on success writes `pid <pid>` into the file.
     pub fn try_exclusive(path: &Path) -> Result<TryLock, SweepError> {
         let mut file = open_lock(path)?;
-        // SAFETY: flock on a valid, owned file descriptor.
-        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-        if rc != 0 {
-            let err = std::io::Error::last_os_error();
-            if err.raw_os_error() == Some(libc::EWOULDBLOCK) {
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => {
                 let mut holder = String::new();
                 let _ = file.read_to_string(&mut holder);
                 return Ok(TryLock::Busy(holder.trim().to_string()));
             }
-            return Err(SweepError::io(path, err));
+            Err(fs::TryLockError::Error(e)) => return Err(SweepError::io(path, e)),
         }
         let _ = file.set_len(0);
         let _ = file.rewind();
@@ -114,20 +111,40 @@ impl FileLock {
     pub fn exclusive(path: &Path) -> Result<FileLock, SweepError> {
         let file = open_lock(path)?;
         loop {
-            // SAFETY: flock on a valid, owned file descriptor.
-            let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-            if rc == 0 {
-                break;
-            }
-            let err = std::io::Error::last_os_error();
-            if err.kind() != std::io::ErrorKind::Interrupted {
-                return Err(SweepError::io(path, err));
+            match file.lock() {
+                Ok(()) => break,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(SweepError::io(path, e)),
             }
         }
         Ok(FileLock {
             file,
             path: path.to_path_buf(),
         })
+    }
+
+    /// Opens the lock file and tries to take it exclusively without waiting: returns the
+    /// open lock and whether it is held exclusively (no other process holds it at all).
+    /// Follow with [`share`](Self::share) to hold it shared.
+    pub fn try_exclusive_or_open(path: &Path) -> Result<(FileLock, bool), SweepError> {
+        let file = open_lock(path)?;
+        let alone = match file.try_lock() {
+            Ok(()) => true,
+            Err(fs::TryLockError::WouldBlock) => false,
+            Err(fs::TryLockError::Error(e)) => return Err(SweepError::io(path, e)),
+        };
+        let lock = FileLock {
+            file,
+            path: path.to_path_buf(),
+        };
+        Ok((lock, alone))
+    }
+
+    /// Holds the lock shared (from exclusive, or from none), waiting for an exclusive holder.
+    pub fn share(&self) -> Result<(), SweepError> {
+        self.file
+            .lock_shared()
+            .map_err(|e| SweepError::io(&self.path, e))
     }
 
     /// The lock file.
@@ -138,10 +155,8 @@ impl FileLock {
 
 impl Drop for FileLock {
     fn drop(&mut self) {
-        // SAFETY: unlocking our own descriptor; closing it would release it anyway.
-        unsafe {
-            libc::flock(self.file.as_raw_fd(), libc::LOCK_UN);
-        }
+        // Closing the file would release it too.
+        let _ = self.file.unlock();
     }
 }
 

@@ -1,6 +1,7 @@
 //! The qzs sweep scheduler: chunks of designs, worker pool, checkpoints,
 //! resume, shards, locks and progress (docs/guarantees.md "Identity and sharding",
-//! "Checkpoint and resume: the guarantees", "Progress").
+//! "Checkpoint and resume: the guarantees", "Progress"). It prints nothing: messages and
+//! progress go to the [`Observer`] of [`SweepOptions`].
 //!
 //! The scheduler is generic over a [`Backend`], which computes and stores one
 //! chunk; [`QzsBackend`] is the real one (solver + Parquet tables). The output
@@ -36,6 +37,7 @@ pub use engine::{reduce_dir, run_sweep, SweepOptions, SweepOutcome};
 pub use error::SweepError;
 pub use manifest::Manifest;
 pub use plan::ChunkPlan;
+pub use progress::{Level, Observer, ProgressFile, Silent};
 pub use qzs::QzsBackend;
 pub use shard::Shard;
 pub use status::{folder_status, FolderStatus};
@@ -48,7 +50,3 @@ pub const GIT_COMMIT: &str = env!("QZS_GIT_COMMIT");
 
 /// Default target number of runs per chunk (chunks hold whole designs).
 pub const DEFAULT_CHUNK_RUNS: u64 = 256;
-
-/// Name of the debug environment variable: when set to a path, every
-/// committed chunk appends a line `computed <chunk index>` to that file.
-pub const TRACE_ENV: &str = "QZS_TRACE_CHUNKS";

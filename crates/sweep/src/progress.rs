@@ -1,12 +1,12 @@
-//! Progress: a bar on a terminal, a plain line every few seconds otherwise,
-//! and `DIR/progress-shard-I-of-N.json` rewritten atomically (one file per
-//! shard, so several processes never write the same file).
+//! Progress and messages: `DIR/progress-shard-I-of-N.json` rewritten atomically (one file
+//! per shard, so several processes never write the same file), and an [`Observer`] that the
+//! sweep hands its messages and progress snapshots to. The library prints nothing itself:
+//! the command line turns what the observer gets into a bar, plain lines or silence.
 
 use crate::error::SweepError;
 use crate::fsutil::{now_unix_s, write_replace};
 use crate::shard::Shard;
 use serde::{Deserialize, Serialize};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -135,16 +135,33 @@ impl Fixed {
     }
 }
 
-/// How progress is shown.
+/// How much a message matters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Display {
-    /// A bar if stderr is a terminal, else plain lines.
-    Auto,
-    /// Plain lines every `line_interval` (also on a terminal).
-    Lines,
-    /// Nothing on stderr (the progress file is still kept current).
-    Quiet,
+pub enum Level {
+    /// What the sweep is doing: its plan and estimate, the final tables.
+    Info,
+    /// Something the user should know even when progress is silenced: files removed,
+    /// chunks recomputed, a progress file that could not be written.
+    Warning,
 }
+
+/// Receives what a running sweep tells its user. Every method has a default that does
+/// nothing, so an observer implements only what it shows.
+pub trait Observer: Send + Sync {
+    /// A message (one line, no trailing newline).
+    fn message(&self, _level: Level, _text: &str) {}
+    /// The shard's progress: about every 100 ms while chunks are computed, and once with the
+    /// final state (`finished`, `interrupted` or `failed`) when they stop.
+    fn progress(&self, _p: &ProgressFile) {}
+    /// Chunk `chunk` was computed and is about to be committed (from a worker thread).
+    fn chunk_computed(&self, _chunk: u64) {}
+}
+
+/// An observer that shows nothing (the progress file is still kept current).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Observer for Silent {}
 
 /// Reports progress from a background thread until [`Reporter::finish`].
 pub struct Reporter {
@@ -152,23 +169,21 @@ pub struct Reporter {
     counters: Arc<Counters>,
     done: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
-    bar: Option<indicatif::ProgressBar>,
+    observer: Arc<dyn Observer>,
     last_error: Arc<Mutex<Option<SweepError>>>,
 }
 
 impl Reporter {
-    /// Starts reporting for a shard with the given totals and what was committed before.
-    #[allow(clippy::too_many_arguments)]
+    /// Starts reporting for a shard with the given totals and what was committed before:
+    /// the progress file every 2 s, snapshots to `observer` every 100 ms.
     pub fn start(
         dir: &Path,
         shard: Shard,
-        chunks_total: u64,
-        chunks_before: u64,
-        runs_total: u64,
-        runs_before: u64,
-        display: Display,
-        line_interval: Duration,
+        chunks: (u64, u64),
+        runs: (u64, u64),
+        observer: Arc<dyn Observer>,
     ) -> Result<Reporter, SweepError> {
+        let ((chunks_total, chunks_before), (runs_total, runs_before)) = (chunks, runs);
         let fixed = Arc::new(Fixed {
             dir: dir.to_path_buf(),
             shard,
@@ -184,44 +199,22 @@ impl Reporter {
             chunks: AtomicU64::new(0),
         });
         fixed.write(&counters, "running")?;
-        let bar = if display == Display::Auto && std::io::stderr().is_terminal() {
-            let b = indicatif::ProgressBar::new(runs_total);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} runs ({percent}%) {msg} ETA {eta}",
-                )
-                .expect("valid template"),
-            );
-            b.set_position(runs_before);
-            Some(b)
-        } else {
-            None
-        };
         let done = Arc::new(AtomicBool::new(false));
         let last_error = Arc::new(Mutex::new(None));
         let thread = {
-            let (fixed, counters, done, bar, last_error) = (
+            let (fixed, counters, done, observer, last_error) = (
                 fixed.clone(),
                 counters.clone(),
                 done.clone(),
-                bar.clone(),
+                observer.clone(),
                 last_error.clone(),
             );
-            let lines = display == Display::Lines || (display == Display::Auto && bar.is_none());
             std::thread::spawn(move || {
-                let file_interval = Duration::from_secs(2).min(line_interval);
-                let (mut last_file, mut last_line) = (Instant::now(), Instant::now());
+                let file_interval = Duration::from_secs(2);
+                let mut last_file = Instant::now();
                 while !done.load(Ordering::SeqCst) {
                     std::thread::sleep(Duration::from_millis(100));
-                    let p = fixed.snapshot(&counters, "running");
-                    if let Some(b) = &bar {
-                        b.set_position(p.runs_done);
-                        b.set_message(format!("{:.0} runs/s", p.runs_per_s));
-                    }
-                    if lines && last_line.elapsed() >= line_interval {
-                        last_line = Instant::now();
-                        eprintln!("{}", progress_line(&p));
-                    }
+                    observer.progress(&fixed.snapshot(&counters, "running"));
                     if last_file.elapsed() >= file_interval {
                         last_file = Instant::now();
                         if let Err(e) = fixed.write(&counters, "running") {
@@ -236,7 +229,7 @@ impl Reporter {
             counters,
             done,
             thread: Some(thread),
-            bar,
+            observer,
             last_error,
         })
     }
@@ -252,14 +245,14 @@ impl Reporter {
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
         self.fixed.write(&self.counters, state)?;
         if let Some(e) = self.last_error.lock().expect("not poisoned").take() {
-            eprintln!("warning: progress file: {e}");
+            self.observer
+                .message(Level::Warning, &format!("warning: progress file: {e}"));
         }
-        Ok(self.fixed.snapshot(&self.counters, state))
+        let last = self.fixed.snapshot(&self.counters, state);
+        self.observer.progress(&last);
+        Ok(last)
     }
 }
 
@@ -303,17 +296,17 @@ mod tests {
         assert_eq!(format_duration(7.2), "7s");
         assert_eq!(format_duration(3723.0), "1h02m03s");
         let d = tempfile::tempdir().unwrap();
-        let r = Reporter::start(
-            d.path(),
-            Shard::ALL,
-            10,
-            2,
-            1_200_000,
-            0,
-            Display::Quiet,
-            Duration::from_secs(5),
-        )
-        .unwrap();
+        /// Keeps the states of the snapshots it is given.
+        #[derive(Default)]
+        struct Recorder(Mutex<Vec<String>>);
+        impl Observer for Recorder {
+            fn progress(&self, p: &ProgressFile) {
+                self.0.lock().unwrap().push(p.state.clone());
+            }
+        }
+        let seen = Arc::new(Recorder::default());
+        let r =
+            Reporter::start(d.path(), Shard::ALL, (10, 2), (1_200_000, 0), seen.clone()).unwrap();
         r.counters().runs.store(12_000, Ordering::SeqCst);
         r.counters().chunks.store(3, Ordering::SeqCst);
         let p = r.finish("interrupted").unwrap();
@@ -328,5 +321,9 @@ mod tests {
         )
         .unwrap();
         assert_eq!(stored.chunks_done, 5);
+        // The observer's last snapshot is the final state, and it comes once.
+        let states = seen.0.lock().unwrap();
+        assert_eq!(states.last().map(String::as_str), Some("interrupted"));
+        assert_eq!(states.iter().filter(|s| *s != "running").count(), 1);
     }
 }

@@ -17,6 +17,7 @@
 //! assert!(layout.runs_schema().field_with_name("fp_hz").is_ok());
 //! ```
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod chunk;
 mod error;

@@ -13,6 +13,7 @@
 
 use crate::exit::CliError;
 use anyhow::{Context, Result};
+use qzs_solver::crowd::{crowd_check, Crowd};
 use qzs_solver::test_models::bench_pacing_hz;
 use qzs_solver::{
     Design, HorizontalStiffness, Integrator, Model, Pedestrian, Responses, RunResult,
@@ -289,7 +290,7 @@ pub fn run(args: Args) -> Result<()> {
     let grid = if args.no_grid {
         None
     } else {
-        Some(mixed_grid(&model)?)
+        Some(mixed_grid(&model, &job.crowd_or_default())?)
     };
     let fastest = ladder
         .iter()
@@ -395,6 +396,12 @@ pub fn run(args: Args) -> Result<()> {
             g.seconds,
             g.histogram_text()
         );
+        println!(
+            "  crowd check  {:>10.1} ms per design ({}): +{:.1} % on the mixed grid's time",
+            1e3 * g.crowd_seconds / g.designs as f64,
+            g.crowd_class,
+            100.0 * g.crowd_share()
+        );
     }
     Ok(())
 }
@@ -407,6 +414,9 @@ struct GridFigures {
     /// (steps per period, designs), ascending.
     steps: Vec<(u32, usize)>,
     not_met: usize,
+    /// The crowd check of every design (timed apart from the runs) and its traffic class.
+    crowd_seconds: f64,
+    crowd_class: String,
 }
 
 impl GridFigures {
@@ -418,7 +428,15 @@ impl GridFigures {
             "runs_per_s_per_core": self.runs as f64 / self.seconds,
             "steps_per_period_designs": self.steps.iter().map(|(m, n)| serde_json::json!({"steps_per_period": m, "designs": n})).collect::<Vec<_>>(),
             "tolerance_not_met_designs": self.not_met,
+            "crowd_check_seconds": self.crowd_seconds,
+            "crowd_check_share": self.crowd_share(),
+            "crowd_traffic_class": self.crowd_class,
         })
+    }
+
+    /// What the crowd check adds to the sweep's time, as a fraction of the runs' time.
+    fn crowd_share(&self) -> f64 {
+        self.crowd_seconds / self.seconds
     }
 
     fn histogram_text(&self) -> String {
@@ -433,8 +451,10 @@ impl GridFigures {
 
 /// Sweeps the mixed grid (θ0 ∈ [30°, 50°] and β_s ∈ [0.8, 0.98] at 10 values each,
 /// λ ∈ {0, 19 811} N·s/m; the rest of `model`) at the 51 pacing frequencies, on this
-/// thread, as a sweep does it: each design's setup and its runs under error control.
-fn mixed_grid(model: &Model) -> Result<GridFigures> {
+/// thread, as a sweep does it: each design's setup and its runs under error control; then,
+/// timed apart, each design's crowd check with `crowd` (docs/model.md §4b, once per design as a
+/// sweep with `[crowd]` makes it).
+fn mixed_grid(model: &Model, crowd: &Crowd) -> Result<GridFigures> {
     let fps = bench_pacing_hz();
     let mut designs = Vec::new();
     for i in 0..10 {
@@ -464,12 +484,23 @@ fn mixed_grid(model: &Model) -> Result<GridFigures> {
         }
         std::hint::black_box(&rs);
     }
+    let seconds = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    for m in &designs {
+        // A design with no loaded equilibrium is an answer of the check, not a failure.
+        std::hint::black_box(crowd_check(m, crowd).ok());
+    }
     Ok(GridFigures {
         designs: designs.len(),
         runs: runs_n,
-        seconds: start.elapsed().as_secs_f64(),
+        seconds,
         steps: hist.into_iter().collect(),
         not_met,
+        crowd_seconds: start.elapsed().as_secs_f64(),
+        crowd_class: crowd.traffic_class().map_or_else(
+            || format!("{} p/m²", crowd.density_p_per_m2(model.bridge.length_m)),
+            |c| c.name().to_string(),
+        ),
     })
 }
 

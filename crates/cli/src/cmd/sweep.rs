@@ -5,12 +5,101 @@
 use crate::cmd::modes::JobArgs;
 use crate::exit::CliError;
 use qzs_job::Job;
-use qzs_sweep::progress::Display;
+use qzs_sweep::progress::progress_line;
 use qzs_sweep::{
-    folder_status, reduce_dir, run_sweep, Manifest, QzsBackend, Shard, SweepError, SweepOptions,
+    folder_status, reduce_dir, run_sweep, Level, Manifest, Observer, ProgressFile, QzsBackend,
+    Shard, SweepError, SweepOptions,
 };
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Environment variable of a debugging trace: when set to a path, every computed chunk
+/// appends `computed <chunk index>` to that file (the kill/resume tests use it).
+const TRACE_ENV: &str = "QZS_TRACE_CHUNKS";
+
+/// How `qzs sweep` shows a sweep on stderr (`--progress`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Show {
+    /// A bar if stderr is a terminal, else plain lines.
+    Auto,
+    /// A plain progress line every interval, also on a terminal.
+    Lines,
+    /// Warnings only (the progress file is still kept current).
+    Quiet,
+}
+
+/// The sweep's observer on stderr: messages, then a bar or plain lines, then the last line.
+struct Stderr {
+    show: Show,
+    interval: Duration,
+    bar: Mutex<Option<indicatif::ProgressBar>>,
+    last_line: Mutex<Instant>,
+}
+
+impl Stderr {
+    fn new(show: Show, interval: Duration) -> Stderr {
+        Stderr {
+            show,
+            interval,
+            bar: Mutex::new(None),
+            last_line: Mutex::new(Instant::now()),
+        }
+    }
+
+    fn uses_bar(&self) -> bool {
+        self.show == Show::Auto && std::io::stderr().is_terminal()
+    }
+}
+
+impl Observer for Stderr {
+    fn message(&self, level: Level, text: &str) {
+        if self.show == Show::Quiet && level == Level::Info {
+            return;
+        }
+        match self.bar.lock().expect("not poisoned").as_ref() {
+            Some(b) => b.suspend(|| eprintln!("{text}")),
+            None => eprintln!("{text}"),
+        }
+    }
+
+    fn progress(&self, p: &ProgressFile) {
+        if self.show == Show::Quiet {
+            return;
+        }
+        let mut bar = self.bar.lock().expect("not poisoned");
+        if p.state != "running" {
+            if let Some(b) = bar.take() {
+                b.finish_and_clear();
+            }
+            if p.state == "finished" {
+                eprintln!("{}", progress_line(p));
+            }
+            return;
+        }
+        if self.uses_bar() {
+            let b = bar.get_or_insert_with(|| {
+                let b = indicatif::ProgressBar::new(p.runs_total);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} runs ({percent}%) {msg} ETA {eta}",
+                    )
+                    .expect("valid template"),
+                );
+                b
+            });
+            b.set_position(p.runs_done);
+            b.set_message(format!("{:.0} runs/s", p.runs_per_s));
+            return;
+        }
+        let mut last = self.last_line.lock().expect("not poisoned");
+        if last.elapsed() >= self.interval {
+            *last = Instant::now();
+            eprintln!("{}", progress_line(p));
+        }
+    }
+}
 
 /// Exit code of a sweep stopped by SIGINT/SIGTERM after committing the chunks in flight.
 pub const INTERRUPTED: i32 = 130;
@@ -28,7 +117,8 @@ pub struct RunOpts {
     /// Recompute the committed chunks that contain failed (diverged or panicked) runs.
     #[arg(long)]
     retry_failed: bool,
-    /// Progress display: auto (a bar on a terminal, else a line every few seconds), lines, quiet.
+    /// Progress display: auto (a bar on a terminal, else a line every few seconds), lines,
+    /// or quiet (warnings only).
     #[arg(long, value_name = "MODE", default_value = "auto")]
     progress: String,
     /// Seconds between plain progress lines.
@@ -110,10 +200,10 @@ fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
     if let Some(s) = &run.shard {
         o.shard = Shard::parse_or_auto(s, &|k| std::env::var(k).ok()).map_err(cli_error)?;
     }
-    o.display = match run.progress.as_str() {
-        "auto" => Display::Auto,
-        "lines" => Display::Lines,
-        "quiet" => Display::Quiet,
+    let show = match run.progress.as_str() {
+        "auto" => Show::Auto,
+        "lines" => Show::Lines,
+        "quiet" => Show::Quiet,
         other => {
             return Err(CliError::bad_input(format!(
                 "--progress {other}: expected auto, lines or quiet"
@@ -126,7 +216,11 @@ fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
             run.progress_interval_s
         )));
     }
-    o.line_interval = Duration::from_secs_f64(run.progress_interval_s);
+    o.observer = Arc::new(Stderr::new(
+        show,
+        Duration::from_secs_f64(run.progress_interval_s),
+    ));
+    o.trace_file = std::env::var_os(TRACE_ENV).map(PathBuf::from);
     Ok(o)
 }
 
@@ -144,7 +238,8 @@ fn go(job: Job, opts: SweepOptions, report_memory: bool) -> anyhow::Result<()> {
     }
     let out = res.map_err(cli_error)?;
     if out.complete {
-        eprintln!("done: {}", opts.out_dir.display());
+        let done = format!("done: {}", opts.out_dir.display());
+        opts.observer.message(Level::Info, &done);
     }
     Ok(())
 }

@@ -2189,10 +2189,23 @@ mod tests {
         }
     }
 
+    /// The kernels this CPU can run give the same bits: the baseline, AVX2 and (where the
+    /// CPU has it) AVX-512, which `Isa::Best` picks. On a CPU without AVX-512 that kernel
+    /// cannot run here, and the test says so rather than pass as if it had compared it.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         use super::{integrate_on, Isa};
         use crate::load::PedestrianLoad;
+        #[cfg(target_arch = "x86_64")]
+        {
+            let has = |f: bool, name: &str| {
+                if !f {
+                    eprintln!("every_instruction_set_gives_the_same_bits: no {name} on this CPU, its kernel is not compared");
+                }
+            };
+            has(std::is_x86_feature_detected!("avx512f"), "AVX-512");
+            has(std::is_x86_feature_detected!("avx2"), "AVX2");
+        }
         for (name, m) in default_cases() {
             let d = Design::new(&m).unwrap();
             let (fs, sys, sd) = d.lockstep_parts().unwrap();
