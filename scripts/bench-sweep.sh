@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# Sweep throughput and memory (see README.md, Sweeps):
-#  1. a fixed grid (20000 runs, long enough that start-up and the last chunk do not dominate) with --threads 1 and --threads 2: runs/s of each and the ratio
-#     (target >= 1.8x on 2 cores), next to the solver's single-thread throughput (`qzs bench`);
-#  2. peak memory of a 10-million-run grid run as a slice (--shard 1/2000), target < 200 MiB.
-# Usage: scripts/bench-sweep.sh [path/to/qzs]   (default: builds target/release/qzs)
+# Sweep throughput and memory, timed from outside (docs/benchmarks.md):
+#  1. the mixed grid of issue 21 (10 x 10 x 2 designs: theta0 30-50 deg, beta_s 0.8-0.98,
+#     lambda 0 | 19811 N s/m, at 51 f_p, default load model and tolerance) with --threads 1:
+#     wall-clock runs/s of the whole `qzs sweep` process (target 10000, goal 30000);
+#  2. a fixed grid (20000 runs, moving force) with --threads 1 and --threads 2: runs/s of each and
+#     the ratio (target >= 1.8x on 2 cores), next to the solver's single-thread throughput (`qzs bench`);
+#  3. peak memory of a 10-million-run grid run as a slice (--shard 1/2000), target < 200 MiB;
+#  4. with --default-job: the built-in default job (945 438 runs) on all cores, wall time
+#     and peak memory (target 60 s, goal 30 s; it takes tens of minutes on 2 cores today).
+# Prints the CPU and the instruction set the kernel runs first.
+# Usage: scripts/bench-sweep.sh [--default-job] [path/to/qzs]   (default: builds target/release/qzs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+DEFAULT_JOB=false
+if [ "${1:-}" = "--default-job" ]; then DEFAULT_JOB=true; shift; fi
 QZS=${1:-}
 if [ -z "$QZS" ]; then
   cargo build --release -q -p qzs-cli
@@ -13,6 +21,23 @@ if [ -z "$QZS" ]; then
 fi
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
+
+wall() { python3 -c "import sys; print('%.2f' % (float(sys.argv[2]) - float(sys.argv[1])))" "$1" "$2"; }
+echo "CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'); $(nproc) cores; $(grep -q avx512f /proc/cpuinfo && echo 'AVX-512' || echo 'AVX2 only, no AVX-512')"
+"$QZS" bench --json --repeat 1 --no-grid --skip-reference 2>/dev/null | python3 -c "import json,sys; print('kernel instruction set:', json.load(sys.stdin)['isa'])" || true
+
+cat > "$TMP/mixed.toml" <<'TOML'
+[grid]
+"support.theta0_deg" = { from = 30.0, to = 50.0, count = 10 }
+"support.beta_s" = { from = 0.8, to = 0.98, count = 10 }
+"support.lambda_n_s_per_m" = [0.0, 19811.0]
+"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 51 }
+TOML
+start=$(date +%s.%N)
+"$QZS" sweep "$TMP/mixed.toml" --out "$TMP/mixed" --threads 1 --progress quiet
+end=$(date +%s.%N)
+secs=$(wall "$start" "$end")
+printf 'mixed grid, --threads 1: 10200 runs in %s s wall = %.0f runs/s (target 10000, goal 30000)\n' "$secs" "$(python3 -c "print(10200 / $secs)")"
 
 cat > "$TMP/fixed.toml" <<'TOML'
 [pedestrian]
@@ -61,3 +86,11 @@ else
   echo "(target < 200 MiB; install the 'time' package for /usr/bin/time -v)"
 fi
 echo "slice throughput: $(python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['runs_per_s'])" "$TMP/big/progress-shard-1-of-2000.json") runs/s"
+
+if $DEFAULT_JOB; then
+  echo "the default job (945438 runs) on $(nproc) cores:"
+  start=$(date +%s.%N)
+  "$QZS" sweep --out "$TMP/default" --progress lines --progress-interval-s 60 --report-memory 2>&1 | grep -E "^(sweep|estimate|peak memory)"
+  end=$(date +%s.%N)
+  echo "default job: $(wall "$start" "$end") s wall (target 60 s, goal 30 s)"
+fi

@@ -27,6 +27,7 @@
 //! - C. Van Loan, "Computing integrals involving the matrix exponential", IEEE
 //!   Trans. Automatic Control 23 (1978) 395–404 (the augmented exponential).
 
+use crate::fast::GL8;
 use crate::dynamics::System;
 use crate::error::SolverError;
 use crate::modal::ModalBasis;
@@ -518,19 +519,6 @@ pub fn crowd_check(model: &Model, crowd: &Crowd) -> Result<CrowdResult, SolverEr
     }
     Ok(result)
 }
-
-/// Gauss–Legendre nodes and weights on [0, 1], 8 points (exact for degree 15).
-#[allow(clippy::excessive_precision)]
-const GL8: [(f64, f64); 8] = [
-    (0.019_855_071_751_231_856, 0.050_614_268_145_188_13),
-    (0.101_666_761_293_186_63, 0.111_190_517_226_687_24),
-    (0.237_233_795_041_835_5, 0.156_853_322_938_943_65),
-    (0.408_282_678_752_175_1, 0.181_341_891_689_180_99),
-    (0.591_717_321_247_824_9, 0.181_341_891_689_180_99),
-    (0.762_766_204_958_164_5, 0.156_853_322_938_943_65),
-    (0.898_333_238_706_813_4, 0.111_190_517_226_687_24),
-    (0.980_144_928_248_768_1, 0.050_614_268_145_188_13),
-];
 
 /// Cells of the deck on which the sign changes of φ_j are bracketed (and the most length
 /// one Gauss–Legendre panel covers).

@@ -880,27 +880,24 @@ pub(crate) fn integrate_on(
     out
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn block_avx512(
-    ctx: &Ctx,
-    loads: &[PedestrianLoad],
-    mm: usize,
-    scratch: &mut Scratch,
-) -> Vec<(Status, Responses, Option<String>)> {
-    run_block(ctx, loads, mm, scratch)
+/// `unsafe fn NAME(...)`: [`run_block`] compiled with the target feature `FEATURE` (the
+/// caller checks that the CPU has it).
+macro_rules! block_with_feature {
+    ($name:ident, $feature:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        unsafe fn $name(
+            ctx: &Ctx,
+            loads: &[PedestrianLoad],
+            mm: usize,
+            scratch: &mut Scratch,
+        ) -> Vec<(Status, Responses, Option<String>)> {
+            run_block(ctx, loads, mm, scratch)
+        }
+    };
 }
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn block_avx2(
-    ctx: &Ctx,
-    loads: &[PedestrianLoad],
-    mm: usize,
-    scratch: &mut Scratch,
-) -> Vec<(Status, Responses, Option<String>)> {
-    run_block(ctx, loads, mm, scratch)
-}
+block_with_feature!(block_avx512, "avx512f");
+block_with_feature!(block_avx2, "avx2");
 
 /// Which kind of step the lanes take.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
