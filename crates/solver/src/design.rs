@@ -43,17 +43,17 @@ pub const STEP_LADDER: [usize; 18] = [
 ];
 
 /// Runs of a design that error control integrates at two step counts: one lockstep block.
-const PROBES: usize = crate::fast::lockstep::LANES;
+pub const PROBES: usize = crate::fast::lockstep::LANES;
 
 /// The error of a run at step count M estimated from the change of its responses when
 /// integrated at the ladder's next count M′ (M′/M from 1.2 to 1.33): for a scheme of order
 /// p the error at M is the change times 1/(1 − (M/M′)^p), 1.5 to 1.9 for p = 4 and up to
 /// 2.8 for p = 2 (a peak between two samples); 3 covers both, and the acceptance test
 /// (tests/tolerance.rs) measures how much margin it leaves.
-const ERROR_FACTOR: f64 = 3.0;
+pub const ERROR_FACTOR: f64 = 3.0;
 
 /// Accelerations are held to 100·rtol: their relative errors count at 1/100.
-const ACC_WEIGHT: f64 = 0.01;
+pub const ACC_WEIGHT: f64 = 0.01;
 
 /// Steps per pacing period at the tolerance [`RTOL_OF_16_STEPS`] of the fixed rule
 /// ([`steps_per_period`]); other tolerances scale them with the scheme's fourth order.

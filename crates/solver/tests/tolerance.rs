@@ -37,7 +37,7 @@ impl Rng {
 
 /// The test's designs, each with its three pacing frequencies (from the 51 of the band).
 fn designs() -> Vec<(String, Model, [f64; 3])> {
-    let mut rng = Rng(0x5eed_0f_7013);
+    let mut rng = Rng(0x005e_ed0f_7013);
     let band = bench_pacing_hz();
     let fps = |rng: &mut Rng| -> [f64; 3] {
         let mut f = [
