@@ -27,9 +27,9 @@
 //! - C. Van Loan, "Computing integrals involving the matrix exponential", IEEE
 //!   Trans. Automatic Control 23 (1978) 395–404 (the augmented exponential).
 
-use crate::fast::GL8;
 use crate::dynamics::System;
 use crate::error::SolverError;
+use crate::fast::GL8;
 use crate::modal::ModalBasis;
 use crate::model::{HorizontalStiffness, Model, Support, SupportKind, VerticalStiffness};
 use crate::results::{Statics, SupportStatics};

@@ -225,17 +225,33 @@ fn peak_is_converged_and_matches_the_reference_integrator() {
 
 #[test]
 fn ideal_qzs_sags_under_the_walkers_weight() {
-    // docs/model.md §8: with zero linear stiffness, the static weight alone moves the
-    // deck by tens of millimetres (hardening cubic spring).
+    // docs/model.md §2: at the ideal QZS point the support's force about its equilibrium is
+    // cubic, P − S ≈ k3·Δ³ with k3 = n·k_h·cos θ0 / (2·L_bar²) (the tangent P′ expanded to
+    // second order in s/L_bar). Quasi-statically the walker's weight W moves the support by
+    // (W/k3)^(1/3) when it stands over it and the deck's middle by (W/(2·k3))^(1/3) when it
+    // stands at mid-span (the deck's own bending is 1 % of that). The crossing must reach
+    // those sags (5 % for the walker's transfer and the cubic's truncation) and not exceed
+    // them by more than a dynamic amplification of 2.
     let m = default_qzs();
     let r = run(&m, Integrator::Fast, 1e-8);
+    let d = Design::new(&m).unwrap();
+    let st = &d.statics().left;
+    let sup = &m.left;
+    let k3 = f64::from(sup.bars) * st.k_h_n_per_m * sup.theta0_rad.cos()
+        / (2.0 * sup.bar_length_m.powi(2));
+    let w = m.pedestrian.mass_kg * m.bridge.gravity_m_per_s2;
+    let stroke_static = (w / k3).cbrt();
+    let defl_static = (w / (2.0 * k3)).cbrt();
+    let (defl, stroke) = (r.responses.max_defl_m, r.responses.max_stroke_left_m);
     assert!(
-        r.responses.max_defl_m > 0.01 && r.responses.max_defl_m < 0.2,
-        "{}",
-        r.responses.max_defl_m
+        defl > 0.95 * defl_static && defl < 2.0 * defl_static,
+        "max_defl {defl} against the quasi-static sag {defl_static}"
     );
-    assert!(r.responses.max_stroke_left_m > 0.01);
-    assert!(r.responses.max_flex_m < r.responses.max_defl_m);
+    assert!(
+        stroke > 0.95 * stroke_static && stroke < 2.0 * stroke_static,
+        "max stroke {stroke} against the quasi-static stroke {stroke_static}"
+    );
+    assert!(r.responses.max_flex_m < 0.02 * r.responses.max_defl_m);
 }
 
 #[test]
