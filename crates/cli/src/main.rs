@@ -18,33 +18,93 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Static results and natural frequencies of one design.
+    #[command(long_about = MODES_ABOUT)]
     Modes(cmd::modes::Args),
     /// The crowd check of one design (HiVoSS/Sétra): peak acceleration and comfort class.
     #[command(long_about = cmd::crowd::LONG_ABOUT)]
     Crowd(cmd::crowd::Args),
     /// One run: a pedestrian crossing one design at one pacing frequency.
+    #[command(long_about = SIMULATE_ABOUT)]
     Simulate(cmd::simulate::Args),
     /// A parameter sweep over the job's grid: checkpointed, resumable, shardable.
+    #[command(long_about = SWEEP_ABOUT)]
     Sweep(cmd::sweep::Args),
     /// Continue the sweep stored in an output folder.
+    #[command(long_about = RESUME_ABOUT)]
     Resume(cmd::sweep::ResumeArgs),
     /// Completion, failures and ETA of a sweep folder.
+    #[command(long_about = STATUS_ABOUT)]
     Status(cmd::sweep::StatusArgs),
     /// Write runs.parquet and designs.parquet from the committed chunks.
+    #[command(long_about = REDUCE_ABOUT)]
     Reduce(cmd::sweep::ReduceArgs),
     /// The study's design search: differential evolution then local refinement.
+    #[command(long_about = OPTIMIZE_ABOUT)]
     Optimize(cmd::optimize::Args),
     /// Charts from the engine's outputs (SVG or PNG).
+    #[command(long_about = PLOT_ABOUT)]
     Plot(cmd::plot::Args),
     /// One self-contained HTML page about a sweep or optimize folder.
     #[command(long_about = cmd::report::LONG_ABOUT)]
     Report(cmd::report::Args),
     /// Solver throughput and accuracy on a design at 51 pacing frequencies, with a work-precision table.
+    #[command(long_about = BENCH_ABOUT)]
     Bench(cmd::bench::Args),
+}
+
+/// `qzs modes --help`.
+const MODES_ABOUT: &str = "Static results and natural frequencies of one design (docs/model.md §3).\n\nFor each support: its kind, stiffnesses, β_s, static load, equilibrium z_s, linearized stiffness k_lin, admissible stroke and stability; then the deck's natural frequencies on the linearized supports (solver.modes of them). Exit code 2 names a bad key or value.\n\nExample:\n  qzs modes\n  qzs modes jobs/default.toml --set support.beta_s=0.9 --json";
+
+/// `qzs simulate --help`.
+const SIMULATE_ABOUT: &str = "One run: a pedestrian crossing one design at one pacing frequency (pedestrian.fp_hz), integrated under error control to solver.rtol (docs/model.md §5-6, docs/numerics.md).\n\nPrints the responses (peak deflection, bending, strokes, support forces, accelerations, MTVV, comfort class), the step count error control chose and its estimate; --out writes the time history as Parquet.\n\nExample:\n  qzs simulate --set pedestrian.fp_hz=2.5\n  qzs simulate --set support.kind=\"rigid\" --json --out th.parquet";
+
+/// `qzs sweep --help`.
+const SWEEP_ABOUT: &str = "A parameter sweep over the job's grid: checkpointed, resumable, shardable (docs/guarantees.md).\n\nEvery design of [grid] at every pacing frequency, in chunks of whole designs committed atomically to DIR/chunks; when every chunk of every shard is there, DIR/runs.parquet and DIR/designs.parquet (docs/output-schema.md). Run the same command again after an interruption (Ctrl-C, kill -9, power loss) to continue; --shard splits the grid over processes or a Slurm array (docs/slurm.md). Results do not depend on --threads or the shards.\n\nExample:\n  qzs sweep --out results/default\n  qzs sweep jobs/small-sweep.toml --out out/small --threads 2\n  qzs sweep jobs/small-sweep.toml --out out/small --shard 2/4";
+
+/// `qzs resume --help`.
+const RESUME_ABOUT: &str = "Continue the sweep stored in an output folder, with the job stored in its manifest (the same as running the original `qzs sweep` again).\n\nExample:\n  qzs resume results/default\n  qzs resume results/default --shard 3/8 --threads 4";
+
+/// `qzs status --help`.
+const STATUS_ABOUT: &str = "Completion, failures and ETA of a sweep folder, also while sweeps run on it: chunks and runs done per shard, runs by status, throughput and the estimated time left.\n\nExample:\n  qzs status results/default\n  qzs status results/default --json";
+
+/// `qzs reduce --help`.
+const REDUCE_ABOUT: &str = "Write runs.parquet and designs.parquet from the committed chunks (a sweep does it itself when its last chunk lands). --partial reduces an incomplete folder, for a look at what is there.\n\nExample:\n  qzs reduce results/default\n  qzs reduce results/default --partial";
+
+/// `qzs optimize --help`.
+const OPTIMIZE_ABOUT: &str = "The study's design search (docs/model.md §7): differential evolution over the [optimize] variables, then bounded Nelder-Mead, minimizing the worst response over the walking band; with [optimize] objectives (2 to 4 responses), NSGA-II and a Pareto set instead (docs/pareto-and-report.md). Checkpointed every generation: the same command continues an interrupted search, and the result does not depend on --threads.\n\nExample:\n  qzs optimize jobs/study-search.toml --out out/search\n  qzs optimize jobs/study-search.toml --set 'optimize.objectives=[\"max_defl_m\", \"max_acc_m_s2\"]' --out out/front --threads 2";
+
+/// `qzs plot --help`.
+const PLOT_ABOUT: &str = "Charts from the engine's outputs, SVG or PNG by the --out extension (docs/commands.md): response (a response over f_p for the designs of a sweep), frequencies (natural frequencies over a key), history (a time history from `qzs simulate --out`), heatmap (a design value over two grid axes).\n\nExample:\n  qzs plot heatmap results/default/designs.parquet --x support.theta0_deg --y support.beta_s --out heat.svg\n  qzs plot response results/default/runs.parquet --design 0 --design 7 --out response.png\n  qzs plot history th.parquet --out history.png";
+
+/// `qzs bench --help`.
+const BENCH_ABOUT: &str = "Solver throughput and accuracy (docs/benchmarks.md): the job's design at the 51 pacing frequencies 1.5-3.0 Hz on one core, timed as a sweep runs it, each run compared with a tight reference run; a work-precision table at fixed step counts; the instruction set the kernel uses; a mixed grid of 200 designs under error control, and the crowd check's share of its time.\n\nExample:\n  qzs bench\n  qzs bench --json --repeat 15\n  qzs bench --set support.kind=\"rigid\" --no-grid";
+
+/// Environment variable capping the fast kernel's instruction set (`avx512`, `avx2`,
+/// `baseline`): benchmarks time the AVX2 kernel on an AVX-512 CPU with it. Results do not
+/// depend on it.
+const MAX_ISA_ENV: &str = "QZS_MAX_ISA";
+
+/// Applies `QZS_MAX_ISA` when it is set.
+fn limit_isa_from_env() -> anyhow::Result<()> {
+    let Some(v) = std::env::var_os(MAX_ISA_ENV) else {
+        return Ok(());
+    };
+    let name = v.to_string_lossy();
+    let set = qzs_solver::InstructionSet::from_name(&name).ok_or_else(|| {
+        exit::CliError::bad_input(format!(
+            "{MAX_ISA_ENV}={name:?}: allowed \"avx512\", \"avx2\" or \"baseline\""
+        ))
+    })?;
+    qzs_solver::limit_instruction_set(set);
+    Ok(())
 }
 
 fn main() {
     let cli = Cli::parse();
+    if let Err(e) = limit_isa_from_env() {
+        eprintln!("error: {e:#}");
+        std::process::exit(exit::code_of(&e));
+    }
     let result = match cli.command {
         Command::Modes(a) => cmd::modes::run(a),
         Command::Crowd(a) => cmd::crowd::run(a),

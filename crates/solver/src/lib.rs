@@ -42,6 +42,38 @@ pub use design::{
 pub fn instruction_set() -> &'static str {
     fast::lockstep::instruction_set()
 }
+
+/// An instruction set of the fast kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InstructionSet {
+    /// AVX-512F (8 lanes in one register), where the CPU has it.
+    Avx512,
+    /// AVX2 (8 lanes in two registers).
+    Avx2,
+    /// The target's baseline (SSE2 on x86-64).
+    Baseline,
+}
+
+impl InstructionSet {
+    /// The set named `avx512`, `avx2` or `baseline` (as [`instruction_set`] names them).
+    pub fn from_name(name: &str) -> Option<InstructionSet> {
+        match name {
+            "avx512" => Some(InstructionSet::Avx512),
+            "avx2" => Some(InstructionSet::Avx2),
+            "baseline" => Some(InstructionSet::Baseline),
+            _ => None,
+        }
+    }
+}
+
+/// Caps the instruction set of the fast kernel for this process (default: no cap), to
+/// time a narrower kernel on a CPU that has a wider one; a set the CPU lacks falls back
+/// to the next narrower. Every kernel gives the same bits, so results do not change, only
+/// the speed.
+pub fn limit_instruction_set(widest: InstructionSet) {
+    fast::lockstep::limit_instruction_set(widest)
+}
+
 /// Pacing frequencies the fast scheme integrates together (see [`Design::run_many`]).
 pub const LOCKSTEP_LANES: usize = fast::lockstep::LANES;
 pub use error::SolverError;

@@ -795,21 +795,47 @@ pub(crate) fn integrate(
     load_model: LoadModel,
     steps_per_period: usize,
 ) -> Vec<(Status, Responses, Option<String>)> {
-    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, Isa::Best)
+    let isa = match WIDEST.load(std::sync::atomic::Ordering::Relaxed) {
+        WIDEST_AVX512 => Isa::Best,
+        WIDEST_AVX2 => Isa::Avx2,
+        _ => Isa::Baseline,
+    };
+    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, isa)
 }
 
-/// The instruction set the kernel runs with on this CPU (`Isa::Best`): "avx512",
-/// "avx2" or "baseline".
+const WIDEST_BASELINE: u8 = 0;
+const WIDEST_AVX2: u8 = 1;
+const WIDEST_AVX512: u8 = 2;
+
+/// The widest instruction set the kernel may use in this process (benchmarks lower it to
+/// time the narrower kernels on a CPU that has the wider; every kernel gives the same bits).
+static WIDEST: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(WIDEST_AVX512);
+
+/// Caps the instruction set of the kernel for this process (see
+/// [`crate::limit_instruction_set`]).
+pub(crate) fn limit_instruction_set(widest: crate::InstructionSet) {
+    let w = match widest {
+        crate::InstructionSet::Avx512 => WIDEST_AVX512,
+        crate::InstructionSet::Avx2 => WIDEST_AVX2,
+        crate::InstructionSet::Baseline => WIDEST_BASELINE,
+    };
+    WIDEST.store(w, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The instruction set the kernel runs with on this CPU, within the cap of
+/// [`limit_instruction_set`]: "avx512", "avx2" or "baseline".
 pub(crate) fn instruction_set() -> &'static str {
+    let widest = WIDEST.load(std::sync::atomic::Ordering::Relaxed);
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx512f") {
+        if widest >= WIDEST_AVX512 && std::is_x86_feature_detected!("avx512f") {
             return "avx512";
         }
-        if std::is_x86_feature_detected!("avx2") {
+        if widest >= WIDEST_AVX2 && std::is_x86_feature_detected!("avx2") {
             return "avx2";
         }
     }
+    let _ = widest;
     "baseline"
 }
 
@@ -818,11 +844,9 @@ pub(crate) fn instruction_set() -> &'static str {
 pub(crate) enum Isa {
     /// The widest the CPU has (AVX-512, AVX2, else the baseline).
     Best,
-    /// The baseline of the target (tests: every ISA must give the same bits).
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// The baseline of the target (every ISA gives the same bits).
     Baseline,
-    /// AVX2 (tests; falls back to the baseline without it).
-    #[cfg_attr(not(test), allow(dead_code))]
+    /// AVX2 (falls back to the baseline without it).
     Avx2,
 }
 
