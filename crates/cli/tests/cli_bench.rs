@@ -197,3 +197,50 @@ fn bad_input_is_exit_2_naming_the_key() {
         assert!(out.stdout.is_empty(), "{flag} {value} printed a report");
     }
 }
+
+/// `QZS_MAX_ISA` caps the kernel: the narrower kernels give the same results bit for bit
+/// (the JSON of a simulation is the same text), the kernel is named, and a bad value is bad
+/// input naming the variable and what is allowed.
+#[test]
+fn qzs_max_isa_changes_the_kernel_not_the_results() {
+    let with = |isa: Option<&str>, args: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_qzs"));
+        c.args(args);
+        if let Some(v) = isa {
+            c.env("QZS_MAX_ISA", v);
+        }
+        c.output().expect("qzs runs")
+    };
+    let sim = ["simulate", "--json", "--set", "pedestrian.fp_hz=2.3"];
+    let best = with(None, &sim);
+    assert!(best.status.success());
+    for isa in ["avx2", "baseline"] {
+        let o = with(Some(isa), &sim);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.stdout, best.stdout,
+            "QZS_MAX_ISA={isa} changed the results"
+        );
+    }
+    let o = with(
+        Some("baseline"),
+        &[
+            "bench",
+            "--json",
+            "--repeat",
+            "1",
+            "--no-grid",
+            "--skip-reference",
+        ],
+    );
+    assert!(o.status.success());
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["isa"], "baseline");
+    let o = with(Some("avx3"), &["modes"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("QZS_MAX_ISA") && err.contains("avx3") && err.contains("avx2"),
+        "{err}"
+    );
+}
