@@ -1,5 +1,5 @@
 //! `qzs report`: the page of a sweep folder and of an optimize folder, opened in a real
-//! headless Chromium (BROWSER.md): no console error, no failed resource load, every figure
+//! headless Chromium (docs/testing.md): no console error, no failed resource load, every figure
 //! and heading present, a screenshot that is not blank. Without Chromium the browser checks
 //! are skipped with a message, except under `CI=true`, where they fail.
 
