@@ -546,3 +546,43 @@ fn grid_too_large_for_the_disk_is_refused_before_writing() {
     assert!(stderr(&o).contains("free"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// What each `--progress` mode prints on stderr (the library prints nothing itself; the
+/// command renders its messages): `quiet` nothing for a clean sweep and warnings only
+/// when there are some; `lines` the plan, the estimate, a progress line and the final
+/// tables.
+#[test]
+fn progress_modes_print_what_they_promise() {
+    let d = tempfile::tempdir().unwrap();
+    let job = write_job(d.path(), "small.toml", SMALL);
+    let quiet = d.path().join("quiet");
+    let o = sweep(&job, &quiet, &["--chunk-runs", "4"], &[]);
+    ok(&o);
+    assert_eq!(stderr(&o), "", "--progress quiet printed something");
+    // A leftover temporary file is a warning: printed also when quiet.
+    fs::write(quiet.join("chunks/.chunk-000001.parquet.tmp-1"), b"left over").unwrap();
+    let o = sweep(&job, &quiet, &[], &[]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("leftover temporary file"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("estimate:"), "{}", stderr(&o));
+
+    let lines = d.path().join("lines");
+    let o = qzs()
+        .arg("sweep")
+        .arg(&job)
+        .arg("--out")
+        .arg(&lines)
+        .args(["--progress", "lines", "--chunk-runs", "4"])
+        .output()
+        .unwrap();
+    ok(&o);
+    let err = stderr(&o);
+    for want in ["sweep: ", "estimate: ", "runs ", "wrote runs.parquet", "done: "] {
+        assert!(err.contains(want), "no {want:?} in:\n{err}");
+    }
+    assert_same_tables(&quiet, &lines);
+}
