@@ -560,7 +560,11 @@ fn progress_modes_print_what_they_promise() {
     ok(&o);
     assert_eq!(stderr(&o), "", "--progress quiet printed something");
     // A leftover temporary file is a warning: printed also when quiet.
-    fs::write(quiet.join("chunks/.chunk-000001.parquet.tmp-1"), b"left over").unwrap();
+    fs::write(
+        quiet.join("chunks/.chunk-000001.parquet.tmp-1"),
+        b"left over",
+    )
+    .unwrap();
     let o = sweep(&job, &quiet, &[], &[]);
     ok(&o);
     assert!(
@@ -581,7 +585,13 @@ fn progress_modes_print_what_they_promise() {
         .unwrap();
     ok(&o);
     let err = stderr(&o);
-    for want in ["sweep: ", "estimate: ", "runs ", "wrote runs.parquet", "done: "] {
+    for want in [
+        "sweep: ",
+        "estimate: ",
+        "runs ",
+        "wrote runs.parquet",
+        "done: ",
+    ] {
         assert!(err.contains(want), "no {want:?} in:\n{err}");
     }
     assert_same_tables(&quiet, &lines);
