@@ -12,7 +12,6 @@ use crate::shard::Shard;
 use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT};
 use rayon::prelude::*;
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -34,11 +33,9 @@ pub struct SweepOptions {
     pub force_engine_change: bool,
     /// Target runs per chunk for a new folder (None: [`DEFAULT_CHUNK_RUNS`]; an existing folder keeps its own).
     pub chunk_runs: Option<u64>,
-    /// Receives the sweep's messages and progress (the library prints nothing itself).
+    /// Receives the sweep's messages, progress and committed chunks (the library prints
+    /// nothing itself).
     pub observer: Arc<dyn Observer>,
-    /// A debugging trace: when set, every computed chunk appends `computed <chunk index>`
-    /// to this file (the tests use it to stop a sweep at a known point).
-    pub trace_file: Option<PathBuf>,
 }
 
 impl std::fmt::Debug for SweepOptions {
@@ -51,7 +48,6 @@ impl std::fmt::Debug for SweepOptions {
             .field("force_job_change", &self.force_job_change)
             .field("force_engine_change", &self.force_engine_change)
             .field("chunk_runs", &self.chunk_runs)
-            .field("trace_file", &self.trace_file)
             .finish_non_exhaustive()
     }
 }
@@ -68,7 +64,6 @@ impl SweepOptions {
             force_engine_change: false,
             chunk_runs: None,
             observer: Arc::new(Silent),
-            trace_file: None,
         }
     }
 
@@ -343,14 +338,6 @@ fn read_summary<B: Backend>(
             .as_bytes(),
     );
     Ok(s)
-}
-
-fn trace(file: Option<&Path>, line: &str) {
-    if let Some(p) = file {
-        if let Ok(mut f) = fs::OpenOptions::new().create(true).append(true).open(p) {
-            let _ = f.write_all(format!("{line}\n").as_bytes());
-        }
-    }
 }
 
 /// Runs (or continues) a sweep of `backend`'s grid in `opts.out_dir` for `opts.shard`;
@@ -656,7 +643,6 @@ fn compute<B: Backend>(
                 remove_if_exists(&summary_path(dir, c))?;
                 let s = backend.compute_chunk(c, plan.designs(c), &chunk_path(dir, c))?;
                 opts.observer.chunk_computed(c);
-                trace(opts.trace_file.as_deref(), &format!("computed {c}"));
                 fsutil::write_replace(
                     &summary_path(dir, c),
                     serde_json::to_string(&s)

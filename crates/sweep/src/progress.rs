@@ -153,7 +153,7 @@ pub trait Observer: Send + Sync {
     /// The shard's progress: about every 100 ms while chunks are computed, and once with the
     /// final state (`finished`, `interrupted` or `failed`) when they stop.
     fn progress(&self, _p: &ProgressFile) {}
-    /// Chunk `chunk` was computed and is about to be committed (from a worker thread).
+    /// Chunk `chunk` was computed and its file committed (called from a worker thread).
     fn chunk_computed(&self, _chunk: u64) {}
 }
 

@@ -10,7 +10,7 @@ use qzs_sweep::{
     folder_status, reduce_dir, run_sweep, Level, Manifest, Observer, ProgressFile, QzsBackend,
     Shard, SweepError, SweepOptions,
 };
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -30,26 +30,28 @@ enum Show {
     Quiet,
 }
 
-/// The sweep's observer on stderr: messages, then a bar or plain lines, then the last line.
+/// The sweep's observer on stderr: messages, then a bar or plain lines, then the last line;
+/// and the chunk trace of `QZS_TRACE_CHUNKS`.
 struct Stderr {
     show: Show,
+    /// Whether progress is a bar (`auto` on a terminal), decided once.
+    uses_bar: bool,
     interval: Duration,
     bar: Mutex<Option<indicatif::ProgressBar>>,
     last_line: Mutex<Instant>,
+    trace: Option<PathBuf>,
 }
 
 impl Stderr {
-    fn new(show: Show, interval: Duration) -> Stderr {
+    fn new(show: Show, interval: Duration, trace: Option<PathBuf>) -> Stderr {
         Stderr {
             show,
+            uses_bar: show == Show::Auto && std::io::stderr().is_terminal(),
             interval,
             bar: Mutex::new(None),
             last_line: Mutex::new(Instant::now()),
+            trace,
         }
-    }
-
-    fn uses_bar(&self) -> bool {
-        self.show == Show::Auto && std::io::stderr().is_terminal()
     }
 }
 
@@ -78,7 +80,7 @@ impl Observer for Stderr {
             }
             return;
         }
-        if self.uses_bar() {
+        if self.uses_bar {
             let b = bar.get_or_insert_with(|| {
                 let b = indicatif::ProgressBar::new(p.runs_total);
                 b.set_style(
@@ -97,6 +99,19 @@ impl Observer for Stderr {
         if last.elapsed() >= self.interval {
             *last = Instant::now();
             eprintln!("{}", progress_line(p));
+        }
+    }
+
+    fn chunk_computed(&self, chunk: u64) {
+        if let Some(p) = &self.trace {
+            if let Ok(mut f) = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(p)
+            {
+                // One write per line: lines from the workers (and a kill) never tear.
+                let _ = f.write_all(format!("computed {chunk}\n").as_bytes());
+            }
         }
     }
 }
@@ -219,8 +234,8 @@ fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
     o.observer = Arc::new(Stderr::new(
         show,
         Duration::from_secs_f64(run.progress_interval_s),
+        std::env::var_os(TRACE_ENV).map(PathBuf::from),
     ));
-    o.trace_file = std::env::var_os(TRACE_ENV).map(PathBuf::from);
     Ok(o)
 }
 
