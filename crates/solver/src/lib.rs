@@ -43,15 +43,16 @@ pub fn instruction_set() -> &'static str {
     fast::lockstep::instruction_set()
 }
 
-/// An instruction set of the fast kernel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// An instruction set of the fast kernel, ordered from the narrowest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(u8)]
 pub enum InstructionSet {
-    /// AVX-512F (8 lanes in one register), where the CPU has it.
-    Avx512,
-    /// AVX2 (8 lanes in two registers).
-    Avx2,
     /// The target's baseline (SSE2 on x86-64).
-    Baseline,
+    Baseline = 0,
+    /// AVX2 (8 lanes in two registers).
+    Avx2 = 1,
+    /// AVX-512F (8 lanes in one register), where the CPU has it.
+    Avx512 = 2,
 }
 
 impl InstructionSet {
@@ -62,6 +63,15 @@ impl InstructionSet {
             "avx2" => Some(InstructionSet::Avx2),
             "baseline" => Some(InstructionSet::Baseline),
             _ => None,
+        }
+    }
+
+    /// Its name: `avx512`, `avx2` or `baseline`.
+    pub fn name(self) -> &'static str {
+        match self {
+            InstructionSet::Avx512 => "avx512",
+            InstructionSet::Avx2 => "avx2",
+            InstructionSet::Baseline => "baseline",
         }
     }
 }

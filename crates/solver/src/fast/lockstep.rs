@@ -28,6 +28,8 @@ use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
 use crate::track::{hermite_bound, interval_peak, ForceLaw};
+use crate::InstructionSet;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 mod weights;
 use weights::{coord_weights_v, Rotations};
@@ -795,59 +797,48 @@ pub(crate) fn integrate(
     load_model: LoadModel,
     steps_per_period: usize,
 ) -> Vec<(Status, Responses, Option<String>)> {
-    let isa = match WIDEST.load(std::sync::atomic::Ordering::Relaxed) {
-        WIDEST_AVX512 => Isa::Best,
-        WIDEST_AVX2 => Isa::Avx2,
-        _ => Isa::Baseline,
-    };
-    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, isa)
+    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, widest())
 }
 
-const WIDEST_BASELINE: u8 = 0;
-const WIDEST_AVX2: u8 = 1;
-const WIDEST_AVX512: u8 = 2;
-
-/// The widest instruction set the kernel may use in this process (benchmarks lower it to
-/// time the narrower kernels on a CPU that has the wider; every kernel gives the same bits).
-static WIDEST: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(WIDEST_AVX512);
+/// The widest instruction set the kernel may use in this process, as `InstructionSet as u8`
+/// (benchmarks lower it to time the narrower kernels on a CPU that has the wider; every
+/// kernel gives the same bits).
+static WIDEST: AtomicU8 = AtomicU8::new(InstructionSet::Avx512 as u8);
 
 /// Caps the instruction set of the kernel for this process (see
 /// [`crate::limit_instruction_set`]).
-pub(crate) fn limit_instruction_set(widest: crate::InstructionSet) {
-    let w = match widest {
-        crate::InstructionSet::Avx512 => WIDEST_AVX512,
-        crate::InstructionSet::Avx2 => WIDEST_AVX2,
-        crate::InstructionSet::Baseline => WIDEST_BASELINE,
-    };
-    WIDEST.store(w, std::sync::atomic::Ordering::Relaxed);
+pub(crate) fn limit_instruction_set(widest: InstructionSet) {
+    WIDEST.store(widest as u8, Ordering::Relaxed);
+}
+
+/// The cap of [`limit_instruction_set`].
+fn widest() -> InstructionSet {
+    match WIDEST.load(Ordering::Relaxed) {
+        2 => InstructionSet::Avx512,
+        1 => InstructionSet::Avx2,
+        _ => InstructionSet::Baseline,
+    }
+}
+
+/// The kernel that runs when `widest` is allowed: the widest the CPU has, at most `widest`.
+fn kernel(widest: InstructionSet) -> InstructionSet {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if widest >= InstructionSet::Avx512 && std::is_x86_feature_detected!("avx512f") {
+            return InstructionSet::Avx512;
+        }
+        if widest >= InstructionSet::Avx2 && std::is_x86_feature_detected!("avx2") {
+            return InstructionSet::Avx2;
+        }
+    }
+    let _ = widest;
+    InstructionSet::Baseline
 }
 
 /// The instruction set the kernel runs with on this CPU, within the cap of
 /// [`limit_instruction_set`]: "avx512", "avx2" or "baseline".
 pub(crate) fn instruction_set() -> &'static str {
-    let widest = WIDEST.load(std::sync::atomic::Ordering::Relaxed);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if widest >= WIDEST_AVX512 && std::is_x86_feature_detected!("avx512f") {
-            return "avx512";
-        }
-        if widest >= WIDEST_AVX2 && std::is_x86_feature_detected!("avx2") {
-            return "avx2";
-        }
-    }
-    let _ = widest;
-    "baseline"
-}
-
-/// Which instruction set the kernel runs with.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub(crate) enum Isa {
-    /// The widest the CPU has (AVX-512, AVX2, else the baseline).
-    Best,
-    /// The baseline of the target (every ISA gives the same bits).
-    Baseline,
-    /// AVX2 (falls back to the baseline without it).
-    Avx2,
+    kernel(widest()).name()
 }
 
 /// As [`integrate`], on a chosen instruction set.
@@ -858,7 +849,7 @@ pub(crate) fn integrate_on(
     loads: &[PedestrianLoad],
     load_model: LoadModel,
     steps_per_period: usize,
-    isa: Isa,
+    widest: InstructionSet,
 ) -> Vec<(Status, Responses, Option<String>)> {
     let m = fs.m2;
     let ctx = Ctx {
@@ -885,21 +876,21 @@ pub(crate) fn integrate_on(
     debug_assert_eq!(m, sd.m);
     let mut out = Vec::with_capacity(loads.len());
     let mut scratch = Scratch::default();
+    let kernel = kernel(widest);
     for block in loads.chunks(LANES) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if isa == Isa::Best && std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports the features the function is compiled for.
-                out.extend(unsafe { block_avx512(&ctx, block, steps_per_period, &mut scratch) });
-                continue;
-            }
-            if isa != Isa::Baseline && std::is_x86_feature_detected!("avx2") {
-                // SAFETY: as above.
-                out.extend(unsafe { block_avx2(&ctx, block, steps_per_period, &mut scratch) });
-                continue;
-            }
-        }
-        out.extend(run_block(&ctx, block, steps_per_period, &mut scratch));
+        let results = match kernel {
+            // SAFETY: `kernel` chose these only where the CPU has their features.
+            #[cfg(target_arch = "x86_64")]
+            InstructionSet::Avx512 => unsafe {
+                block_avx512(&ctx, block, steps_per_period, &mut scratch)
+            },
+            #[cfg(target_arch = "x86_64")]
+            InstructionSet::Avx2 => unsafe {
+                block_avx2(&ctx, block, steps_per_period, &mut scratch)
+            },
+            _ => run_block(&ctx, block, steps_per_period, &mut scratch),
+        };
+        out.extend(results);
     }
     out
 }
@@ -2211,12 +2202,13 @@ mod tests {
     }
 
     /// The kernels this CPU can run give the same bits: the baseline, AVX2 and (where the
-    /// CPU has it) AVX-512, which `Isa::Best` picks. On a CPU without AVX-512 that kernel
+    /// CPU has it) AVX-512, the default. On a CPU without AVX-512 that kernel
     /// cannot run here, and the test says so rather than pass as if it had compared it.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        use super::{integrate_on, Isa};
+        use super::integrate_on;
         use crate::load::PedestrianLoad;
+        use crate::InstructionSet;
         #[cfg(target_arch = "x86_64")]
         {
             let has = |f: bool, name: &str| {
@@ -2238,8 +2230,8 @@ mod tests {
             let mm = crate::design::STEP_LADDER[0];
             let model = m.pedestrian.load_model;
             let runs = |isa| integrate_on(fs, sys, sd, &loads, model, mm, isa);
-            let best = runs(Isa::Best);
-            for isa in [Isa::Baseline, Isa::Avx2] {
+            let best = runs(InstructionSet::Avx512);
+            for isa in [InstructionSet::Baseline, InstructionSet::Avx2] {
                 for (a, b) in best.iter().zip(runs(isa)) {
                     assert_eq!(a.0, b.0);
                     for ((k, x), (_, y)) in a.1.named().iter().zip(b.1.named().iter()) {
