@@ -19,6 +19,7 @@
 //! - K. Price, R. Storn, J. Lampinen, *Differential Evolution: A Practical
 //!   Approach to Global Optimization*, Springer 2005 (dither, bounce-back).
 
+use crate::evolution::Evolution;
 use crate::problem::{Evaluation, Problem};
 use crate::rng::Rng;
 use rayon::prelude::*;
@@ -120,16 +121,8 @@ pub struct Record {
 /// The state of the DE between generations: everything needed to continue.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeState {
-    /// Generations completed (0 before the initial population is evaluated).
-    pub generations_done: usize,
-    /// Current population (empty before generation 0).
-    pub population: Vec<Vec<f64>>,
-    /// Evaluation of each member.
-    pub fitness: Vec<Evaluation>,
-    /// The random number generator, positioned after the last completed generation.
-    pub rng: Rng,
-    /// Evaluations so far.
-    pub evaluations: u64,
+    /// The population, its evaluations, the random state and the counters.
+    pub evolution: Evolution<Evaluation>,
     /// The best record so far (first found among equals).
     pub best: Option<Record>,
 }
@@ -138,11 +131,7 @@ impl DeState {
     /// The state before the first generation.
     pub fn new(settings: &DeSettings) -> DeState {
         DeState {
-            generations_done: 0,
-            population: Vec::new(),
-            fitness: Vec::new(),
-            rng: Rng::seed_from_u64(settings.seed),
-            evaluations: 0,
+            evolution: Evolution::new(settings.seed),
             best: None,
         }
     }
@@ -150,8 +139,10 @@ impl DeState {
     /// Index of the best member of the population (lowest index among equals).
     pub fn best_index(&self) -> usize {
         let mut b = 0;
-        for i in 1..self.fitness.len() {
-            if self.fitness[i].deb_cmp(&self.fitness[b]) == std::cmp::Ordering::Less {
+        for i in 1..self.evolution.fitness.len() {
+            if self.evolution.fitness[i].deb_cmp(&self.evolution.fitness[b])
+                == std::cmp::Ordering::Less
+            {
                 b = i;
             }
         }
@@ -160,7 +151,7 @@ impl DeState {
 
     /// Whether all generations are done.
     pub fn finished(&self, settings: &DeSettings) -> bool {
-        self.generations_done >= settings.generations
+        self.evolution.finished(settings.generations)
     }
 
     fn note(&mut self, r: &Record) {
@@ -200,19 +191,19 @@ fn into_bounds(v: f64, b: [f64; 2], rng: &mut Rng) -> f64 {
     y
 }
 
-/// The trial points of the next generation (draws from `state.rng`).
+/// The trial points of the next generation (draws from `state.evolution.rng`).
 pub fn trials(settings: &DeSettings, bounds: &[[f64; 2]], state: &mut DeState) -> Vec<Vec<f64>> {
-    let np = state.population.len();
+    let np = state.evolution.population.len();
     let dim = bounds.len();
     let f = match settings.f {
         Weight::Constant(f) => f,
-        Weight::Dither(lo, hi) => state.rng.uniform_in(lo, hi),
+        Weight::Dither(lo, hi) => state.evolution.rng.uniform_in(lo, hi),
     };
     let best = state.best_index();
     let mut out = Vec::with_capacity(np);
     for i in 0..np {
-        let pop = &state.population;
-        let r = state.rng.distinct_excluding(np, 3, i);
+        let pop = &state.evolution.population;
+        let r = state.evolution.rng.distinct_excluding(np, 3, i);
         let mutant: Vec<f64> = (0..dim)
             .map(|j| match settings.strategy {
                 Strategy::Rand1Bin => pop[r[0]][j] + f * (pop[r[1]][j] - pop[r[2]][j]),
@@ -222,12 +213,12 @@ pub fn trials(settings: &DeSettings, bounds: &[[f64; 2]], state: &mut DeState) -
                 }
             })
             .collect();
-        let jrand = state.rng.below(dim);
+        let jrand = state.evolution.rng.below(dim);
         let mut trial = pop[i].clone();
         for j in 0..dim {
-            let u = state.rng.uniform();
+            let u = state.evolution.rng.uniform();
             if u < settings.cr || j == jrand {
-                trial[j] = into_bounds(mutant[j], bounds[j], &mut state.rng);
+                trial[j] = into_bounds(mutant[j], bounds[j], &mut state.evolution.rng);
             }
         }
         out.push(trial);
@@ -247,9 +238,9 @@ pub fn generation<P: Problem + ?Sized>(
     state: &mut DeState,
 ) -> Vec<Record> {
     let bounds = problem.bounds();
-    let g = state.generations_done;
+    let g = state.evolution.generations_done;
     let points = if g == 0 {
-        latin_hypercube(&bounds, settings.population, &mut state.rng)
+        latin_hypercube(&bounds, settings.population, &mut state.evolution.rng)
     } else {
         trials(settings, &bounds, state)
     };
@@ -266,21 +257,21 @@ pub fn generation<P: Problem + ?Sized>(
         })
         .collect();
     if g == 0 {
-        state.population = records.iter().map(|r| r.x.clone()).collect();
-        state.fitness = records.iter().map(|r| r.eval.clone()).collect();
+        state.evolution.population = records.iter().map(|r| r.x.clone()).collect();
+        state.evolution.fitness = records.iter().map(|r| r.eval.clone()).collect();
     } else {
         for r in &records {
-            if r.eval.no_worse_than(&state.fitness[r.index]) {
-                state.population[r.index] = r.x.clone();
-                state.fitness[r.index] = r.eval.clone();
+            if r.eval.no_worse_than(&state.evolution.fitness[r.index]) {
+                state.evolution.population[r.index] = r.x.clone();
+                state.evolution.fitness[r.index] = r.eval.clone();
             }
         }
     }
     for r in &records {
         state.note(r);
     }
-    state.evaluations += records.len() as u64;
-    state.generations_done += 1;
+    state.evolution.evaluations += records.len() as u64;
+    state.evolution.generations_done += 1;
     records
 }
 
@@ -346,7 +337,7 @@ mod tests {
                 "{strategy:?}: {}",
                 best.eval.objective
             );
-            assert_eq!(st.evaluations, 20 * 120);
+            assert_eq!(st.evolution.evaluations, 20 * 120);
         }
     }
 
@@ -380,7 +371,7 @@ mod tests {
         let mut last = f64::INFINITY;
         while !st.finished(&s) {
             generation(&p, &s, &mut st);
-            let b = st.fitness[st.best_index()].objective;
+            let b = st.evolution.fitness[st.best_index()].objective;
             assert!(b <= last);
             last = b;
         }

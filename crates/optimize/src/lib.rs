@@ -22,9 +22,11 @@
 #![forbid(unsafe_code)]
 
 pub mod bridge;
+mod checkpoint;
 pub mod config;
 pub mod de;
 pub mod error;
+pub mod evolution;
 pub mod mo_search;
 pub mod nelder_mead;
 pub mod nsga2;

@@ -10,14 +10,14 @@
 //! its ranks and crowding distances, the archive and the random state bit for
 //! bit); a folder of another job, settings or problem is refused.
 
+use crate::checkpoint;
+use crate::checkpoint::{
+    bits, changed, check_committed, check_format_version, prepare_dir, read_state, unbits,
+    unreadable, write_state, BitExact, StoredMultiEval,
+};
 use crate::error::OptimizeError;
 use crate::nsga2::{self, MultiEvaluation, MultiProblem, MultiRecord, Nsga2Settings, Nsga2State};
-use crate::output::atomic_write_text;
-use crate::rng::Rng;
-use crate::search::{
-    bits, changed, check_format_version, evaluations_path, generation_path, read_state,
-    remove_tmp_files, state_path, unbits, unreadable, Identity,
-};
+use crate::search::{evaluations_path, generation_path, Identity};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -96,42 +96,12 @@ pub fn history_path(dir: &Path) -> PathBuf {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct StoredEval {
-    objectives_bits: Vec<u64>,
-    feasible: bool,
-    violation_bits: u64,
-    status: String,
-    derived_bits: Vec<u64>,
-}
-
-impl StoredEval {
-    fn from(e: &MultiEvaluation) -> StoredEval {
-        StoredEval {
-            objectives_bits: bits(&e.objectives),
-            feasible: e.feasible,
-            violation_bits: e.violation.to_bits(),
-            status: e.status.clone(),
-            derived_bits: bits(&e.derived),
-        }
-    }
-    fn to(&self) -> MultiEvaluation {
-        MultiEvaluation {
-            objectives: unbits(&self.objectives_bits),
-            feasible: self.feasible,
-            violation: f64::from_bits(self.violation_bits),
-            status: self.status.clone(),
-            derived: unbits(&self.derived_bits),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
 struct StoredRecord {
     generation: usize,
     index: usize,
     rank: usize,
     x_bits: Vec<u64>,
-    eval: StoredEval,
+    eval: StoredMultiEval,
 }
 
 impl StoredRecord {
@@ -141,7 +111,7 @@ impl StoredRecord {
             index: r.index,
             rank: r.rank,
             x_bits: bits(&r.x),
-            eval: StoredEval::from(&r.eval),
+            eval: r.eval.store(),
         }
     }
     fn to(&self) -> MultiRecord {
@@ -150,26 +120,14 @@ impl StoredRecord {
             index: self.index,
             rank: self.rank,
             x: unbits(&self.x_bits),
-            eval: self.eval.to(),
+            eval: MultiEvaluation::restore(&self.eval),
         }
     }
 }
 
+/// The NSGA-II fields of `state.json`, after the shared ones.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Checkpoint {
-    format_version: u32,
-    algorithm: String,
-    engine_version: String,
-    job_hash: String,
-    settings: String,
-    problem: String,
-    /// `evolution` or `done`.
-    phase: String,
-    generations_done: usize,
-    evaluations: u64,
-    rng: Rng,
-    population_bits: Vec<Vec<u64>>,
-    fitness: Vec<StoredEval>,
+struct Nsga2Fields {
     rank: Vec<usize>,
     crowding_bits: Vec<u64>,
     archive: Vec<StoredRecord>,
@@ -179,6 +137,8 @@ struct Checkpoint {
     reference_point: Option<Vec<f64>>,
     hypervolume: Vec<Option<f64>>,
 }
+
+type Checkpoint = checkpoint::Checkpoint<StoredMultiEval, Nsga2Fields>;
 
 fn load(spec: &MoSpec) -> Result<Option<Checkpoint>, OptimizeError> {
     let dir = &spec.dir;
@@ -200,47 +160,38 @@ fn load(spec: &MoSpec) -> Result<Option<Checkpoint>, OptimizeError> {
 }
 
 fn save(spec: &MoSpec, state: &Nsga2State, done: bool) -> Result<(), OptimizeError> {
-    let c = Checkpoint {
-        format_version: MO_CHECKPOINT_FORMAT_VERSION,
-        algorithm: "nsga2".into(),
-        engine_version: env!("CARGO_PKG_VERSION").to_string(),
-        job_hash: spec.identity.job_hash.clone(),
-        settings: spec.identity.settings.clone(),
-        problem: spec.identity.problem.clone(),
-        phase: if done { "done" } else { "evolution" }.into(),
-        generations_done: state.generations_done,
-        evaluations: state.evaluations,
-        rng: state.rng.clone(),
-        population_bits: state.population.iter().map(|x| bits(x)).collect(),
-        fitness: state.fitness.iter().map(StoredEval::from).collect(),
-        rank: state.rank.clone(),
-        crowding_bits: bits(&state.crowding),
-        archive: state.archive.iter().map(StoredRecord::from).collect(),
-        reference_bits: state.reference.as_ref().map(|r| bits(r)),
-        hypervolume_bits: bits(&state.hypervolume),
-        reference_point: state.reference.clone(),
-        hypervolume: state
-            .hypervolume
-            .iter()
-            .map(|h| h.is_finite().then_some(*h))
-            .collect(),
-    };
-    let text = serde_json::to_string_pretty(&c).expect("checkpoint serializes");
-    atomic_write_text(&state_path(&spec.dir), &text)
+    let c = Checkpoint::new(
+        MO_CHECKPOINT_FORMAT_VERSION,
+        Some("nsga2"),
+        &spec.identity,
+        done,
+        &state.evolution,
+        Nsga2Fields {
+            rank: state.rank.clone(),
+            crowding_bits: bits(&state.crowding),
+            archive: state.archive.iter().map(StoredRecord::from).collect(),
+            reference_bits: state.reference.as_ref().map(|r| bits(r)),
+            hypervolume_bits: bits(&state.hypervolume),
+            reference_point: state.reference.clone(),
+            hypervolume: state
+                .hypervolume
+                .iter()
+                .map(|h| h.is_finite().then_some(*h))
+                .collect(),
+        },
+    );
+    write_state(&spec.dir, &c)
 }
 
 fn restore(c: &Checkpoint) -> Nsga2State {
+    let f = &c.search;
     Nsga2State {
-        generations_done: c.generations_done,
-        population: c.population_bits.iter().map(|x| unbits(x)).collect(),
-        fitness: c.fitness.iter().map(StoredEval::to).collect(),
-        rank: c.rank.clone(),
-        crowding: unbits(&c.crowding_bits),
-        rng: c.rng.clone(),
-        evaluations: c.evaluations,
-        archive: c.archive.iter().map(StoredRecord::to).collect(),
-        reference: c.reference_bits.as_ref().map(|r| unbits(r)),
-        hypervolume: unbits(&c.hypervolume_bits),
+        evolution: c.evolution(),
+        rank: f.rank.clone(),
+        crowding: unbits(&f.crowding_bits),
+        archive: f.archive.iter().map(StoredRecord::to).collect(),
+        reference: f.reference_bits.as_ref().map(|r| unbits(r)),
+        hypervolume: unbits(&f.hypervolume_bits),
     }
 }
 
@@ -352,7 +303,7 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
 ) -> Result<(), OptimizeError> {
     let dir = &spec.dir;
     let cols = Columns::of(problem);
-    let gens = state.generations_done;
+    let gens = state.evolution.generations_done;
     let parts: Vec<PathBuf> = (0..gens).map(|g| generation_path(dir, g)).collect();
     let in_front: HashSet<(usize, usize)> = state
         .archive
@@ -440,9 +391,7 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
     progress: &mut dyn FnMut(&MoProgress) -> ControlFlow<()>,
 ) -> Result<MoOutcome, OptimizeError> {
     let dir = &spec.dir;
-    let eval_dir = dir.join("evaluations");
-    std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
-    remove_tmp_files(dir)?;
+    prepare_dir(dir)?;
     let cols = Columns::of(problem);
     let gens = spec.nsga.generations;
     let budget = (spec.nsga.population * gens) as u64;
@@ -450,34 +399,28 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
     let mut state = match &stored {
         Some(c) => {
-            for g in 0..c.generations_done {
-                let p = generation_path(dir, g);
-                crate::output::row_count(&p).map_err(|e| OptimizeError::Checkpoint {
-                    path: p.display().to_string(),
-                    reason: format!("committed generation {g} is missing or corrupt ({e}); start again in a new folder"),
-                })?;
-            }
+            check_committed(dir, c.generations_done)?;
             restore(c)
         }
         None => Nsga2State::new(&spec.nsga),
     };
     let done_before = stored.as_ref().is_some_and(|c| c.phase == "done");
     // Files past the checkpoint were written by an interrupted run: they will be rewritten.
-    for g in state.generations_done..gens.max(state.generations_done + 1) {
+    for g in state.evolution.generations_done..gens.max(state.evolution.generations_done + 1) {
         let _ = std::fs::remove_file(generation_path(dir, g));
     }
     let outcome = |state: &Nsga2State, finished: bool| MoOutcome {
         pareto: sorted_front(&state.archive),
-        evaluations: state.evaluations,
+        evaluations: state.evolution.evaluations,
         resumed_at,
         finished,
         reference: state.reference.clone(),
         hypervolume: state.hypervolume.clone(),
     };
     let report = |state: &Nsga2State| MoProgress {
-        generations_done: state.generations_done,
+        generations_done: state.evolution.generations_done,
         generations: gens,
-        evaluations: state.evaluations,
+        evaluations: state.evolution.evaluations,
         budget,
         front_size: state.archive.len(),
         hypervolume: state.hypervolume.last().copied().unwrap_or(f64::NAN),
@@ -487,7 +430,7 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
             return Ok(outcome(&state, false));
         }
         while !state.finished(&spec.nsga) {
-            let g = state.generations_done;
+            let g = state.evolution.generations_done;
             let records = nsga2::generation(problem, &spec.nsga, &mut state);
             let mut meta = spec.metadata.clone();
             meta.push(("generation".into(), g.to_string()));

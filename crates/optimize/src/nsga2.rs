@@ -35,6 +35,7 @@
 //!   Access 8 (2020) 89497–89509.
 
 use crate::de::latin_hypercube;
+use crate::evolution::Evolution;
 use crate::rng::Rng;
 use qzs_table::pareto::{dominates, hypervolume};
 use rayon::prelude::*;
@@ -157,20 +158,12 @@ pub struct MultiRecord {
 /// The state of NSGA-II between generations: everything needed to continue.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Nsga2State {
-    /// Generations completed.
-    pub generations_done: usize,
-    /// Current population.
-    pub population: Vec<Vec<f64>>,
-    /// Evaluation of each member.
-    pub fitness: Vec<MultiEvaluation>,
+    /// The population, its evaluations, the random state and the counters.
+    pub evolution: Evolution<MultiEvaluation>,
     /// Rank of each member (counting up from 1).
     pub rank: Vec<usize>,
     /// Crowding distance of each member within its front.
     pub crowding: Vec<f64>,
-    /// The random number generator, positioned after the last completed generation.
-    pub rng: Rng,
-    /// Evaluations so far.
-    pub evaluations: u64,
     /// Every feasible evaluation no other feasible evaluation dominates, in the order found.
     pub archive: Vec<MultiRecord>,
     /// Reference point of the hypervolume (fixed once set).
@@ -183,13 +176,9 @@ impl Nsga2State {
     /// The state before the first generation.
     pub fn new(settings: &Nsga2Settings) -> Nsga2State {
         Nsga2State {
-            generations_done: 0,
-            population: Vec::new(),
-            fitness: Vec::new(),
+            evolution: Evolution::new(settings.seed),
             rank: Vec::new(),
             crowding: Vec::new(),
-            rng: Rng::seed_from_u64(settings.seed),
-            evaluations: 0,
             archive: Vec::new(),
             reference: settings.reference_point.clone(),
             hypervolume: Vec::new(),
@@ -198,7 +187,7 @@ impl Nsga2State {
 
     /// Whether all generations are done.
     pub fn finished(&self, settings: &Nsga2Settings) -> bool {
-        self.generations_done >= settings.generations
+        self.evolution.finished(settings.generations)
     }
 
     fn note(&mut self, r: &MultiRecord) {
@@ -351,9 +340,12 @@ pub fn reference_from(points: &[&[f64]]) -> Option<Vec<f64>> {
 
 /// The better of two population members by the crowded tournament (a coin on a tie).
 fn tournament(state: &mut Nsga2State, n: usize) -> usize {
-    let a = state.rng.below(n);
-    let b = state.rng.below(n);
-    let (ca, cb) = (state.fitness[a].cv(), state.fitness[b].cv());
+    let a = state.evolution.rng.below(n);
+    let b = state.evolution.rng.below(n);
+    let (ca, cb) = (
+        state.evolution.fitness[a].cv(),
+        state.evolution.fitness[b].cv(),
+    );
     if ca > 0.0 || cb > 0.0 {
         if ca < cb {
             return a;
@@ -373,7 +365,7 @@ fn tournament(state: &mut Nsga2State, n: usize) -> usize {
             };
         }
     }
-    if state.rng.uniform() < 0.5 {
+    if state.evolution.rng.uniform() < 0.5 {
         a
     } else {
         b
@@ -442,13 +434,13 @@ fn mutate(x: &mut [f64], bounds: &[[f64; 2]], prob: f64, eta: f64, rng: &mut Rng
     }
 }
 
-/// The offspring of the next generation (draws from `state.rng`).
+/// The offspring of the next generation (draws from `state.evolution.rng`).
 pub fn offspring(
     settings: &Nsga2Settings,
     bounds: &[[f64; 2]],
     state: &mut Nsga2State,
 ) -> Vec<Vec<f64>> {
-    let n = state.population.len();
+    let n = state.evolution.population.len();
     let pm = settings
         .mutation_probability
         .unwrap_or(1.0 / bounds.len().max(1) as f64);
@@ -456,14 +448,29 @@ pub fn offspring(
     while out.len() < n {
         let a = tournament(state, n);
         let b = tournament(state, n);
-        let (pa, pb) = (state.population[a].clone(), state.population[b].clone());
-        let mut kids = if state.rng.uniform() <= settings.crossover_probability {
-            sbx(&pa, &pb, bounds, settings.crossover_eta, &mut state.rng)
+        let (pa, pb) = (
+            state.evolution.population[a].clone(),
+            state.evolution.population[b].clone(),
+        );
+        let mut kids = if state.evolution.rng.uniform() <= settings.crossover_probability {
+            sbx(
+                &pa,
+                &pb,
+                bounds,
+                settings.crossover_eta,
+                &mut state.evolution.rng,
+            )
         } else {
             [pa, pb]
         };
         for k in kids.iter_mut() {
-            mutate(k, bounds, pm, settings.mutation_eta, &mut state.rng);
+            mutate(
+                k,
+                bounds,
+                pm,
+                settings.mutation_eta,
+                &mut state.evolution.rng,
+            );
         }
         out.extend(kids);
     }
@@ -487,24 +494,28 @@ pub fn generation<P: MultiProblem + ?Sized>(
     state: &mut Nsga2State,
 ) -> Vec<MultiRecord> {
     let bounds = problem.bounds();
-    let g = state.generations_done;
+    let g = state.evolution.generations_done;
     let n = settings.population;
     let points = if g == 0 {
-        latin_hypercube(&bounds, n, &mut state.rng)
+        latin_hypercube(&bounds, n, &mut state.evolution.rng)
     } else {
         offspring(settings, &bounds, state)
     };
     let evals = evaluate_all(problem, &points);
-    state.evaluations += evals.len() as u64;
+    state.evolution.evaluations += evals.len() as u64;
     // Parents first, then offspring: ties in the sort go to the parents.
-    let parents = if g == 0 { 0 } else { state.population.len() };
-    let mut all_x = std::mem::take(&mut state.population);
-    let mut all_e = std::mem::take(&mut state.fitness);
+    let parents = if g == 0 {
+        0
+    } else {
+        state.evolution.population.len()
+    };
+    let mut all_x = std::mem::take(&mut state.evolution.population);
+    let mut all_e = std::mem::take(&mut state.evolution.fitness);
     all_x.extend(points.iter().cloned());
     all_e.extend(evals.iter().cloned());
     let (chosen, rank_of) = survive(&all_e, n);
-    state.population = chosen.iter().map(|c| all_x[c.0].clone()).collect();
-    state.fitness = chosen.iter().map(|c| all_e[c.0].clone()).collect();
+    state.evolution.population = chosen.iter().map(|c| all_x[c.0].clone()).collect();
+    state.evolution.fitness = chosen.iter().map(|c| all_e[c.0].clone()).collect();
     state.rank = chosen.iter().map(|c| c.1).collect();
     state.crowding = chosen.iter().map(|c| c.2).collect();
     let records: Vec<MultiRecord> = points
@@ -542,7 +553,7 @@ pub fn generation<P: MultiProblem + ?Sized>(
         None => f64::NAN,
     };
     state.hypervolume.push(hv);
-    state.generations_done += 1;
+    state.evolution.generations_done += 1;
     records
 }
 

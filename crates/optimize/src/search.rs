@@ -9,12 +9,16 @@
 //! trajectory as an uninterrupted one. A folder of a different job, settings
 //! or problem is refused.
 
+use crate::checkpoint;
+use crate::checkpoint::{
+    bits, changed, check_committed, check_format_version, prepare_dir, read_state, unbits,
+    unreadable, write_state, BitExact, StoredEval,
+};
 use crate::de::{self, DeSettings, DeState, Record};
 use crate::error::OptimizeError;
 use crate::nelder_mead::{nelder_mead, LocalSettings};
-use crate::output::{self, atomic_write_text, TMP_SUFFIX};
+use crate::output;
 use crate::problem::{Evaluation, Problem};
-use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -88,36 +92,6 @@ pub struct Outcome {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct StoredEval {
-    objective_bits: u64,
-    feasible: bool,
-    violation_bits: u64,
-    status: String,
-    derived_bits: Vec<u64>,
-}
-
-impl StoredEval {
-    fn from(e: &Evaluation) -> StoredEval {
-        StoredEval {
-            objective_bits: e.objective.to_bits(),
-            feasible: e.feasible,
-            violation_bits: e.violation.to_bits(),
-            status: e.status.clone(),
-            derived_bits: bits(&e.derived),
-        }
-    }
-    fn to(&self) -> Evaluation {
-        Evaluation {
-            objective: f64::from_bits(self.objective_bits),
-            feasible: self.feasible,
-            violation: f64::from_bits(self.violation_bits),
-            status: self.status.clone(),
-            derived: unbits(&self.derived_bits),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
 struct StoredRecord {
     generation: usize,
     index: usize,
@@ -135,7 +109,7 @@ impl StoredRecord {
             generation: r.generation,
             index: r.index,
             x_bits: bits(&r.x),
-            eval: StoredEval::from(&r.eval),
+            eval: r.eval.store(),
             x: r.x.clone(),
             objective: r.eval.objective.is_finite().then_some(r.eval.objective),
         }
@@ -145,28 +119,19 @@ impl StoredRecord {
             generation: self.generation,
             index: self.index,
             x: unbits(&self.x_bits),
-            eval: self.eval.to(),
+            eval: Evaluation::restore(&self.eval),
         }
     }
 }
 
+/// The DE fields of `state.json`, after the shared ones.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Checkpoint {
-    format_version: u32,
-    engine_version: String,
-    job_hash: String,
-    settings: String,
-    problem: String,
-    /// `evolution` or `done`.
-    phase: String,
-    generations_done: usize,
-    evaluations: u64,
-    rng: Rng,
-    population_bits: Vec<Vec<u64>>,
-    fitness: Vec<StoredEval>,
+struct DeFields {
     best: Option<StoredRecord>,
     final_best: Option<StoredRecord>,
 }
+
+type Checkpoint = checkpoint::Checkpoint<StoredEval, DeFields>;
 
 /// Path of the checkpoint in a folder.
 pub fn state_path(dir: &Path) -> PathBuf {
@@ -186,74 +151,6 @@ pub fn local_path(dir: &Path) -> PathBuf {
 /// Path of the merged evaluation table.
 pub fn evaluations_path(dir: &Path) -> PathBuf {
     dir.join("evaluations.parquet")
-}
-
-/// The bit patterns of `v` (a checkpoint stores floats bit for bit).
-pub(crate) fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-/// The floats of the bit patterns `v`.
-pub(crate) fn unbits(v: &[u64]) -> Vec<f64> {
-    v.iter().map(|b| f64::from_bits(*b)).collect()
-}
-
-/// Removes the temporary files an interrupted write left in `dir` and `dir/evaluations`.
-pub(crate) fn remove_tmp_files(dir: &Path) -> Result<(), OptimizeError> {
-    for d in [dir.to_path_buf(), dir.join("evaluations")] {
-        let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().ends_with(TMP_SUFFIX) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The text of `DIR/state.json` and its path, or `None` when the folder has no checkpoint yet.
-pub(crate) fn read_state(dir: &Path) -> Result<Option<(PathBuf, String)>, OptimizeError> {
-    let path = state_path(dir);
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| OptimizeError::io(&path, e))?;
-    Ok(Some((path, text)))
-}
-
-/// The error of a checkpoint that does not parse.
-pub(crate) fn unreadable(path: &Path, reason: String) -> OptimizeError {
-    OptimizeError::Checkpoint {
-        path: path.display().to_string(),
-        reason,
-    }
-}
-
-/// The refusal to resume the folder `dir` whose stored `what` differs.
-pub(crate) fn changed(dir: &Path, what: &str, stored: &str, current: &str) -> OptimizeError {
-    OptimizeError::Changed {
-        dir: dir.display().to_string(),
-        what: what.to_string(),
-        stored: stored.to_string(),
-        current: current.to_string(),
-    }
-}
-
-/// Refuses a checkpoint of another format version than `current`.
-pub(crate) fn check_format_version(
-    dir: &Path,
-    stored: u32,
-    current: u32,
-) -> Result<(), OptimizeError> {
-    if stored != current {
-        return Err(changed(
-            dir,
-            "checkpoint format version",
-            &stored.to_string(),
-            &current.to_string(),
-        ));
-    }
-    Ok(())
 }
 
 impl Identity {
@@ -296,38 +193,24 @@ fn save(
     state: &DeState,
     final_best: Option<&Record>,
 ) -> Result<(), OptimizeError> {
-    let c = Checkpoint {
-        format_version: CHECKPOINT_FORMAT_VERSION,
-        engine_version: env!("CARGO_PKG_VERSION").to_string(),
-        job_hash: spec.identity.job_hash.clone(),
-        settings: spec.identity.settings.clone(),
-        problem: spec.identity.problem.clone(),
-        phase: if final_best.is_some() {
-            "done"
-        } else {
-            "evolution"
-        }
-        .to_string(),
-        generations_done: state.generations_done,
-        evaluations: state.evaluations,
-        rng: state.rng.clone(),
-        population_bits: state.population.iter().map(|x| bits(x)).collect(),
-        fitness: state.fitness.iter().map(StoredEval::from).collect(),
-        best: state.best.as_ref().map(StoredRecord::from),
-        final_best: final_best.map(StoredRecord::from),
-    };
-    let text = serde_json::to_string_pretty(&c).expect("checkpoint serializes");
-    atomic_write_text(&state_path(&spec.dir), &text)
+    let c = Checkpoint::new(
+        CHECKPOINT_FORMAT_VERSION,
+        None,
+        &spec.identity,
+        final_best.is_some(),
+        &state.evolution,
+        DeFields {
+            best: state.best.as_ref().map(StoredRecord::from),
+            final_best: final_best.map(StoredRecord::from),
+        },
+    );
+    write_state(&spec.dir, &c)
 }
 
 fn restore(c: &Checkpoint) -> DeState {
     DeState {
-        generations_done: c.generations_done,
-        population: c.population_bits.iter().map(|x| unbits(x)).collect(),
-        fitness: c.fitness.iter().map(StoredEval::to).collect(),
-        rng: c.rng.clone(),
-        evaluations: c.evaluations,
-        best: c.best.as_ref().map(StoredRecord::to),
+        evolution: c.evolution(),
+        best: c.search.best.as_ref().map(StoredRecord::to),
     }
 }
 
@@ -348,9 +231,7 @@ pub fn run_search<P: Problem + ?Sized>(
     progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Outcome, OptimizeError> {
     let dir = &spec.dir;
-    let eval_dir = dir.join("evaluations");
-    std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
-    remove_tmp_files(dir)?;
+    prepare_dir(dir)?;
     let var_cols = problem.variable_names();
     let derived = problem.derived_names();
     let gens = spec.de.generations;
@@ -359,14 +240,8 @@ pub fn run_search<P: Problem + ?Sized>(
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
 
     if let Some(c) = &stored {
-        for g in 0..c.generations_done {
-            let p = generation_path(dir, g);
-            output::row_count(&p).map_err(|e| OptimizeError::Checkpoint {
-                path: p.display().to_string(),
-                reason: format!("committed generation {g} is missing or corrupt ({e}); start again in a new folder"),
-            })?;
-        }
-        if let Some(fb) = &c.final_best {
+        check_committed(dir, c.generations_done)?;
+        if let Some(fb) = &c.search.final_best {
             output::row_count(&local_path(dir))?;
             output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
             let best = fb.to();
@@ -391,14 +266,14 @@ pub fn run_search<P: Problem + ?Sized>(
         None => DeState::new(&spec.de),
     };
     // Files past the checkpoint were written by an interrupted run: they will be rewritten.
-    for g in state.generations_done..gens {
+    for g in state.evolution.generations_done..gens {
         let _ = std::fs::remove_file(generation_path(dir, g));
     }
     let _ = std::fs::remove_file(local_path(dir));
     let report =
         |state: &DeState, phase: Phase, evaluations: u64, best: Option<&Evaluation>| Progress {
             phase,
-            generations_done: state.generations_done,
+            generations_done: state.evolution.generations_done,
             generations: gens,
             evaluations,
             budget,
@@ -408,20 +283,20 @@ pub fn run_search<P: Problem + ?Sized>(
     if progress(&report(
         &state,
         Phase::Evolution,
-        state.evaluations,
+        state.evolution.evaluations,
         state.best.as_ref().map(|b| &b.eval),
     ))
     .is_break()
     {
         return Ok(Outcome {
             best: state.best.clone().unwrap_or_else(|| empty_record(problem)),
-            evaluations: state.evaluations,
+            evaluations: state.evolution.evaluations,
             resumed_at,
             finished: false,
         });
     }
     while !state.finished(&spec.de) {
-        let g = state.generations_done;
+        let g = state.evolution.generations_done;
         let records = de::generation(problem, &spec.de, &mut state);
         output::write_records(
             &generation_path(dir, g),
@@ -434,13 +309,13 @@ pub fn run_search<P: Problem + ?Sized>(
         let p = report(
             &state,
             Phase::Evolution,
-            state.evaluations,
+            state.evolution.evaluations,
             state.best.as_ref().map(|b| &b.eval),
         );
         if progress(&p).is_break() && !state.finished(&spec.de) {
             return Ok(Outcome {
                 best: state.best.clone().expect("a generation was evaluated"),
-                evaluations: state.evaluations,
+                evaluations: state.evolution.evaluations,
                 resumed_at,
                 finished: false,
             });
@@ -448,7 +323,7 @@ pub fn run_search<P: Problem + ?Sized>(
     }
 
     let de_best = state.best.clone().expect("at least one generation");
-    let de_evals = state.evaluations;
+    let de_evals = state.evolution.evaluations;
     let local = {
         let mut on_step = |n: usize, best: &Evaluation| {
             let b = if best.deb_cmp(&de_best.eval).is_lt() {
@@ -473,18 +348,18 @@ pub fn run_search<P: Problem + ?Sized>(
             best = r.clone();
         }
     }
-    state.evaluations += local.len() as u64;
+    state.evolution.evaluations += local.len() as u64;
     save(spec, &state, Some(&best))?;
     output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
     let _ = progress(&report(
         &state,
         Phase::Local,
-        state.evaluations,
+        state.evolution.evaluations,
         Some(&best.eval),
     ));
     Ok(Outcome {
         best,
-        evaluations: state.evaluations,
+        evaluations: state.evolution.evaluations,
         resumed_at,
         finished: true,
     })

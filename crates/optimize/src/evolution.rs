@@ -1,0 +1,39 @@
+//! What both generational searches (differential evolution and NSGA-II) hold
+//! between generations: the population, its evaluations, the random state and
+//! the counters. Each search's state adds its own part (DE the best record,
+//! NSGA-II ranks, crowding distances and the archive).
+
+use crate::rng::Rng;
+
+/// The population of a generational search between generations, with evaluations of type `E`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evolution<E> {
+    /// Generations completed (0 before the initial population is evaluated).
+    pub generations_done: usize,
+    /// Current population (empty before generation 0).
+    pub population: Vec<Vec<f64>>,
+    /// Evaluation of each member.
+    pub fitness: Vec<E>,
+    /// The random number generator, positioned after the last completed generation.
+    pub rng: Rng,
+    /// Evaluations so far.
+    pub evaluations: u64,
+}
+
+impl<E> Evolution<E> {
+    /// The state before the first generation, the random numbers seeded by `seed`.
+    pub fn new(seed: u64) -> Evolution<E> {
+        Evolution {
+            generations_done: 0,
+            population: Vec::new(),
+            fitness: Vec::new(),
+            rng: Rng::seed_from_u64(seed),
+            evaluations: 0,
+        }
+    }
+
+    /// Whether `generations` generations are done.
+    pub fn finished(&self, generations: usize) -> bool {
+        self.generations_done >= generations
+    }
+}
