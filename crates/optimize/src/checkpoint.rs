@@ -107,6 +107,29 @@ stored_evaluation!(
     StoredMultiEval for MultiEvaluation { objectives: Vec<f64> => objectives_bits }
 );
 
+/// A point and its evaluation in `state.json`, bit for bit (flattened into each search's
+/// stored record).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct StoredPoint<S> {
+    x_bits: Vec<u64>,
+    eval: S,
+}
+
+impl<S> StoredPoint<S> {
+    /// The stored form of the point `x` and its evaluation.
+    pub fn new<E: BitExact<Stored = S>>(x: &[f64], eval: &E) -> StoredPoint<S> {
+        StoredPoint {
+            x_bits: bits(x),
+            eval: eval.store(),
+        }
+    }
+
+    /// The point and its evaluation stored.
+    pub fn restore<E: BitExact<Stored = S>>(&self) -> (Vec<f64>, E) {
+        (unbits(&self.x_bits), E::restore(&self.eval))
+    }
+}
+
 /// A checkpoint: what the folder belongs to and the [`Evolution`] of the search (with
 /// evaluations stored as `S`), bit for bit, then the search's own fields `T` (at the top
 /// level of `state.json`, after the shared ones).
@@ -171,9 +194,24 @@ impl<S, T> Checkpoint<S, T> {
     }
 }
 
+/// Opens the folder `dir` of a search: prepares it ([`prepare_dir`]), reads its checkpoint
+/// with `load` (`None`: a new search) and refuses it when a generation file the checkpoint
+/// counts as committed is missing or does not read.
+pub(crate) fn open<S, T>(
+    dir: &Path,
+    load: impl FnOnce() -> Result<Option<Checkpoint<S, T>>, OptimizeError>,
+) -> Result<Option<Checkpoint<S, T>>, OptimizeError> {
+    prepare_dir(dir)?;
+    let stored = load()?;
+    if let Some(c) = &stored {
+        check_committed(dir, c.generations_done)?;
+    }
+    Ok(stored)
+}
+
 /// Creates `dir/evaluations` and removes the temporary files an interrupted write left in
 /// `dir` and `dir/evaluations`.
-pub(crate) fn prepare_dir(dir: &Path) -> Result<(), OptimizeError> {
+fn prepare_dir(dir: &Path) -> Result<(), OptimizeError> {
     let eval_dir = dir.join("evaluations");
     std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
     for d in [dir.to_path_buf(), eval_dir] {
@@ -205,7 +243,7 @@ pub(crate) fn write_state(dir: &Path, c: &impl Serialize) -> Result<(), Optimize
 
 /// Refuses to resume when one of the first `generations_done` committed generation files
 /// of `dir` is missing or does not read.
-pub(crate) fn check_committed(dir: &Path, generations_done: usize) -> Result<(), OptimizeError> {
+fn check_committed(dir: &Path, generations_done: usize) -> Result<(), OptimizeError> {
     for g in 0..generations_done {
         let p = generation_path(dir, g);
         row_count(&p).map_err(|e| OptimizeError::Checkpoint {

@@ -280,6 +280,15 @@ mod tests {
     use super::*;
     use crate::test_problems::{TestFunction, TestProblem};
 
+    /// The default settings with `population` members and `generations` generations.
+    fn sized(population: usize, generations: usize) -> DeSettings {
+        DeSettings {
+            population,
+            generations,
+            ..DeSettings::default()
+        }
+    }
+
     fn run_all(p: &TestProblem, s: &DeSettings) -> DeState {
         let mut st = DeState::new(s);
         while !st.finished(s) {
@@ -325,10 +334,8 @@ mod tests {
         let p = TestProblem::new(TestFunction::Sphere, 3);
         for (strategy, _) in Strategy::ALL {
             let s = DeSettings {
-                population: 20,
-                generations: 120,
                 strategy,
-                ..DeSettings::default()
+                ..sized(20, 120)
             };
             let st = run_all(&p, &s);
             let best = st.best.unwrap();
@@ -345,10 +352,8 @@ mod tests {
     fn dithered_de_finds_the_rastrigin_minimum() {
         let p = TestProblem::new(TestFunction::Rastrigin, 2);
         let s = DeSettings {
-            population: 30,
-            generations: 150,
             f: Weight::Dither(0.5, 1.0),
-            ..DeSettings::default()
+            ..sized(30, 150)
         };
         let best = run_all(&p, &s).best.unwrap();
         let m = p.minimizer();
@@ -362,11 +367,7 @@ mod tests {
     #[test]
     fn population_best_is_elitist_and_matches_overall_best() {
         let p = TestProblem::new(TestFunction::Rosenbrock, 3);
-        let s = DeSettings {
-            population: 12,
-            generations: 30,
-            ..DeSettings::default()
-        };
+        let s = sized(12, 30);
         let mut st = DeState::new(&s);
         let mut last = f64::INFINITY;
         while !st.finished(&s) {

@@ -12,11 +12,11 @@
 
 use crate::checkpoint;
 use crate::checkpoint::{
-    bits, changed, check_committed, check_format_version, prepare_dir, read_state, unbits,
-    unreadable, write_state, BitExact, StoredMultiEval,
+    bits, changed, check_format_version, read_state, unbits, unreadable, write_state,
+    StoredMultiEval, StoredPoint,
 };
 use crate::error::OptimizeError;
-use crate::nsga2::{self, MultiEvaluation, MultiProblem, MultiRecord, Nsga2Settings, Nsga2State};
+use crate::nsga2::{self, MultiProblem, MultiRecord, Nsga2Settings, Nsga2State};
 use crate::search::{evaluations_path, generation_path, Identity};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
 use serde::{Deserialize, Serialize};
@@ -100,8 +100,8 @@ struct StoredRecord {
     generation: usize,
     index: usize,
     rank: usize,
-    x_bits: Vec<u64>,
-    eval: StoredMultiEval,
+    #[serde(flatten)]
+    point: StoredPoint<StoredMultiEval>,
 }
 
 impl StoredRecord {
@@ -110,17 +110,17 @@ impl StoredRecord {
             generation: r.generation,
             index: r.index,
             rank: r.rank,
-            x_bits: bits(&r.x),
-            eval: r.eval.store(),
+            point: StoredPoint::new(&r.x, &r.eval),
         }
     }
     fn to(&self) -> MultiRecord {
+        let (x, eval) = self.point.restore();
         MultiRecord {
             generation: self.generation,
             index: self.index,
             rank: self.rank,
-            x: unbits(&self.x_bits),
-            eval: MultiEvaluation::restore(&self.eval),
+            x,
+            eval,
         }
     }
 }
@@ -391,17 +391,13 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
     progress: &mut dyn FnMut(&MoProgress) -> ControlFlow<()>,
 ) -> Result<MoOutcome, OptimizeError> {
     let dir = &spec.dir;
-    prepare_dir(dir)?;
     let cols = Columns::of(problem);
     let gens = spec.nsga.generations;
     let budget = (spec.nsga.population * gens) as u64;
-    let stored = load(spec)?;
+    let stored = checkpoint::open(dir, || load(spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
     let mut state = match &stored {
-        Some(c) => {
-            check_committed(dir, c.generations_done)?;
-            restore(c)
-        }
+        Some(c) => restore(c),
         None => Nsga2State::new(&spec.nsga),
     };
     let done_before = stored.as_ref().is_some_and(|c| c.phase == "done");

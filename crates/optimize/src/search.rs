@@ -11,8 +11,7 @@
 
 use crate::checkpoint;
 use crate::checkpoint::{
-    bits, changed, check_committed, check_format_version, prepare_dir, read_state, unbits,
-    unreadable, write_state, BitExact, StoredEval,
+    changed, check_format_version, read_state, unreadable, write_state, StoredEval, StoredPoint,
 };
 use crate::de::{self, DeSettings, DeState, Record};
 use crate::error::OptimizeError;
@@ -95,8 +94,8 @@ pub struct Outcome {
 struct StoredRecord {
     generation: usize,
     index: usize,
-    x_bits: Vec<u64>,
-    eval: StoredEval,
+    #[serde(flatten)]
+    point: StoredPoint<StoredEval>,
     /// Human-readable copy (not read back).
     x: Vec<f64>,
     /// Human-readable copy (not read back; null when not finite).
@@ -108,18 +107,18 @@ impl StoredRecord {
         StoredRecord {
             generation: r.generation,
             index: r.index,
-            x_bits: bits(&r.x),
-            eval: r.eval.store(),
+            point: StoredPoint::new(&r.x, &r.eval),
             x: r.x.clone(),
             objective: r.eval.objective.is_finite().then_some(r.eval.objective),
         }
     }
     fn to(&self) -> Record {
+        let (x, eval) = self.point.restore();
         Record {
             generation: self.generation,
             index: self.index,
-            x: unbits(&self.x_bits),
-            eval: Evaluation::restore(&self.eval),
+            x,
+            eval,
         }
     }
 }
@@ -231,16 +230,14 @@ pub fn run_search<P: Problem + ?Sized>(
     progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Outcome, OptimizeError> {
     let dir = &spec.dir;
-    prepare_dir(dir)?;
     let var_cols = problem.variable_names();
     let derived = problem.derived_names();
     let gens = spec.de.generations;
     let budget = (spec.de.population * gens + spec.local.max_evaluations) as u64;
-    let stored = load(dir, spec)?;
+    let stored = checkpoint::open(dir, || load(dir, spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
 
     if let Some(c) = &stored {
-        check_committed(dir, c.generations_done)?;
         if let Some(fb) = &c.search.final_best {
             output::row_count(&local_path(dir))?;
             output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
@@ -415,6 +412,17 @@ mod tests {
             .install(f)
     }
 
+    /// A progress callback that stops the search once `generations` generations are done.
+    fn stop_after(generations: usize) -> impl FnMut(&Progress) -> ControlFlow<()> {
+        move |pr| {
+            if pr.generations_done >= generations {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+    }
+
     fn bits(r: &Record) -> (Vec<u64>, u64) {
         (
             r.x.iter().map(|v| v.to_bits()).collect(),
@@ -480,26 +488,12 @@ mod tests {
 
         let cut = tempfile::tempdir().unwrap();
         let s = spec(cut.path(), 3);
-        let mut stop_at = |pr: &Progress| {
-            if pr.generations_done >= 7 {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        };
-        let o1 = run_search(&p, &s, &mut stop_at).unwrap();
+        let o1 = run_search(&p, &s, &mut stop_after(7)).unwrap();
         assert!(!o1.finished);
         // Simulate a crash after the generation file but before its checkpoint, and a stale temp file.
         std::fs::write(generation_path(cut.path(), 7), b"garbage").unwrap();
         std::fs::write(cut.path().join("state.json.tmp"), b"{").unwrap();
-        let mut stop_again = |pr: &Progress| {
-            if pr.generations_done >= 15 {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        };
-        let o2 = run_search(&p, &s, &mut stop_again).unwrap();
+        let o2 = run_search(&p, &s, &mut stop_after(15)).unwrap();
         assert_eq!(o2.resumed_at, Some(7));
         assert!(!o2.finished);
         let o3 = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
