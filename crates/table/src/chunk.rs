@@ -9,7 +9,6 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::{KeyValue, ParquetMetaData};
 use parquet::file::properties::WriterProperties;
-use qzs_job::AxisValue;
 use qzs_solver::{Responses, RunResult, Statics};
 use std::collections::HashMap;
 use std::fs::File;
@@ -592,15 +591,9 @@ fn read_rows(
                 }
                 check_run_count(c.path, layout, prev, c.offset + i as u64)?;
             }
-            let digits = layout
-                .design_digits(did)
+            let axis_values = layout
+                .design_axis_values(did)
                 .ok_or_else(|| bad(i, "design_id", format!("design id {did} out of range")))?;
-            let axis_values: Vec<AxisValue> = layout
-                .axes
-                .iter()
-                .zip(&digits)
-                .map(|(a, &k)| a.values[k].clone())
-                .collect();
             designs.push(DesignOutput {
                 design_id: did,
                 axis_values,

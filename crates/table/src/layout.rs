@@ -368,6 +368,19 @@ impl Layout {
         Some(digits)
     }
 
+    /// The value along each design axis of `design_id`, in declared order, or None if out
+    /// of range.
+    pub(crate) fn design_axis_values(&self, design_id: u64) -> Option<Vec<AxisValue>> {
+        let digits = self.design_digits(design_id)?;
+        Some(
+            self.axes
+                .iter()
+                .zip(&digits)
+                .map(|(a, &k)| a.values[k].clone())
+                .collect(),
+        )
+    }
+
     /// (design id, f_p index) of `run_id`, or None if out of range.
     pub fn split_run_id(&self, run_id: u64) -> Option<(u64, u64)> {
         if run_id >= self.run_count() {

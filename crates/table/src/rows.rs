@@ -666,21 +666,21 @@ pub(crate) fn read_statics(c: &Cols<'_>, i: usize, status: Status) -> Result<Sta
             }
             Ok(a.value(i))
         };
-        ends.push(SupportStatics {
-            kind,
-            k_v_n_per_m: f("k_v_n_per_m")?,
-            k_h_n_per_m: f("k_h_n_per_m")?,
-            beta_s: f("beta_s")?,
-            static_load_n: f("static_load_n")?,
-            z_s_m: f("z_s_m")?,
-            equilibrium_found: b("equilibrium_found")?,
-            stable: b("stable")?,
-            k_lin_n_per_m: f("k_lin_n_per_m")?,
-            negative_stiffness_in_stroke: b("negative_stiffness_in_stroke")?,
-            admissible: b("admissible")?,
-            stroke_down_m: f("stroke_down_m")?,
-            stroke_up_m: f("stroke_up_m")?,
-        });
+        // Each field is read, in this order, from the column `static_{end}_{field name}`
+        // (`f`: a number, `b`: a flag).
+        macro_rules! support_statics {
+            ($($field:ident: $read:ident),*) => {
+                SupportStatics {
+                    kind,
+                    $($field: $read(stringify!($field))?,)*
+                }
+            };
+        }
+        ends.push(support_statics!(
+            k_v_n_per_m: f, k_h_n_per_m: f, beta_s: f, static_load_n: f, z_s_m: f,
+            equilibrium_found: b, stable: b, k_lin_n_per_m: f, negative_stiffness_in_stroke: b,
+            admissible: b, stroke_down_m: f, stroke_up_m: f
+        ));
     }
     let right = ends.pop().expect("two ends");
     let left = ends.pop().expect("two ends");

@@ -61,13 +61,7 @@ fn support(beta: f64, stable: bool) -> SupportStatics {
 /// stroke_exceeded run, design 3 has a tie of max_defl at two f_p, some values are NaN.
 pub fn design(grid: &Grid, id: u64) -> DesignOutput {
     let layout = Layout::new(grid);
-    let digits = layout.design_digits(id).expect("id in range");
-    let axis_values: Vec<AxisValue> = layout
-        .axes
-        .iter()
-        .zip(&digits)
-        .map(|(a, &i)| a.values[i].clone())
-        .collect();
+    let axis_values = layout.design_axis_values(id).expect("id in range");
     let beta = axis_values[1].as_f64().unwrap();
     let stable = id != 5;
     let statics = Statics {
