@@ -260,15 +260,9 @@ mod tests {
         let meta = vec![("k".to_string(), "v".to_string())];
         assert_eq!(merge(&out, &[p1, p2], &meta).unwrap(), 3);
         assert_eq!(row_count(&out).unwrap(), 3);
-        let r = ParquetRecordBatchReaderBuilder::try_new(File::open(&out).unwrap()).unwrap();
-        let names: Vec<String> = r
-            .schema()
-            .fields()
-            .iter()
-            .map(|f| f.name().clone())
-            .collect();
+        let frame = qzs_table::read_frame(&out).unwrap();
         assert_eq!(
-            names,
+            frame.column_names(),
             [
                 "generation",
                 "index",
@@ -281,10 +275,7 @@ mod tests {
                 "status"
             ]
         );
-        let kv = r.metadata().file_metadata().key_value_metadata().unwrap();
-        assert!(kv
-            .iter()
-            .any(|k| k.key == "k" && k.value.as_deref() == Some("v")));
+        assert_eq!(frame.meta("k"), Some("v"));
         std::fs::write(dir.path().join("bad.parquet"), b"PAR1xx").unwrap();
         assert!(row_count(&dir.path().join("bad.parquet")).is_err());
     }

@@ -39,6 +39,15 @@ impl Frame {
         self.batches.iter().map(|b| b.num_rows()).sum()
     }
 
+    /// The column names, in order.
+    pub fn column_names(&self) -> Vec<String> {
+        self.schema
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect()
+    }
+
     /// Whether the frame has column `name`.
     pub fn has(&self, name: &str) -> bool {
         self.schema.field_with_name(name).is_ok()

@@ -90,13 +90,10 @@ mod tests {
         assert_eq!(get("table").as_deref(), Some("history"));
         assert_eq!(get("git_commit").as_deref(), Some("deadbeef"));
         assert_eq!(get("model_defaults").as_deref(), Some("{}"));
-        let names: Vec<_> = b
-            .schema()
-            .fields()
-            .iter()
-            .map(|f| f.name().clone())
-            .collect();
-        assert_eq!(names, HISTORY_COLUMNS);
+        assert_eq!(
+            crate::read_frame(&path).unwrap().column_names(),
+            HISTORY_COLUMNS
+        );
         let batch = b.build().unwrap().next().unwrap().unwrap();
         let w = batch
             .column(1)
