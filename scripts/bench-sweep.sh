@@ -39,14 +39,20 @@ end=$(date +%s.%N)
 secs=$(wall "$start" "$end")
 printf 'mixed grid, --threads 1: 10200 runs in %s s wall = %.0f runs/s (target 10000, goal 30000)\n' "$secs" "$(python3 -c "print(10200 / $secs)")"
 
-cat > "$TMP/fixed.toml" <<'TOML'
+# force_job FILE THETA0_FROM THETA0_TO THETA0_COUNT BETA_S_COUNT [AXIS]: writes a job of the moving
+# force over theta0 (deg), beta_s 0.7-1.0, the grid line AXIS if given, and 50 f_p 1.5-3.0 Hz.
+force_job() {
+  cat > "$1" <<TOML
 [pedestrian]
 load_model = "force"
 [grid]
-"support.theta0_deg" = { from = 30.0, to = 50.0, count = 20 }
-"support.beta_s" = { from = 0.7, to = 1.0, count = 20 }
-"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 50 }
+"support.theta0_deg" = { from = $2, to = $3, count = $4 }
+"support.beta_s" = { from = 0.7, to = 1.0, count = $5 }
+${6:+$6
+}"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 50 }
 TOML
+}
+force_job "$TMP/fixed.toml" 30.0 50.0 20 20
 
 rate() { # runs/s of the compute phase, from the finished progress file
   python3 -c "import json,sys; print('%.1f' % json.load(open(sys.argv[1]))['runs_per_s'])" "$1/progress-shard-1-of-1.json"
@@ -67,15 +73,7 @@ if solver=$("$QZS" bench --json 2>/dev/null | python3 -c "import json,sys; print
 fi
 
 # 10 million runs: 100 x 100 x 20 designs x 50 f_p; a 1/2000 slice computes 20 chunks.
-cat > "$TMP/big.toml" <<'TOML'
-[pedestrian]
-load_model = "force"
-[grid]
-"support.theta0_deg" = { from = 10.0, to = 60.0, count = 100 }
-"support.beta_s" = { from = 0.7, to = 1.0, count = 100 }
-"support.lambda_n_s_per_m" = { from = 0.0, to = 50000.0, count = 20 }
-"pedestrian.fp_hz" = { from = 1.5, to = 3.0, count = 50 }
-TOML
+force_job "$TMP/big.toml" 10.0 60.0 100 100 '"support.lambda_n_s_per_m" = { from = 0.0, to = 50000.0, count = 20 }'
 echo "10-million-run grid, slice --shard 1/2000:"
 if [ -x /usr/bin/time ]; then
   /usr/bin/time -v "$QZS" sweep "$TMP/big.toml" --out "$TMP/big" --shard 1/2000 --progress lines --report-memory 2> "$TMP/time.txt" || { cat "$TMP/time.txt"; exit 1; }
