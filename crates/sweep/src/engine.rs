@@ -354,12 +354,19 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     if threads == 0 {
         return Err(SweepError::bad_input("--threads 0: must be at least 1"));
     }
-    estimate(backend, opts, &plan, threads)?;
+    let sweep = Sweep {
+        backend,
+        opts,
+        plan,
+        dir: &opts.out_dir,
+        shard: opts.shard,
+    };
+    sweep.estimate(threads)?;
     // Phase B: folder, locks, manifest. The locks are held to the end.
-    let _locks = open_folder(backend, opts, &plan)?;
+    let _locks = sweep.open_folder()?;
     // Phase C: what is left to compute, then compute it.
-    let scan = resume_scan(backend, opts, &plan)?;
-    let (computed, runs_computed) = compute(backend, opts, &plan, &scan, threads)?;
+    let scan = sweep.resume_scan()?;
+    let (computed, runs_computed) = sweep.compute(&scan, threads)?;
     // Phase D: reduce when every chunk of every shard is there.
     let missing = missing_chunks(&opts.out_dir, plan.chunk_count);
     let mut outcome = SweepOutcome {
@@ -426,123 +433,11 @@ fn chunk_plan<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<ChunkPlan,
     }
 }
 
-/// Says what the shard will compute, with the disk space and time it needs, and refuses
-/// when the disk cannot hold it (before anything is written).
-fn estimate<B: Backend>(
-    backend: &B,
-    opts: &SweepOptions,
-    plan: &ChunkPlan,
-    threads: usize,
-) -> Result<(), SweepError> {
-    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
-    let shard_runs = plan.shard_runs(shard);
-    // Committed chunks of this shard, from the folder listing (bounded by what is on disk).
-    let committed_mine: Vec<u64> = committed_chunks(dir, plan.chunk_count)
-        .into_iter()
-        .filter(|&c| shard.owns(c))
-        .collect();
-    let committed_runs: u64 = committed_mine.iter().map(|&c| plan.runs_in(c)).sum();
-    let missing_runs = shard_runs.saturating_sub(committed_runs);
-    let missing_mine = shard
-        .chunk_count_in(plan.chunk_count)
-        .saturating_sub(committed_mine.len() as u64);
-    let reduced = reduce_marker(dir).exists();
-    let bpr = backend.bytes_per_run();
-    let need = missing_runs as f64 * bpr
-        + missing_mine as f64 * backend.bytes_per_chunk()
-        + if reduced {
-            0.0
-        } else {
-            plan.run_count() as f64 * bpr
-        };
-    let free = fsutil::free_bytes(&nearest_existing(dir))?;
-    let first_todo = shard
-        .chunks(plan.chunk_count)
-        .find(|&c| !chunk_path(dir, c).exists());
-    let rate = first_todo.and_then(|c| backend.calibrate_runs_per_s(plan.designs(c).start));
-    let eta = rate
-        .map(|r| missing_runs as f64 / (r * threads.min(plan.chunk_count.max(1) as usize) as f64));
-    opts.say(Level::Info, &format!(
-        "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {shard}: {} runs, {} to compute on {threads} thread(s)",
-        plan.design_count, plan.fp_count, plan.run_count(), plan.chunk_count, plan.designs_per_chunk, shard_runs, missing_runs
-    ));
-    opts.say(
-        Level::Info,
-        &format!(
-            "estimate: {} on disk (chunks{}), {} free; time ~{}",
-            mib(need),
-            if reduced { "" } else { " + final tables" },
-            mib(free as f64),
-            eta.map(format_duration).unwrap_or_else(|| "unknown".into())
-        ),
-    );
-    if need > free as f64 {
-        return Err(SweepError::bad_input(format!(
-            "the sweep needs about {} on disk but {} has only {} free; free space, choose another --out, or shard the grid",
-            mib(need),
-            nearest_existing(dir).display(),
-            mib(free as f64)
-        )));
-    }
-    Ok(())
-}
-
 /// The locks a sweep process holds while it runs: its shard's, and the running lock
 /// (shared by every running sweep of the folder).
 struct FolderLocks {
     _shard: FileLock,
     _running: FileLock,
-}
-
-/// Creates the folder (or checks it again under its lock), writes or amends the manifest,
-/// removes leftover temporary files, and takes the shard's lock.
-fn open_folder<B: Backend>(
-    backend: &B,
-    opts: &SweepOptions,
-    plan: &ChunkPlan,
-) -> Result<FolderLocks, SweepError> {
-    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
-    mkdir(&dir.join("chunks"))?;
-    mkdir(&dir.join("locks"))?;
-    let shard_lock = take_shard_lock(dir, shard)?;
-    // Every running sweep holds this lock shared; holding it exclusively proves no other
-    // sweep runs (and temporary files are safe to remove).
-    let (running, alone) =
-        FileLock::try_exclusive_or_open(&dir.join("locks").join("running.lock"))?;
-    {
-        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
-        match Manifest::load(dir)? {
-            None => new_manifest(backend, plan, opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS))
-                .store(dir)?,
-            Some(mut m) => {
-                let records = check_compatible(backend, &m, opts)?;
-                if !records.is_empty() {
-                    m.job_text = backend.job_text();
-                    m.job_hash = backend.job_hash();
-                    m.overrides.extend(records);
-                    m.store(dir)?;
-                }
-                if m.plan() != *plan {
-                    return Err(SweepError::refused(format!(
-                        "{}: the manifest changed while starting; run again",
-                        dir.display()
-                    )));
-                }
-            }
-        }
-    }
-    let removed = clean_temps(dir, shard, alone)?;
-    running.share()?;
-    if removed > 0 {
-        opts.say(
-            Level::Warning,
-            &format!("removed {removed} leftover temporary file(s)"),
-        );
-    }
-    Ok(FolderLocks {
-        _shard: shard_lock,
-        _running: running,
-    })
 }
 
 /// What the resume scan found of a shard.
@@ -554,125 +449,247 @@ struct Scan {
     runs_before: u64,
 }
 
-/// The resume scan: which of the shard's chunks are committed and valid (and, with
-/// `--retry-failed`, free of failures); corrupt ones are removed to be recomputed.
-fn resume_scan<B: Backend>(
-    backend: &B,
-    opts: &SweepOptions,
-    plan: &ChunkPlan,
-) -> Result<Scan, SweepError> {
-    let dir = opts.out_dir.as_path();
-    let mut scan = Scan {
-        todo: Vec::new(),
-        chunks_before: 0,
-        runs_before: 0,
-    };
-    let (mut corrupt, mut retried) = (0u64, 0u64);
-    for c in opts.shard.chunks(plan.chunk_count) {
-        let p = chunk_path(dir, c);
-        if p.exists() {
-            if !backend.chunk_is_valid(&p) {
-                remove_if_exists(&summary_path(dir, c))?;
-                remove_if_exists(&p)?;
-                corrupt += 1;
-                scan.todo.push(c);
-                continue;
-            }
-            if opts.retry_failed && read_summary(backend, dir, c)?.failed > 0 {
-                retried += 1;
-                scan.todo.push(c);
-                continue;
-            }
-            scan.chunks_before += 1;
-            scan.runs_before += plan.runs_in(c);
-        } else {
-            scan.todo.push(c);
-        }
-    }
-    if corrupt > 0 {
-        opts.say(
-            Level::Warning,
-            &format!(
-                "{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed"
-            ),
-        );
-    }
-    if opts.retry_failed {
-        opts.say(
-            Level::Warning,
-            &format!("--retry-failed: {retried} chunk(s) with failed runs will be recomputed"),
-        );
-    }
-    if !scan.todo.is_empty() {
-        remove_if_exists(&reduce_marker(dir))?;
-    }
-    Ok(scan)
+/// One sweep process at work on its shard of a folder: what the phases of [`run_sweep`] after
+/// the plan share.
+struct Sweep<'a, B> {
+    backend: &'a B,
+    opts: &'a SweepOptions,
+    plan: ChunkPlan,
+    /// `opts.out_dir`.
+    dir: &'a Path,
+    /// `opts.shard`.
+    shard: Shard,
 }
 
-/// Computes and commits the scan's chunks on `threads` workers, reporting progress; stops
-/// after the chunks in flight on a signal or the first error. Returns the chunks and runs
-/// committed.
-fn compute<B: Backend>(
-    backend: &B,
-    opts: &SweepOptions,
-    plan: &ChunkPlan,
-    scan: &Scan,
-    threads: usize,
-) -> Result<(u64, u64), SweepError> {
-    let (dir, shard) = (opts.out_dir.as_path(), opts.shard);
-    let reporter = Reporter::start(
-        dir,
-        shard,
-        (shard.chunk_count_in(plan.chunk_count), scan.chunks_before),
-        (plan.shard_runs(shard), scan.runs_before),
-        opts.observer.clone(),
-    )?;
-    let counters = reporter.counters();
-    let abort = AtomicBool::new(false);
-    let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))?;
-    pool.install(|| {
-        scan.todo.par_iter().with_max_len(1).for_each(|&c| {
-            if fsutil::stop_requested() || abort.load(Ordering::SeqCst) {
-                return;
-            }
-            let res = (|| -> Result<(), SweepError> {
-                remove_if_exists(&summary_path(dir, c))?;
-                let s = backend.compute_chunk(c, plan.designs(c), &chunk_path(dir, c))?;
-                opts.observer.chunk_computed(c);
-                fsutil::write_replace(
-                    &summary_path(dir, c),
-                    serde_json::to_string(&s)
-                        .expect("summary serializes")
-                        .as_bytes(),
-                )?;
-                counters.runs.fetch_add(plan.runs_in(c), Ordering::SeqCst);
-                counters.chunks.fetch_add(1, Ordering::SeqCst);
-                Ok(())
-            })();
-            if let Err(e) = res {
-                abort.store(true, Ordering::SeqCst);
-                first_error.lock().expect("not poisoned").get_or_insert(e);
-            }
+impl<B: Backend> Sweep<'_, B> {
+    /// Says what the shard will compute, with the disk space and time it needs, and refuses
+    /// when the disk cannot hold it (before anything is written).
+    fn estimate(&self, threads: usize) -> Result<(), SweepError> {
+        let shard_runs = self.plan.shard_runs(self.shard);
+        // Committed chunks of this shard, from the folder listing (bounded by what is on disk).
+        let committed_mine: Vec<u64> = committed_chunks(self.dir, self.plan.chunk_count)
+            .into_iter()
+            .filter(|&c| self.shard.owns(c))
+            .collect();
+        let committed_runs: u64 = committed_mine.iter().map(|&c| self.plan.runs_in(c)).sum();
+        let missing_runs = shard_runs.saturating_sub(committed_runs);
+        let missing_mine = self
+            .shard
+            .chunk_count_in(self.plan.chunk_count)
+            .saturating_sub(committed_mine.len() as u64);
+        let reduced = reduce_marker(self.dir).exists();
+        let bpr = self.backend.bytes_per_run();
+        let need = missing_runs as f64 * bpr
+            + missing_mine as f64 * self.backend.bytes_per_chunk()
+            + if reduced {
+                0.0
+            } else {
+                self.plan.run_count() as f64 * bpr
+            };
+        let free = fsutil::free_bytes(&nearest_existing(self.dir))?;
+        let first_todo = self
+            .shard
+            .chunks(self.plan.chunk_count)
+            .find(|&c| !chunk_path(self.dir, c).exists());
+        let rate = first_todo.and_then(|c| {
+            self.backend
+                .calibrate_runs_per_s(self.plan.designs(c).start)
         });
-    });
-    let computed = counters.chunks.load(Ordering::SeqCst);
-    let runs_computed = counters.runs.load(Ordering::SeqCst);
-    if let Some(e) = first_error.into_inner().expect("not poisoned") {
-        let _ = reporter.finish("failed");
-        return Err(e);
-    }
-    if fsutil::stop_requested() && computed < scan.todo.len() as u64 {
-        reporter.finish("interrupted")?;
-        return Err(SweepError::Interrupted {
-            chunks_done: computed,
+        let eta = rate.map(|r| {
+            missing_runs as f64 / (r * threads.min(self.plan.chunk_count.max(1) as usize) as f64)
         });
+        self.opts.say(Level::Info, &format!(
+            "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {}: {} runs, {} to compute on {threads} thread(s)",
+            self.plan.design_count, self.plan.fp_count, self.plan.run_count(), self.plan.chunk_count, self.plan.designs_per_chunk, self.shard, shard_runs, missing_runs
+        ));
+        self.opts.say(
+            Level::Info,
+            &format!(
+                "estimate: {} on disk (chunks{}), {} free; time ~{}",
+                mib(need),
+                if reduced { "" } else { " + final tables" },
+                mib(free as f64),
+                eta.map(format_duration).unwrap_or_else(|| "unknown".into())
+            ),
+        );
+        if need > free as f64 {
+            return Err(SweepError::bad_input(format!(
+                "the sweep needs about {} on disk but {} has only {} free; free space, choose another --out, or shard the grid",
+                mib(need),
+                nearest_existing(self.dir).display(),
+                mib(free as f64)
+            )));
+        }
+        Ok(())
     }
-    reporter.finish("finished")?;
-    Ok((computed, runs_computed))
+
+    /// Creates the folder (or checks it again under its lock), writes or amends the manifest,
+    /// removes leftover temporary files, and takes the shard's lock.
+    fn open_folder(&self) -> Result<FolderLocks, SweepError> {
+        mkdir(&self.dir.join("chunks"))?;
+        mkdir(&self.dir.join("locks"))?;
+        let shard_lock = take_shard_lock(self.dir, self.shard)?;
+        // Every running sweep holds this lock shared; holding it exclusively proves no other
+        // sweep runs (and temporary files are safe to remove).
+        let (running, alone) =
+            FileLock::try_exclusive_or_open(&self.dir.join("locks").join("running.lock"))?;
+        {
+            let _dir_lock = FileLock::exclusive(&self.dir.join("locks").join("dir.lock"))?;
+            match Manifest::load(self.dir)? {
+                None => new_manifest(
+                    self.backend,
+                    &self.plan,
+                    self.opts.chunk_runs.unwrap_or(DEFAULT_CHUNK_RUNS),
+                )
+                .store(self.dir)?,
+                Some(mut m) => {
+                    let records = check_compatible(self.backend, &m, self.opts)?;
+                    if !records.is_empty() {
+                        m.job_text = self.backend.job_text();
+                        m.job_hash = self.backend.job_hash();
+                        m.overrides.extend(records);
+                        m.store(self.dir)?;
+                    }
+                    if m.plan() != self.plan {
+                        return Err(SweepError::refused(format!(
+                            "{}: the manifest changed while starting; run again",
+                            self.dir.display()
+                        )));
+                    }
+                }
+            }
+        }
+        let removed = clean_temps(self.dir, self.shard, alone)?;
+        running.share()?;
+        if removed > 0 {
+            self.opts.say(
+                Level::Warning,
+                &format!("removed {removed} leftover temporary file(s)"),
+            );
+        }
+        Ok(FolderLocks {
+            _shard: shard_lock,
+            _running: running,
+        })
+    }
+
+    /// The resume scan: which of the shard's chunks are committed and valid (and, with
+    /// `--retry-failed`, free of failures); corrupt ones are removed to be recomputed.
+    fn resume_scan(&self) -> Result<Scan, SweepError> {
+        let mut scan = Scan {
+            todo: Vec::new(),
+            chunks_before: 0,
+            runs_before: 0,
+        };
+        let (mut corrupt, mut retried) = (0u64, 0u64);
+        for c in self.shard.chunks(self.plan.chunk_count) {
+            let p = chunk_path(self.dir, c);
+            if p.exists() {
+                if !self.backend.chunk_is_valid(&p) {
+                    remove_if_exists(&summary_path(self.dir, c))?;
+                    remove_if_exists(&p)?;
+                    corrupt += 1;
+                    scan.todo.push(c);
+                    continue;
+                }
+                if self.opts.retry_failed && read_summary(self.backend, self.dir, c)?.failed > 0 {
+                    retried += 1;
+                    scan.todo.push(c);
+                    continue;
+                }
+                scan.chunks_before += 1;
+                scan.runs_before += self.plan.runs_in(c);
+            } else {
+                scan.todo.push(c);
+            }
+        }
+        if corrupt > 0 {
+            self.opts.say(
+                Level::Warning,
+                &format!(
+                    "{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed"
+                ),
+            );
+        }
+        if self.opts.retry_failed {
+            self.opts.say(
+                Level::Warning,
+                &format!("--retry-failed: {retried} chunk(s) with failed runs will be recomputed"),
+            );
+        }
+        if !scan.todo.is_empty() {
+            remove_if_exists(&reduce_marker(self.dir))?;
+        }
+        Ok(scan)
+    }
+
+    /// Computes and commits the scan's chunks on `threads` workers, reporting progress; stops
+    /// after the chunks in flight on a signal or the first error. Returns the chunks and runs
+    /// committed.
+    fn compute(&self, scan: &Scan, threads: usize) -> Result<(u64, u64), SweepError> {
+        let reporter = Reporter::start(
+            self.dir,
+            self.shard,
+            (
+                self.shard.chunk_count_in(self.plan.chunk_count),
+                scan.chunks_before,
+            ),
+            (self.plan.shard_runs(self.shard), scan.runs_before),
+            self.opts.observer.clone(),
+        )?;
+        let counters = reporter.counters();
+        let abort = AtomicBool::new(false);
+        let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))?;
+        pool.install(|| {
+            scan.todo.par_iter().with_max_len(1).for_each(|&c| {
+                if fsutil::stop_requested() || abort.load(Ordering::SeqCst) {
+                    return;
+                }
+                let res = (|| -> Result<(), SweepError> {
+                    remove_if_exists(&summary_path(self.dir, c))?;
+                    let s = self.backend.compute_chunk(
+                        c,
+                        self.plan.designs(c),
+                        &chunk_path(self.dir, c),
+                    )?;
+                    self.opts.observer.chunk_computed(c);
+                    fsutil::write_replace(
+                        &summary_path(self.dir, c),
+                        serde_json::to_string(&s)
+                            .expect("summary serializes")
+                            .as_bytes(),
+                    )?;
+                    counters
+                        .runs
+                        .fetch_add(self.plan.runs_in(c), Ordering::SeqCst);
+                    counters.chunks.fetch_add(1, Ordering::SeqCst);
+                    Ok(())
+                })();
+                if let Err(e) = res {
+                    abort.store(true, Ordering::SeqCst);
+                    first_error.lock().expect("not poisoned").get_or_insert(e);
+                }
+            });
+        });
+        let computed = counters.chunks.load(Ordering::SeqCst);
+        let runs_computed = counters.runs.load(Ordering::SeqCst);
+        if let Some(e) = first_error.into_inner().expect("not poisoned") {
+            let _ = reporter.finish("failed");
+            return Err(e);
+        }
+        if fsutil::stop_requested() && computed < scan.todo.len() as u64 {
+            reporter.finish("interrupted")?;
+            return Err(SweepError::Interrupted {
+                chunks_done: computed,
+            });
+        }
+        reporter.finish("finished")?;
+        Ok((computed, runs_computed))
+    }
 }
 
 /// Reduces while holding the folder lock: into a temporary folder, then renamed into place.
