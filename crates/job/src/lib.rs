@@ -552,18 +552,16 @@ impl Job {
         let mut root = Table::new();
 
         let b = &s.bridge;
-        let mut t = Table::new();
-        t.insert(
-            "bending_stiffness_n_m2".into(),
-            float(b.bending_stiffness_n_m2),
-        );
-        t.insert("damping_ratio".into(), float(b.damping_ratio));
-        t.insert("gravity_m_per_s2".into(), float(b.gravity_m_per_s2));
-        t.insert("length_m".into(), float(b.length_m));
-        t.insert(
-            "mass_per_length_kg_per_m".into(),
-            float(b.mass_per_length_kg_per_m),
-        );
+        let mut t: Table = [
+            ("bending_stiffness_n_m2", b.bending_stiffness_n_m2),
+            ("damping_ratio", b.damping_ratio),
+            ("gravity_m_per_s2", b.gravity_m_per_s2),
+            ("length_m", b.length_m),
+            ("mass_per_length_kg_per_m", b.mass_per_length_kg_per_m),
+        ]
+        .into_iter()
+        .map(|(k, x)| (k.to_string(), float(x)))
+        .collect();
         // Only the crowd check uses the width: written with [crowd] or when not the
         // default, so that the jobs of engines before it keep their hashes.
         if s.crowd.is_some() || s.width_m != keys::DEFAULT_WIDTH_M {
