@@ -29,6 +29,17 @@ impl JobArgs {
     }
 }
 
+/// The job and the output folder of `sweep` and `optimize`, each of which continues a folder
+/// that holds the same job; each command words the help of `--out` for itself (`mut_arg`).
+#[derive(clap::Args)]
+pub struct JobOutArgs {
+    #[command(flatten)]
+    pub job: JobArgs,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
 /// Arguments of `qzs modes` and `qzs crowd`.
 #[derive(clap::Args)]
 pub struct Args {

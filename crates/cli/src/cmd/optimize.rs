@@ -9,7 +9,7 @@
 //! NSGA-II instead and writes `evaluations.parquet` (with `rank` and
 //! `pareto`), `pareto.parquet`, `history.parquet` and `pareto.json`.
 
-use super::modes::{num, JobArgs};
+use super::modes::{num, JobOutArgs};
 use crate::exit::CliError;
 use qzs_optimize::bridge::{BridgeProblem, MultiBridge};
 use qzs_optimize::config::OptimizeConfig;
@@ -22,17 +22,17 @@ use qzs_optimize::{OptimizeError, Problem};
 use serde_json::{json, Value};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// Arguments of `qzs optimize`.
 #[derive(clap::Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output folder; if it holds an interrupted search of the same job, the search continues"
+)))]
 pub struct Args {
     #[command(flatten)]
-    job: JobArgs,
-    /// Output folder; if it holds an interrupted search of the same job, the search continues.
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    target: JobOutArgs,
     /// Worker threads (0: all cores). The result does not depend on it.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
@@ -216,7 +216,7 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
 
 /// Runs `qzs optimize`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let job = args.job.load()?;
+    let job = args.target.job.load()?;
     let config = OptimizeConfig::parse(job.optimize_table()).map_err(map_err)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
@@ -227,7 +227,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut metadata = metadata(&job, qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION);
     metadata.push(("objective".to_string(), config.objective.clone()));
-    let dir = args.out.clone();
+    let dir = args.target.out.clone();
     let mut spec = SearchSpec {
         dir: dir.clone(),
         de: config.de.clone(),
@@ -363,7 +363,7 @@ fn run_multi(
     pool: &rayon::ThreadPool,
 ) -> anyhow::Result<()> {
     let nsga = config.nsga.clone().expect("a multi-objective config");
-    let dir = args.out.clone();
+    let dir = args.target.out.clone();
     let mut spec = MoSpec {
         dir: dir.clone(),
         nsga,

@@ -2,7 +2,7 @@
 //! job's grid, checkpointed per chunk, resumable, shardable (docs/guarantees.md). The
 //! scheduler lives in `qzs-sweep`; this module maps arguments and errors.
 
-use crate::cmd::modes::JobArgs;
+use crate::cmd::modes::JobOutArgs;
 use crate::exit::CliError;
 use qzs_job::Job;
 use qzs_sweep::progress::progress_line;
@@ -146,12 +146,12 @@ pub struct RunOpts {
 
 /// Arguments of `qzs sweep`.
 #[derive(clap::Args)]
+#[command(mut_arg("out", |a| a.help(
+    "Output folder: created, or continued if it holds the same job (the same command again resumes)"
+)))]
 pub struct Args {
     #[command(flatten)]
-    job: JobArgs,
-    /// Output folder: created, or continued if it holds the same job (the same command again resumes).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    target: JobOutArgs,
     #[command(flatten)]
     run: RunOpts,
     /// Continue a folder that holds a different job with the same grid (recorded in the manifest).
@@ -261,8 +261,8 @@ fn go(job: Job, opts: SweepOptions, report_memory: bool) -> anyhow::Result<()> {
 
 /// Runs `qzs sweep`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let job = args.job.load()?;
-    let mut opts = options(&args.out, &args.run)?;
+    let job = args.target.job.load()?;
+    let mut opts = options(&args.target.out, &args.run)?;
     opts.force_job_change = args.force_job_change;
     opts.force_engine_change = args.force_engine_change;
     opts.chunk_runs = args.chunk_runs;
