@@ -15,41 +15,50 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Subcommand)]
-enum Command {
+/// Declares each subcommand once, in `--help` order: its one-line help (the doc comment), its
+/// arguments, the function that runs it and its long help. Gives the `Command` enum clap
+/// parses and `Command::run`.
+macro_rules! commands {
+    ($($(#[doc = $doc:literal])+ $name:ident($args:ty) => $run:path, $long:expr;)+) => {
+        #[derive(Subcommand)]
+        enum Command {
+            $($(#[doc = $doc])+ #[command(long_about = $long)] $name($args),)+
+        }
+
+        impl Command {
+            /// Runs the command.
+            fn run(self) -> anyhow::Result<()> {
+                match self {
+                    $(Command::$name(a) => $run(a),)+
+                }
+            }
+        }
+    };
+}
+
+commands! {
     /// Static results and natural frequencies of one design.
-    #[command(long_about = MODES_ABOUT)]
-    Modes(cmd::modes::Args),
+    Modes(cmd::modes::Args) => cmd::modes::run, MODES_ABOUT;
     /// The crowd check of one design (HiVoSS/Sétra): peak acceleration and comfort class.
-    #[command(long_about = cmd::crowd::LONG_ABOUT)]
-    Crowd(cmd::crowd::Args),
+    Crowd(cmd::crowd::Args) => cmd::crowd::run, cmd::crowd::LONG_ABOUT;
     /// One run: a pedestrian crossing one design at one pacing frequency.
-    #[command(long_about = SIMULATE_ABOUT)]
-    Simulate(cmd::simulate::Args),
+    Simulate(cmd::simulate::Args) => cmd::simulate::run, SIMULATE_ABOUT;
     /// A parameter sweep over the job's grid: checkpointed, resumable, shardable.
-    #[command(long_about = SWEEP_ABOUT)]
-    Sweep(cmd::sweep::Args),
+    Sweep(cmd::sweep::Args) => cmd::sweep::run, SWEEP_ABOUT;
     /// Continue the sweep stored in an output folder.
-    #[command(long_about = RESUME_ABOUT)]
-    Resume(cmd::sweep::ResumeArgs),
+    Resume(cmd::sweep::ResumeArgs) => cmd::sweep::resume, RESUME_ABOUT;
     /// Completion, failures and ETA of a sweep folder.
-    #[command(long_about = STATUS_ABOUT)]
-    Status(cmd::sweep::StatusArgs),
+    Status(cmd::sweep::StatusArgs) => cmd::sweep::status, STATUS_ABOUT;
     /// Write runs.parquet and designs.parquet from the committed chunks.
-    #[command(long_about = REDUCE_ABOUT)]
-    Reduce(cmd::sweep::ReduceArgs),
+    Reduce(cmd::sweep::ReduceArgs) => cmd::sweep::reduce, REDUCE_ABOUT;
     /// The study's design search: differential evolution then local refinement.
-    #[command(long_about = OPTIMIZE_ABOUT)]
-    Optimize(cmd::optimize::Args),
+    Optimize(cmd::optimize::Args) => cmd::optimize::run, OPTIMIZE_ABOUT;
     /// Charts from the engine's outputs (SVG or PNG).
-    #[command(long_about = PLOT_ABOUT)]
-    Plot(cmd::plot::Args),
+    Plot(cmd::plot::Args) => cmd::plot::run, PLOT_ABOUT;
     /// One self-contained HTML page about a sweep or optimize folder.
-    #[command(long_about = cmd::report::LONG_ABOUT)]
-    Report(cmd::report::Args),
+    Report(cmd::report::Args) => cmd::report::run, cmd::report::LONG_ABOUT;
     /// Solver throughput and accuracy on a design at 51 pacing frequencies, with a work-precision table.
-    #[command(long_about = BENCH_ABOUT)]
-    Bench(cmd::bench::Args),
+    Bench(cmd::bench::Args) => cmd::bench::run, BENCH_ABOUT;
 }
 
 /// `qzs modes --help`.
@@ -101,24 +110,7 @@ fn limit_isa_from_env() -> anyhow::Result<()> {
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = limit_isa_from_env() {
-        eprintln!("error: {e:#}");
-        std::process::exit(exit::code_of(&e));
-    }
-    let result = match cli.command {
-        Command::Modes(a) => cmd::modes::run(a),
-        Command::Crowd(a) => cmd::crowd::run(a),
-        Command::Simulate(a) => cmd::simulate::run(a),
-        Command::Sweep(a) => cmd::sweep::run(a),
-        Command::Resume(a) => cmd::sweep::resume(a),
-        Command::Status(a) => cmd::sweep::status(a),
-        Command::Reduce(a) => cmd::sweep::reduce(a),
-        Command::Optimize(a) => cmd::optimize::run(a),
-        Command::Plot(a) => cmd::plot::run(a),
-        Command::Bench(a) => cmd::bench::run(a),
-        Command::Report(a) => cmd::report::run(a),
-    };
-    if let Err(e) = result {
+    if let Err(e) = limit_isa_from_env().and_then(|()| cli.command.run()) {
         eprintln!("error: {e:#}");
         std::process::exit(exit::code_of(&e));
     }
