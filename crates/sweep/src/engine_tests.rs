@@ -145,14 +145,21 @@ fn opts(dir: &Path) -> SweepOptions {
     o
 }
 
+/// A sweep folder `o` (not created yet) in a fresh temporary folder, removed when the guard
+/// drops.
+fn out_dir() -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("o");
+    (tmp, dir)
+}
+
 fn expected_runs(designs: u64, fps: u64) -> String {
     (0..designs * fps).map(|r| format!("{r} ok\n")).collect()
 }
 
 #[test]
 fn full_sweep_then_resume_computes_nothing() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(10, 4);
     let out = run_sweep(&b, &opts(&dir)).unwrap();
     assert_eq!(
@@ -200,8 +207,7 @@ fn full_sweep_then_resume_computes_nothing() {
 
 #[test]
 fn shards_one_after_another_match_one_process() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(11, 3);
     let mut seen = vec![];
     for i in 1..=3 {
@@ -231,8 +237,7 @@ fn shards_one_after_another_match_one_process() {
 
 #[test]
 fn corrupt_chunk_recomputed_and_temps_removed() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(6, 4);
     run_sweep(&b, &opts(&dir)).unwrap();
     fs::write(chunk_path(&dir, 1), "0 ok\n1 o").unwrap();
@@ -251,8 +256,7 @@ fn corrupt_chunk_recomputed_and_temps_removed() {
 
 #[test]
 fn changed_job_refused_or_forced_and_recorded() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(4, 2);
     run_sweep(&b, &opts(&dir)).unwrap();
     let mut c = Fake::new(4, 2);
@@ -277,8 +281,7 @@ fn changed_job_refused_or_forced_and_recorded() {
 
 #[test]
 fn second_process_on_same_shard_refused() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     fs::create_dir_all(dir.join("locks")).unwrap();
     let held =
         crate::fsutil::FileLock::try_exclusive(&dir.join("locks/shard-1-of-1.lock")).unwrap();
@@ -302,8 +305,7 @@ fn second_process_on_same_shard_refused() {
 
 #[test]
 fn retry_failed_reruns_only_chunks_with_failures() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let mut b = Fake::new(8, 4);
     b.failing = vec![5];
     b.broken.store(true, Ordering::SeqCst);
@@ -331,8 +333,7 @@ fn retry_failed_reruns_only_chunks_with_failures() {
 
 #[test]
 fn partial_reduce() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(6, 4);
     let mut o = opts(&dir);
     o.shard = Shard::new(1, 2).unwrap();
@@ -353,8 +354,7 @@ fn partial_reduce() {
 
 #[test]
 fn not_enough_disk_is_bad_input_and_writes_nothing() {
-    let d = tempfile::tempdir().unwrap();
-    let dir = d.path().join("o");
+    let (_tmp, dir) = out_dir();
     let b = Fake::new(u64::MAX / 1_000_000, 1000);
     let err = run_sweep(&b, &opts(&dir)).unwrap_err();
     assert!(matches!(err, SweepError::BadInput { .. }), "{err}");
