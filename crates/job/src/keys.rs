@@ -369,12 +369,19 @@ pub(crate) struct CrowdSettings {
 }
 
 impl Default for CrowdSettings {
+    /// The solver's crowd defaults; the deck width is `bridge.width_m`'s. Spelled out in full,
+    /// so that a new field of [`Crowd`] cannot be left out here unnoticed.
     fn default() -> Self {
-        let c = Crowd::default();
+        let Crowd {
+            density,
+            mass_kg,
+            duration_s,
+            width_m: _,
+        } = Crowd::default();
         CrowdSettings {
-            density: c.density,
-            mass_kg: c.mass_kg,
-            duration_s: c.duration_s,
+            density,
+            mass_kg,
+            duration_s,
         }
     }
 }
