@@ -364,20 +364,22 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "    steps/period        rtol    runs/s per core   µs/run   fastest sweep   peak error"
     );
+    let fastest_mark = format!("  <- fastest within {:e}", args.target_peak_rel_err);
     for p in &ladder {
-        let mark = if fastest.is_some_and(|f| std::ptr::eq(f, p)) {
-            format!("  <- fastest within {:e}", args.target_peak_rel_err)
-        } else {
-            String::new()
-        };
+        let is_fastest = fastest.is_some_and(|f| std::ptr::eq(f, p));
         println!(
-            "    {:>12} {:>11.2e} {:>18.0} {:>8.1} {:>15.0} {:>12.2e}{mark}",
+            "    {:>12} {:>11.2e} {:>18.0} {:>8.1} {:>15.0} {:>12.2e}{}",
             p.steps_per_period,
             p.rtol,
             p.runs_per_s(),
             p.us_per_run(),
             p.best_runs_per_s(),
-            p.worst.0
+            p.worst.0,
+            if is_fastest {
+                fastest_mark.as_str()
+            } else {
+                ""
+            }
         );
     }
     if args.skip_reference {
