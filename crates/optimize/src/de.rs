@@ -19,10 +19,9 @@
 //! - K. Price, R. Storn, J. Lampinen, *Differential Evolution: A Practical
 //!   Approach to Global Optimization*, Springer 2005 (dither, bounce-back).
 
-use crate::evolution::Evolution;
+use crate::evolution::{evaluate_all, Evolution};
 use crate::problem::{Evaluation, Problem};
 use crate::rng::Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The DE mutation strategy (all with binomial crossover).
@@ -226,11 +225,6 @@ pub fn trials(settings: &DeSettings, bounds: &[[f64; 2]], state: &mut DeState) -
     out
 }
 
-/// Evaluates points in parallel (in the current rayon pool), results in input order.
-pub fn evaluate_all<P: Problem + ?Sized>(problem: &P, points: &[Vec<f64>]) -> Vec<Evaluation> {
-    points.par_iter().map(|x| problem.evaluate(x)).collect()
-}
-
 /// Runs the next generation (the initial population if none yet) and returns its records.
 pub fn generation<P: Problem + ?Sized>(
     problem: &P,
@@ -244,7 +238,7 @@ pub fn generation<P: Problem + ?Sized>(
     } else {
         trials(settings, &bounds, state)
     };
-    let evals = evaluate_all(problem, &points);
+    let evals = evaluate_all(&points, |x| problem.evaluate(x));
     let records: Vec<Record> = points
         .into_iter()
         .zip(evals)

@@ -4,6 +4,7 @@
 //! NSGA-II ranks, crowding distances and the archive).
 
 use crate::rng::Rng;
+use rayon::prelude::*;
 
 /// The population of a generational search between generations, with evaluations of type `E`.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,4 +37,10 @@ impl<E> Evolution<E> {
     pub fn finished(&self, generations: usize) -> bool {
         self.generations_done >= generations
     }
+}
+
+/// Evaluates `points` in parallel (in the current rayon pool) with `evaluate`, results in
+/// input order: a generation of either search, or any batch of points.
+pub fn evaluate_all<T: Send>(points: &[Vec<f64>], evaluate: impl Fn(&[f64]) -> T + Sync) -> Vec<T> {
+    points.par_iter().map(|x| evaluate(x)).collect()
 }

@@ -35,10 +35,9 @@
 //!   Access 8 (2020) 89497–89509.
 
 use crate::de::latin_hypercube;
-use crate::evolution::Evolution;
+use crate::evolution::{evaluate_all, Evolution};
 use crate::rng::Rng;
 use qzs_table::pareto::{dominates, hypervolume};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Settings of NSGA-II.
@@ -478,14 +477,6 @@ pub fn offspring(
     out
 }
 
-/// Evaluates points in parallel (in the current rayon pool), results in input order.
-pub fn evaluate_all<P: MultiProblem + ?Sized>(
-    problem: &P,
-    points: &[Vec<f64>],
-) -> Vec<MultiEvaluation> {
-    points.par_iter().map(|x| problem.evaluate(x)).collect()
-}
-
 /// Runs one generation (the initial population when none is done), updates the state and
 /// returns the records of the new evaluations with their ranks.
 pub fn generation<P: MultiProblem + ?Sized>(
@@ -501,7 +492,7 @@ pub fn generation<P: MultiProblem + ?Sized>(
     } else {
         offspring(settings, &bounds, state)
     };
-    let evals = evaluate_all(problem, &points);
+    let evals = evaluate_all(&points, |x| problem.evaluate(x));
     state.evolution.evaluations += evals.len() as u64;
     // Parents first, then offspring: ties in the sort go to the parents.
     let parents = if g == 0 {

@@ -88,7 +88,8 @@ fn reduced_search_beats_a_coarse_grid_and_is_feasible() {
             }
         }
     }
-    let evals: Vec<Evaluation> = pool.install(|| qzs_optimize::de::evaluate_all(&problem, &points));
+    let evals: Vec<Evaluation> =
+        pool.install(|| qzs_optimize::evolution::evaluate_all(&points, |x| problem.evaluate(x)));
     let grid_best = evals
         .iter()
         .filter(|e| e.feasible)

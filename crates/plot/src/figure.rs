@@ -96,12 +96,11 @@ impl Format {
 /// Something that draws itself on any plotters backend.
 pub trait Figure {
     /// Draws the figure onto the whole of `area` (already filled white).
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        size: Size,
-    ) -> Result<(), PlotError>;
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>, size: Size) -> Result<(), PlotError>;
 }
+
+/// The drawing area a figure draws on (the whole figure or one panel of it).
+pub type Area<DB> = DrawingArea<DB, Shift>;
 
 /// Draws `figure` into `path` (SVG or PNG by extension) at `size`.
 pub fn save<F: Figure>(figure: &F, path: &Path, size: Size) -> Result<(), PlotError> {
@@ -143,7 +142,7 @@ fn draw_to_file<F: Figure, DB: DrawingBackend>(
 /// Fills `area` white and draws `figure` on it.
 fn draw_on_white<F: Figure, DB: DrawingBackend>(
     figure: &F,
-    area: &DrawingArea<DB, Shift>,
+    area: &Area<DB>,
     size: Size,
 ) -> Result<(), PlotError> {
     area.fill(&WHITE).map_err(PlotError::draw)?;
@@ -153,7 +152,7 @@ fn draw_on_white<F: Figure, DB: DrawingBackend>(
 /// The Cartesian chart of every figure on `area`: `title` above, room for the axis
 /// labels, x and y over the given ranges.
 pub(crate) fn chart_on<'a, DB: DrawingBackend>(
-    area: &'a DrawingArea<DB, Shift>,
+    area: &'a Area<DB>,
     title: &str,
     size: Size,
     x: (f64, f64),
@@ -398,21 +397,13 @@ pub struct Panels {
 }
 
 impl Figure for LineChart {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        size: Size,
-    ) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>, size: Size) -> Result<(), PlotError> {
         draw_line_chart(self, area, size)
     }
 }
 
 impl Figure for Panels {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        size: Size,
-    ) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>, size: Size) -> Result<(), PlotError> {
         let n = self.panels.len().max(1);
         let parts = area.split_evenly((n, 1));
         let panel_size = Size {
@@ -433,7 +424,7 @@ impl Figure for Panels {
 
 fn draw_line_chart<DB: DrawingBackend>(
     chart: &LineChart,
-    area: &DrawingArea<DB, Shift>,
+    area: &Area<DB>,
     size: Size,
 ) -> Result<(), PlotError> {
     let (x_range, y_range) = match (chart.x_range(), chart.y_range()) {

@@ -4,10 +4,9 @@
 //! inadmissible designs (β_s outside the window) crossed.
 
 use crate::error::PlotError;
-use crate::figure::{chart_on, mesh, Figure, Size, FAMILY};
+use crate::figure::{chart_on, mesh, Area, Figure, Size, FAMILY};
 use crate::table::{close, distinct, Table};
 use crate::units::{display, short};
-use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Static state of a design.
@@ -377,11 +376,7 @@ impl HeatMap {
 }
 
 impl Figure for HeatMap {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        size: Size,
-    ) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>, size: Size) -> Result<(), PlotError> {
         let (lo, hi) = self.value_range().unwrap_or((0.0, 1.0));
         let span = if hi > lo { hi - lo } else { 1.0 };
         let bar_w = size.font(190.0) as u32;
@@ -458,7 +453,7 @@ impl Figure for HeatMap {
 
 /// The legend of a categorical map: one swatch per category, then the markers.
 fn draw_categories<DB: DrawingBackend>(
-    side: &DrawingArea<DB, Shift>,
+    side: &Area<DB>,
     size: Size,
     categories: &[String],
     label: &str,
@@ -504,7 +499,7 @@ fn draw_categories<DB: DrawingBackend>(
 
 /// The text of a legend entry, at `at` right of its swatch.
 fn swatch_label<DB: DrawingBackend>(
-    side: &DrawingArea<DB, Shift>,
+    side: &Area<DB>,
     text: &str,
     at: (i32, i32),
     font: &TextStyle,
@@ -514,7 +509,7 @@ fn swatch_label<DB: DrawingBackend>(
 }
 
 fn draw_colorbar<DB: DrawingBackend>(
-    side: &DrawingArea<DB, Shift>,
+    side: &Area<DB>,
     size: Size,
     lo: f64,
     hi: f64,

@@ -26,7 +26,7 @@ pub mod table;
 pub mod units;
 
 pub use error::PlotError;
-pub use figure::{save, svg_string, Figure, Format, LineChart, Marker, Panels, Series, Size};
+pub use figure::{save, svg_string, Area, Figure, Format, LineChart, Marker, Panels, Series, Size};
 pub use heatmap::{Cell, HeatMap};
 pub use scatter::{Group, Scatter};
 pub use table::{Column, Table};

@@ -2,8 +2,7 @@
 //! Pareto front of two objectives with the non-dominated designs marked.
 
 use crate::error::PlotError;
-use crate::figure::{chart_on, mesh, min_max, pad, Figure, Size, FAMILY, PALETTE};
-use plotters::coord::Shift;
+use crate::figure::{chart_on, mesh, min_max, pad, Area, Figure, Size, FAMILY, PALETTE};
 use plotters::prelude::*;
 
 /// One group of points, drawn with one colour and legend entry.
@@ -33,11 +32,7 @@ pub struct Scatter {
 }
 
 impl Figure for Scatter {
-    fn draw<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        size: Size,
-    ) -> Result<(), PlotError> {
+    fn draw<DB: DrawingBackend>(&self, area: &Area<DB>, size: Size) -> Result<(), PlotError> {
         let pts = || self.groups.iter().flat_map(|g| g.points.iter());
         let ok = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
         let xr = pad(

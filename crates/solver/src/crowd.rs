@@ -34,7 +34,6 @@ use crate::modal::ModalBasis;
 use crate::model::{HorizontalStiffness, Model, Support, SupportKind, VerticalStiffness};
 use crate::results::{Statics, SupportStatics};
 use crate::support::support_statics;
-use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -269,11 +268,7 @@ impl CrowdStatus {
     }
 }
 
-impl std::fmt::Display for CrowdStatus {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+crate::results::display_by_name!(CrowdStatus);
 
 /// The check's result for one mode of the loaded deck.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -686,13 +681,8 @@ pub(crate) fn integrate_with(
         .filter(|e| e.active && !e.is_linear())
         .collect();
     let size = n2 + 2 + 4 * nl.len();
-    let mut a = DMatrix::<f64>::zeros(size, size);
+    let mut a = sys.state_matrix(size);
     for r in 0..n {
-        a[(r, n + r)] = 1.0;
-        a[(n + r, r)] = -sys.omega2[r];
-        for s in 0..n {
-            a[(n + r, n + s)] = -sys.damp[r * n + s];
-        }
         a[(n + r, n2)] = forces[r];
     }
     a[(n2, n2 + 1)] = -omega;

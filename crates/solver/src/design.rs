@@ -452,7 +452,9 @@ impl Design {
                 if loads.is_empty() {
                     continue;
                 }
-                let results = crate::fast::lockstep::integrate(fs, sys, sd, &loads, model, m);
+                let widest = crate::fast::lockstep::widest();
+                let results =
+                    crate::fast::lockstep::integrate(fs, sys, sd, &loads, model, m, widest);
                 for ((i, load), (status, responses, error)) in
                     idx.into_iter().zip(&loads).zip(results)
                 {

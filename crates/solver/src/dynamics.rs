@@ -8,6 +8,7 @@ use crate::modal::ModalBasis;
 use crate::model::{LoadModel, Model, SupportKind};
 use crate::results::Statics;
 use crate::support::SupportLaw;
+use nalgebra::DMatrix;
 
 /// One elastic end as the dynamics see it.
 #[derive(Debug, Clone)]
@@ -82,6 +83,22 @@ pub(crate) struct System {
 }
 
 impl System {
+    /// The modal coordinates' first-order matrix A = [[0, I], [−Ω², −D]] (q̇ = A·q for
+    /// q = [η, η̇]) in the top-left 2n × 2n block of a `size` × `size` zero matrix, so that
+    /// a caller can append states of its own (`size` ≥ 2n).
+    pub fn state_matrix(&self, size: usize) -> DMatrix<f64> {
+        let n = self.n;
+        let mut a = DMatrix::<f64>::zeros(size, size);
+        for r in 0..n {
+            a[(r, n + r)] = 1.0;
+            a[(n + r, r)] = -self.omega2[r];
+            for s in 0..n {
+                a[(n + r, n + s)] = -self.damp[r * n + s];
+            }
+        }
+        a
+    }
+
     /// Assembles the system of an integrable design.
     pub fn new(model: &Model, statics: &Statics, basis: ModalBasis) -> System {
         let n = basis.len();

@@ -293,14 +293,7 @@ impl FastSystem {
     pub fn new(sys: &System) -> Option<FastSystem> {
         let n = sys.n;
         let m2 = 2 * n;
-        let mut a = DMatrix::<f64>::zeros(m2, m2);
-        for r in 0..n {
-            a[(r, n + r)] = 1.0;
-            a[(n + r, r)] = -sys.omega2[r];
-            for s in 0..n {
-                a[(n + r, n + s)] = -sys.damp[r * n + s];
-            }
-        }
+        let a = sys.state_matrix(m2);
         let scale = a.norm().max(1.0);
         let eig = a.clone().complex_eigenvalues();
         let mut mu: Vec<C> = eig.iter().cloned().collect();

@@ -52,11 +52,20 @@ impl Status {
     }
 }
 
-impl std::fmt::Display for Status {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
+/// `Display` as the type's output name (its `name()`), for the enums the tables store by
+/// name.
+macro_rules! display_by_name {
+    ($t:ty) => {
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
 }
+pub(crate) use display_by_name;
+
+display_by_name!(Status);
 
 /// Static results of one end support (docs/model.md §2 "Static equilibrium and stability").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -392,18 +392,28 @@ pub(crate) fn support_peaks(
     }
 }
 
+/// The running maxima and integrals both trackers keep: of one run (`T` = `f64`, in
+/// [`Tracker`]), or of a block of runs, one number per lane (the lockstep kernel's). The
+/// peaks of |w| at mid-span (m) and its time (s), of the bending part |w − (u0 + uL)/2|
+/// (m), ∫ w² dt over the crossing (m²·s), the peaks of |u| (stroke, m) and |F| (support
+/// force, N) per end, and the time of the last sample (s).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Running<T> {
+    pub max_defl: T,
+    pub t_at_max: T,
+    pub max_flex: T,
+    pub int_w2: T,
+    pub max_u: [T; 2],
+    pub max_force: [T; 2],
+    pub t_last: T,
+}
+
 /// Running maxima and RMS integrals of one run.
 #[derive(Debug, Clone)]
 pub(crate) struct Tracker {
     t_cross_s: f64,
     prev: Option<Sample>,
-    max_defl: f64,
-    t_at_max: f64,
-    max_flex: f64,
-    int_w2: f64,
-    max_u: [f64; 2],
-    max_force: [f64; 2],
-    t_last: f64,
+    run: Running<f64>,
     /// ∫ w² is fed per step by the integrator ([`Tracker::add_step_w2`]) instead of taken
     /// from the Hermite interpolant between pushed samples.
     step_rule: bool,
@@ -420,13 +430,7 @@ impl Tracker {
         Tracker {
             t_cross_s,
             prev: None,
-            max_defl: 0.0,
-            t_at_max: 0.0,
-            max_flex: 0.0,
-            int_w2: 0.0,
-            max_u: [0.0; 2],
-            max_force: [0.0; 2],
-            t_last: 0.0,
+            run: Running::default(),
             step_rule: false,
             acc: AccTrack::new(t_cross_s),
             laws: [None; 2],
@@ -453,7 +457,7 @@ impl Tracker {
         if t_end_s <= self.t_cross_s * (1.0 + 1e-12) {
             const WT: [f64; 3] = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
             let s: f64 = (0..3).map(|k| WT[k] * w[k] * w[k]).sum();
-            self.int_w2 += s * h_s;
+            self.run.int_w2 += s * h_s;
         }
     }
 
@@ -461,18 +465,18 @@ impl Tracker {
     /// interpolation chain into their maxima.
     pub fn observe_supports(&mut self, s: &Sample) {
         for e in 0..2 {
-            self.max_u[e] = self.max_u[e].max(s.u[e][0].abs());
-            self.max_force[e] = self.max_force[e].max(s.force[e][0].abs());
+            self.run.max_u[e] = self.run.max_u[e].max(s.u[e][0].abs());
+            self.run.max_force[e] = self.run.max_force[e].max(s.force[e][0].abs());
         }
     }
 
     /// Adds the next sample (times must increase; a sample at exactly t_cross should be pushed).
     pub fn push(&mut self, s: Sample) {
-        if s.w[0].abs() > self.max_defl {
-            self.max_defl = s.w[0].abs();
-            self.t_at_max = s.t_s;
+        if s.w[0].abs() > self.run.max_defl {
+            self.run.max_defl = s.w[0].abs();
+            self.run.t_at_max = s.t_s;
         }
-        self.max_flex = self.max_flex.max(s.flex[0].abs());
+        self.run.max_flex = self.run.max_flex.max(s.flex[0].abs());
         self.observe_supports(&s);
         if let Some(p) = self.prev {
             let h = s.t_s - p.t_s;
@@ -484,18 +488,18 @@ impl Tracker {
                         h,
                         e,
                         self.laws[e].as_ref(),
-                        &mut self.max_u[e],
-                        &mut self.max_force[e],
+                        &mut self.run.max_u[e],
+                        &mut self.run.max_force[e],
                     );
                 }
-                if let Some((v, th)) = interval_peak(&p.w, &s.w, h, self.max_defl) {
-                    if v > self.max_defl {
-                        self.max_defl = v;
-                        self.t_at_max = p.t_s + th * h;
+                if let Some((v, th)) = interval_peak(&p.w, &s.w, h, self.run.max_defl) {
+                    if v > self.run.max_defl {
+                        self.run.max_defl = v;
+                        self.run.t_at_max = p.t_s + th * h;
                     }
                 }
-                if let Some((v, _)) = interval_peak(&p.flex, &s.flex, h, self.max_flex) {
-                    self.max_flex = self.max_flex.max(v);
+                if let Some((v, _)) = interval_peak(&p.flex, &s.flex, h, self.run.max_flex) {
+                    self.run.max_flex = self.run.max_flex.max(v);
                 }
                 if !self.step_rule && s.t_s <= self.t_cross_s * (1.0 + 1e-12) {
                     // ∫ w² by 3-point Gauss–Legendre on the quintic interpolant.
@@ -506,29 +510,29 @@ impl Tracker {
                         let w = hermite5(&p.w, &s.w, h, X[k]);
                         acc += WT[k] * w * w;
                     }
-                    self.int_w2 += acc * h;
+                    self.run.int_w2 += acc * h;
                 }
             }
         }
-        self.t_last = s.t_s;
+        self.run.t_last = s.t_s;
         self.prev = Some(s);
     }
 
     /// The responses accumulated so far.
     pub fn responses(&self) -> Responses {
-        let span = self.t_cross_s.min(self.t_last).max(f64::MIN_POSITIVE);
+        let span = self.t_cross_s.min(self.run.t_last).max(f64::MIN_POSITIVE);
         Responses {
-            max_defl_m: self.max_defl,
-            t_at_max_s: self.t_at_max,
-            max_flex_m: self.max_flex,
+            max_defl_m: self.run.max_defl,
+            t_at_max_s: self.run.t_at_max,
+            max_flex_m: self.run.max_flex,
             max_acc_m_s2: self.acc.max_acc(),
             mtvv_acc_m_s2: self.acc.mtvv(),
-            rms_defl_m: (self.int_w2 / span).sqrt(),
+            rms_defl_m: (self.run.int_w2 / span).sqrt(),
             rms_acc_m_s2: self.acc.rms_acc(),
-            max_stroke_left_m: self.max_u[0],
-            max_stroke_right_m: self.max_u[1],
-            max_support_force_left_n: self.max_force[0],
-            max_support_force_right_n: self.max_force[1],
+            max_stroke_left_m: self.run.max_u[0],
+            max_stroke_right_m: self.run.max_u[1],
+            max_support_force_left_n: self.run.max_force[0],
+            max_support_force_right_n: self.run.max_force[1],
         }
     }
 }

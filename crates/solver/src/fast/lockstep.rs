@@ -27,7 +27,7 @@ use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
-use crate::track::{hermite_bound, interval_peak, ForceLaw};
+use crate::track::{hermite_bound, interval_peak, ForceLaw, Running};
 use crate::InstructionSet;
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -537,13 +537,7 @@ struct SampleV {
 /// its samples in place, so a 704-byte copy per sample is saved).
 #[derive(Default)]
 struct TrackV {
-    max_defl: V,
-    t_at_max: V,
-    max_flex: V,
-    int_w2: V,
-    max_u: [V; 2],
-    max_force: [V; 2],
-    t_last: V,
+    run: Running<V>,
     /// The acceleration's responses per lane, fed step by step ([`TrackV::push_acc`]).
     acc: Vec<AccTrack>,
     /// The ends' force laws ([`ForceLaw`]).
@@ -598,17 +592,20 @@ impl TrackV {
     #[inline(always)]
     fn take_maxima(&mut self, s: &SampleV, live: &[bool; LANES]) {
         let a = s.w[0].abs();
-        let up = a.gt_live(&self.max_defl, live);
-        self.max_defl = a.select(&up, self.max_defl);
-        self.t_at_max = s.t.select(&up, self.t_at_max);
+        let up = a.gt_live(&self.run.max_defl, live);
+        self.run.max_defl = a.select(&up, self.run.max_defl);
+        self.run.t_at_max = s.t.select(&up, self.run.t_at_max);
         let f = s.flex[0].abs();
-        self.max_flex = f.select(&f.gt_live(&self.max_flex, live), self.max_flex);
-        self.t_last = s.t.select(live, self.t_last);
+        self.run.max_flex = f.select(&f.gt_live(&self.run.max_flex, live), self.run.max_flex);
+        self.run.t_last = s.t.select(live, self.run.t_last);
         for e in 0..2 {
             let u = s.u[e][0].abs();
-            self.max_u[e] = u.select(&u.gt_live(&self.max_u[e], live), self.max_u[e]);
+            self.run.max_u[e] = u.select(&u.gt_live(&self.run.max_u[e], live), self.run.max_u[e]);
             let f = s.force[e][0].abs();
-            self.max_force[e] = f.select(&f.gt_live(&self.max_force[e], live), self.max_force[e]);
+            self.run.max_force[e] = f.select(
+                &f.gt_live(&self.run.max_force[e], live),
+                self.run.max_force[e],
+            );
         }
     }
 
@@ -628,14 +625,14 @@ impl TrackV {
                     [p.w[0][k], p.w[1][k], p.w[2][k]],
                     [s.w[0][k], s.w[1][k], s.w[2][k]],
                     h,
-                    self.max_defl[k],
+                    self.run.max_defl[k],
                 );
             need_f[k] = ok
                 & may_peak(
                     [p.flex[0][k], p.flex[1][k], p.flex[2][k]],
                     [s.flex[0][k], s.flex[1][k], s.flex[2][k]],
                     h,
-                    self.max_flex[k],
+                    self.run.max_flex[k],
                 );
         }
         self.support_peaks(p, s, live);
@@ -647,18 +644,18 @@ impl TrackV {
             if need_w[k] {
                 let a = [p.w[0][k], p.w[1][k], p.w[2][k]];
                 let b = [s.w[0][k], s.w[1][k], s.w[2][k]];
-                if let Some((v, th)) = interval_peak(&a, &b, h, self.max_defl[k]) {
-                    if v > self.max_defl[k] {
-                        self.max_defl[k] = v;
-                        self.t_at_max[k] = p.t[k] + th * h;
+                if let Some((v, th)) = interval_peak(&a, &b, h, self.run.max_defl[k]) {
+                    if v > self.run.max_defl[k] {
+                        self.run.max_defl[k] = v;
+                        self.run.t_at_max[k] = p.t[k] + th * h;
                     }
                 }
             }
             if need_f[k] {
                 let a = [p.flex[0][k], p.flex[1][k], p.flex[2][k]];
                 let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
-                if let Some((v, _)) = interval_peak(&a, &b, h, self.max_flex[k]) {
-                    self.max_flex[k] = self.max_flex[k].max(v);
+                if let Some((v, _)) = interval_peak(&a, &b, h, self.run.max_flex[k]) {
+                    self.run.max_flex[k] = self.run.max_flex[k].max(v);
                 }
             }
         }
@@ -678,16 +675,18 @@ impl TrackV {
                 }
                 let a = [p.u[e][0][k], p.u[e][1][k], p.u[e][2][k]];
                 let b = [s.u[e][0][k], s.u[e][1][k], s.u[e][2][k]];
-                if may_peak(a, b, h, self.max_u[e][k]) {
-                    if let Some((v, _)) = interval_peak(&a, &b, h, self.max_u[e][k]) {
-                        self.max_u[e][k] = self.max_u[e][k].max(v);
+                if may_peak(a, b, h, self.run.max_u[e][k]) {
+                    if let Some((v, _)) = interval_peak(&a, &b, h, self.run.max_u[e][k]) {
+                        self.run.max_u[e][k] = self.run.max_u[e][k].max(v);
                     }
                 }
                 if let Some(law) = &self.laws[e] {
                     let fa = [p.force[e][0][k], p.force[e][1][k]];
                     let fb = [s.force[e][0][k], s.force[e][1][k]];
-                    if let Some(v) = law.interval_peak(&a, &b, &fa, &fb, h, self.max_force[e][k]) {
-                        self.max_force[e][k] = self.max_force[e][k].max(v);
+                    if let Some(v) =
+                        law.interval_peak(&a, &b, &fa, &fb, h, self.run.max_force[e][k])
+                    {
+                        self.run.max_force[e][k] = self.run.max_force[e][k].max(v);
                     }
                 }
             }
@@ -695,19 +694,19 @@ impl TrackV {
     }
 
     fn responses(&self, k: usize, t_cross_s: f64) -> Responses {
-        let span = t_cross_s.min(self.t_last[k]).max(f64::MIN_POSITIVE);
+        let span = t_cross_s.min(self.run.t_last[k]).max(f64::MIN_POSITIVE);
         Responses {
-            max_defl_m: self.max_defl[k],
-            t_at_max_s: self.t_at_max[k],
-            max_flex_m: self.max_flex[k],
+            max_defl_m: self.run.max_defl[k],
+            t_at_max_s: self.run.t_at_max[k],
+            max_flex_m: self.run.max_flex[k],
             max_acc_m_s2: self.acc[k].max_acc(),
             mtvv_acc_m_s2: self.acc[k].mtvv(),
-            rms_defl_m: (self.int_w2[k] / span).sqrt(),
+            rms_defl_m: (self.run.int_w2[k] / span).sqrt(),
             rms_acc_m_s2: self.acc[k].rms_acc(),
-            max_stroke_left_m: self.max_u[0][k],
-            max_stroke_right_m: self.max_u[1][k],
-            max_support_force_left_n: self.max_force[0][k],
-            max_support_force_right_n: self.max_force[1][k],
+            max_stroke_left_m: self.run.max_u[0][k],
+            max_stroke_right_m: self.run.max_u[1][k],
+            max_support_force_left_n: self.run.max_force[0][k],
+            max_support_force_right_n: self.run.max_force[1][k],
         }
     }
 }
@@ -793,19 +792,6 @@ impl<'a> StepRef<'a> {
     }
 }
 
-/// Integrates up to [`LANES`] runs of one design in lockstep; every load must pass
-/// [`StepData::accepts`]. Returns (status, responses, error) per load, in order.
-pub(crate) fn integrate(
-    fs: &FastSystem,
-    sys: &System,
-    sd: &StepData,
-    loads: &[PedestrianLoad],
-    load_model: LoadModel,
-    steps_per_period: usize,
-) -> Vec<(Status, Responses, Option<String>)> {
-    integrate_on(fs, sys, sd, loads, load_model, steps_per_period, widest())
-}
-
 /// The widest instruction set the kernel may use in this process, as `InstructionSet as u8`
 /// (benchmarks lower it to time the narrower kernels on a CPU that has the wider; every
 /// kernel gives the same bits).
@@ -818,7 +804,7 @@ pub(crate) fn limit_instruction_set(widest: InstructionSet) {
 }
 
 /// The cap of [`limit_instruction_set`].
-fn widest() -> InstructionSet {
+pub(crate) fn widest() -> InstructionSet {
     match WIDEST.load(Ordering::Relaxed) {
         2 => InstructionSet::Avx512,
         1 => InstructionSet::Avx2,
@@ -847,8 +833,11 @@ pub(crate) fn instruction_set() -> &'static str {
     kernel(widest()).name()
 }
 
-/// As [`integrate`], on a chosen instruction set.
-pub(crate) fn integrate_on(
+/// Integrates up to [`LANES`] runs of one design in lockstep; every load must pass
+/// [`StepData::accepts`]. The kernel uses at most the instruction set `widest` (what the
+/// process allows: [`widest`]; a test picks narrower ones). Returns (status, responses,
+/// error) per load, in order.
+pub(crate) fn integrate(
     fs: &FastSystem,
     sys: &System,
     sd: &StepData,
@@ -1393,7 +1382,7 @@ mod tests {
     /// cannot run here, and the test says so rather than pass as if it had compared it.
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
-        use super::integrate_on;
+        use super::integrate;
         use crate::load::PedestrianLoad;
         use crate::InstructionSet;
         #[cfg(target_arch = "x86_64")]
@@ -1416,7 +1405,7 @@ mod tests {
                 .collect();
             let mm = crate::design::STEP_LADDER[0];
             let model = m.pedestrian.load_model;
-            let runs = |isa| integrate_on(fs, sys, sd, &loads, model, mm, isa);
+            let runs = |isa| integrate(fs, sys, sd, &loads, model, mm, isa);
             let best = runs(InstructionSet::Avx512);
             for isa in [InstructionSet::Baseline, InstructionSet::Avx2] {
                 for (a, b) in best.iter().zip(runs(isa)) {

@@ -921,7 +921,7 @@ fn track_step(
     tr.push_acc(start, nodes, end, hs, live);
     for k in 0..LANES {
         if live[k] && crossing[k] {
-            tr.int_w2[k] += wsum[k] * hs[k];
+            tr.run.int_w2[k] += wsum[k] * hs[k];
         }
     }
 }
