@@ -882,264 +882,451 @@ pub(crate) fn steps_in_period(tp: f64, steps_per_period: usize) -> usize {
     steps_per_period.max((tp / h_max).ceil() as usize)
 }
 
-/// Integrates one run with the fast scheme; `steps_per_period` sets h = T_p / M.
-pub(crate) fn integrate(
-    fs: &FastSystem,
-    sys: &System,
-    load: &PedestrianLoad,
-    load_model: LoadModel,
-    steps_per_period: usize,
-) -> (Status, Responses, Option<String>) {
-    let m2 = fs.m2;
-    let n = fs.n;
-    let tp = 1.0 / load.fp_hz;
-    let mm = steps_in_period(tp, steps_per_period);
-    let h = tp / mm as f64;
-    let t_cross = load.t_cross_s;
-    let n_cross = ((t_cross / h) * (1.0 + 1e-12)).floor() as usize;
-    let h_last = t_cross - n_cross as f64 * h;
-    let tail = load.t_end_s - t_cross;
-    let n_tail = if tail > 0.0 {
-        (tail / h).ceil().max(1.0) as usize
-    } else {
-        0
-    };
-    let h_tail = if n_tail > 0 {
-        tail / n_tail as f64
-    } else {
-        0.0
-    };
-    let t0s: Vec<f64> = (0..mm).map(|r| r as f64 * h).collect();
-    let full = step_weights(&fs.mu, h, load, &t0s, &THETAS);
-    let last = (h_last > 1e-9 * h)
-        .then(|| step_weights(&fs.mu, h_last, load, &[n_cross as f64 * h], &THETAS));
-    let tailw = (n_tail > 0).then(|| step_weights(&fs.mu, h_tail, load, &[], &THETAS));
-    let mass = load_model != LoadModel::Force;
-    let convective = load_model == LoadModel::MassConvective;
-    let nonlinear = sys.ends.iter().any(|e| e.active && !e.is_linear());
-    let v = load.speed_m_per_s;
-    let w_n = load.weight_n;
-    let mut buf = vec![0.0; n];
-    let [ref e0, ref e1] = sys.ends;
-    let rem0 = |u: f64| if e0.active { e0.remainder(u) } else { 0.0 };
-    let reml = |u: f64| if e1.active { e1.remainder(u) } else { 0.0 };
-    let re = |row: &[C], z: &[C]| -> f64 { row.iter().zip(z).map(|(a, b)| (a * b).re).sum() };
+/// The step lengths of one run: full steps of h = T_p / M, the last (shorter) step of the
+/// crossing, and the tail after it.
+#[derive(Debug, Clone, Copy)]
+struct StepPlan {
+    /// Steps per pacing period M: full step s has residue s mod M.
+    mm: usize,
+    /// The full step h, s.
+    h: f64,
+    /// Full steps of the crossing.
+    n_cross: usize,
+    /// What is left of the crossing after its full steps, s.
+    h_last: f64,
+    /// Whether that rest is a step of its own (longer than 1e-9·h).
+    last: bool,
+    /// Steps after the crossing (the walker off the bridge), of `h_tail` s each.
+    n_tail: usize,
+    h_tail: f64,
+}
 
-    // Unknowns and the tracker sample at time t for state z; `k_load` is G(t).
-    // The unknowns at time t for state z: support remainders and the moving-mass reaction (Sherman–Morrison).
-    let unknowns_at = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> Unknowns {
-        let u0 = re(&fs.rows[3], z);
-        let ul = re(&fs.rows[6], z);
-        let s0 = rem0(u0);
-        let sl = reml(ul);
+impl StepPlan {
+    /// The steps of `load` at `steps_per_period` steps per pacing period.
+    fn new(load: &PedestrianLoad, steps_per_period: usize) -> StepPlan {
+        let tp = 1.0 / load.fp_hz;
+        let mm = steps_in_period(tp, steps_per_period);
+        let h = tp / mm as f64;
+        let t_cross = load.t_cross_s;
+        let n_cross = ((t_cross / h) * (1.0 + 1e-12)).floor() as usize;
+        let h_last = t_cross - n_cross as f64 * h;
+        let tail = load.t_end_s - t_cross;
+        let n_tail = if tail > 0.0 {
+            (tail / h).ceil().max(1.0) as usize
+        } else {
+            0
+        };
+        let h_tail = if n_tail > 0 {
+            tail / n_tail as f64
+        } else {
+            0.0
+        };
+        StepPlan {
+            mm,
+            h,
+            n_cross,
+            h_last,
+            last: h_last > 1e-9 * h,
+            n_tail,
+            h_tail,
+        }
+    }
+
+    /// All the steps of the run.
+    fn total(&self) -> usize {
+        self.n_cross + usize::from(self.last) + self.n_tail
+    }
+}
+
+/// The exact step weights at the fractions THETAS per kind of step, and the harmonic
+/// factor of the full steps.
+struct StepWeights {
+    /// Full steps, with the harmonic phases of each residue.
+    full: Vec<SubWeights>,
+    /// The last step of the crossing, where it is a step of its own.
+    last: Option<Vec<SubWeights>>,
+    /// The tail's steps (no load), where there is a tail.
+    tail: Option<Vec<SubWeights>>,
+    /// g at fraction THETAS[slot] of a full step of residue r, at [r·4 + slot] (g repeats
+    /// every M full steps).
+    g_full: Vec<f64>,
+}
+
+impl StepWeights {
+    /// The weights of the steps of `plan` for the eigenvalues `mu`, 1/s.
+    fn new(mu: &[C], load: &PedestrianLoad, plan: &StepPlan) -> StepWeights {
+        let (mm, h) = (plan.mm, plan.h);
+        let t0s: Vec<f64> = (0..mm).map(|r| r as f64 * h).collect();
+        let full = step_weights(mu, h, load, &t0s, &THETAS);
+        let last = plan
+            .last
+            .then(|| step_weights(mu, plan.h_last, load, &[plan.n_cross as f64 * h], &THETAS));
+        let tail = (plan.n_tail > 0).then(|| step_weights(mu, plan.h_tail, load, &[], &THETAS));
+        let g_full = (0..mm)
+            .flat_map(|r| THETAS.map(|th| load.harmonic_factor((r as f64 + th) * h)))
+            .collect();
+        StepWeights {
+            full,
+            last,
+            tail,
+            g_full,
+        }
+    }
+}
+
+/// Re(Σ row_i·z_i): an output row applied to the state z (eigen coordinates).
+#[inline]
+fn re(row: &[C], z: &[C]) -> f64 {
+    row.iter().zip(z).map(|(a, b)| (a * b).re).sum()
+}
+
+/// One run of the scalar scheme: the system, the load and how the load acts.
+struct Scalar<'a> {
+    fs: &'a FastSystem,
+    sys: &'a System,
+    load: &'a PedestrianLoad,
+    /// The walker's mass rides on the deck (a moving-mass reaction p to solve for).
+    mass: bool,
+    /// With the moving mass's convective terms (2v·∂ₓ and v²·∂ₓ²).
+    convective: bool,
+    /// Some active support is nonlinear (its remainder is to be solved for).
+    nonlinear: bool,
+    /// The walking speed v, m/s.
+    v: f64,
+    /// The walker's weight W, N.
+    w_n: f64,
+}
+
+impl<'a> Scalar<'a> {
+    /// The run of `load` on `sys` (decomposed as `fs`) under `load_model`.
+    fn new(
+        fs: &'a FastSystem,
+        sys: &'a System,
+        load: &'a PedestrianLoad,
+        load_model: LoadModel,
+    ) -> Scalar<'a> {
+        Scalar {
+            fs,
+            sys,
+            load,
+            mass: load_model != LoadModel::Force,
+            convective: load_model == LoadModel::MassConvective,
+            nonlinear: sys.ends.iter().any(|e| e.active && !e.is_linear()),
+            v: load.speed_m_per_s,
+            w_n: load.weight_n,
+        }
+    }
+
+    /// The mode-shape quantities at the load position x, m (`buf`: N scratch values).
+    fn entry(&self, x: f64, buf: &mut [f64]) -> PosEntry {
+        self.fs.entry(self.sys, x, self.convective, buf)
+    }
+
+    /// The remainder of support `e` (0 left, 1 right) at its travel `u`, m: zero where the
+    /// support is not active.
+    #[inline]
+    fn remainder(&self, e: usize, u: f64) -> f64 {
+        let end = &self.sys.ends[e];
+        if end.active {
+            end.remainder(u)
+        } else {
+            0.0
+        }
+    }
+
+    /// Row i of the moving mass's acceleration at `en`: ξ_i, with 2v·ξ'_i + v²·ξ''_i when
+    /// convective.
+    #[inline]
+    fn xi_row(&self, en: &PosEntry, i: usize) -> C {
+        let mut row = en.xi[i];
+        if self.convective {
+            row += en.xi1[i] * (2.0 * self.v) + en.xi2[i] * (self.v * self.v);
+        }
+        row
+    }
+
+    /// The unknowns at time t, s, for state z: the support remainders and the moving-mass
+    /// reaction (Sherman–Morrison), with the load entry `ent` (None: no load) and the load
+    /// `k_load` = G(t), N.
+    fn unknowns(&self, z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64) -> Unknowns {
+        let rows = &self.fs.rows;
+        let u0 = re(&rows[3], z);
+        let ul = re(&rows[6], z);
+        let s0 = self.remainder(0, u0);
+        let sl = self.remainder(1, ul);
         let mut p = 0.0;
-        if let (Some(en), true) = (ent, mass) {
+        if let (Some(en), true) = (ent, self.mass) {
             let mut num = re(&en.xi, z) + en.phi2 * k_load - en.dot0 * s0 - en.dotl * sl;
-            if convective {
+            if self.convective {
+                let v = self.v;
                 num += 2.0 * v * re(&en.xi1, z) + v * v * re(&en.xi2, z);
             }
-            let mpt = load.mass_on_deck_kg(t);
+            let mpt = self.load.mass_on_deck_kg(t);
             p = -mpt * num / (1.0 + mpt * en.phi2);
         }
         Unknowns { t, p, s0, sl }
-    };
-    let d = fs.dots;
-    // Mid-span acceleration for state z with the forcing of `u`.
-    let acc_at = |z: &[C], ent: Option<&PosEntry>, k_load: f64, u: &Unknowns| -> f64 {
+    }
+
+    /// The mid-span acceleration, m/s², for state z with the forcing of `u` (and the load
+    /// `k_load`, N, at `ent`).
+    fn acc(&self, z: &[C], ent: Option<&PosEntry>, k_load: f64, u: &Unknowns) -> f64 {
+        let d = &self.fs.dots;
         let fm = ent.map_or(0.0, |en| en.dotmid * (k_load + u.p));
-        re(&fs.rows[2], z) + fm - d[0] * u.s0 - d[1] * u.sl
-    };
-    // The tracker sample at time t for state z with the forcing of `u`.
-    let sample_at =
-        |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64, u: &Unknowns| -> Sample {
-            let (f0, fl) = ent.map_or((0.0, 0.0), |en| {
-                (en.dot0 * (k_load + u.p), en.dotl * (k_load + u.p))
-            });
-            let u0 = re(&fs.rows[3], z);
-            let ul = re(&fs.rows[6], z);
-            let dd0 = re(&fs.rows[5], z) + f0 - d[2] * u.s0 - d[3] * u.sl;
-            let ddl = re(&fs.rows[8], z) + fl - d[3] * u.s0 - d[4] * u.sl;
-            let w = [
-                re(&fs.rows[0], z),
-                re(&fs.rows[1], z),
-                acc_at(z, ent, k_load, u),
-            ];
-            let du0 = re(&fs.rows[4], z);
-            let dul = re(&fs.rows[7], z);
-            let flex = [
-                w[0] - 0.5 * (u0 + ul),
-                w[1] - 0.5 * (du0 + dul),
-                w[2] - 0.5 * (dd0 + ddl),
-            ];
-            let u = [[u0, du0, dd0], [ul, dul, ddl]];
-            let force = [
-                [e0.force(u0, du0), e0.force_rate(&u[0])],
-                [e1.force(ul, dul), e1.force_rate(&u[1])],
-            ];
-            Sample {
-                t_s: t,
-                w,
-                flex,
-                u,
-                force,
-            }
-        };
-    let eval = |z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64| -> (Unknowns, Sample) {
-        let u = unknowns_at(z, t, ent, k_load);
-        (u, sample_at(z, t, ent, k_load, &u))
-    };
+        re(&self.fs.rows[2], z) + fm - d[0] * u.s0 - d[1] * u.sl
+    }
 
-    // The state at fraction θ of a step from z, for node entries (None: no load) and node unknowns.
-    let advance = |z: &[C],
-                   out: &mut [C],
-                   sw: &SubWeights,
-                   r: usize,
-                   ents: Option<&[&PosEntry; 3]>,
-                   kn: &[f64; 3],
-                   un: &[Unknowns; 3]| {
-        for i in 0..m2 {
-            let mut acc = sw.e[i] * z[i];
-            let mut s0 = C::new(0.0, 0.0);
-            let mut sl = C::new(0.0, 0.0);
-            for j in 0..3 {
-                let wj = sw.w[j][i];
-                if let Some(en) = ents {
-                    acc += en[j].psi[i] * (sw.wg[r][j][i] * kn[j] + wj * un[j].p);
-                }
-                s0 += wj * un[j].s0;
-                sl += wj * un[j].sl;
-            }
-            acc -= fs.psi_end[0][i] * s0 + fs.psi_end[1][i] * sl;
-            out[i] = acc;
+    /// The tracker sample at time t, s, for state z with the forcing of `u` (and the load
+    /// `k_load`, N, at `ent`).
+    fn sample(&self, z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64, u: &Unknowns) -> Sample {
+        let (rows, d) = (&self.fs.rows, &self.fs.dots);
+        let [ref e0, ref e1] = self.sys.ends;
+        let (f0, fl) = ent.map_or((0.0, 0.0), |en| {
+            (en.dot0 * (k_load + u.p), en.dotl * (k_load + u.p))
+        });
+        let u0 = re(&rows[3], z);
+        let ul = re(&rows[6], z);
+        let dd0 = re(&rows[5], z) + f0 - d[2] * u.s0 - d[3] * u.sl;
+        let ddl = re(&rows[8], z) + fl - d[3] * u.s0 - d[4] * u.sl;
+        let w = [
+            re(&rows[0], z),
+            re(&rows[1], z),
+            self.acc(z, ent, k_load, u),
+        ];
+        let du0 = re(&rows[4], z);
+        let dul = re(&rows[7], z);
+        let flex = [
+            w[0] - 0.5 * (u0 + ul),
+            w[1] - 0.5 * (du0 + dul),
+            w[2] - 0.5 * (dd0 + ddl),
+        ];
+        let u = [[u0, du0, dd0], [ul, dul, ddl]];
+        let force = [
+            [e0.force(u0, du0), e0.force_rate(&u[0])],
+            [e1.force(ul, dul), e1.force_rate(&u[1])],
+        ];
+        Sample {
+            t_s: t,
+            w,
+            flex,
+            u,
+            force,
         }
-    };
+    }
 
-    let g_tab: Vec<f64> = (0..mm)
-        .flat_map(|r| THETAS.map(|th| load.harmonic_factor((r as f64 + th) * h)))
-        .collect();
-    let mut tracker = Tracker::with_step_rule(t_cross).with_laws(&sys.ends);
-    let mut z = vec![C::new(0.0, 0.0); m2];
-    let mut zn = z.clone();
-    let mut znode: [Vec<C>; 3] = std::array::from_fn(|_| z.clone());
-    let mut hist: Vec<Unknowns> = Vec::with_capacity(4);
-    let ent0 = fs.entry(sys, 0.0, convective, &mut buf);
-    let (u_start, s_start) = eval(&z, 0.0, Some(&ent0), load.force_n(0.0));
-    hist.push(u_start);
-    tracker.push(s_start);
-    tracker.acc.observe(s_start.w[2]);
-    let mut acc_start = s_start.w[2];
-    let limit = 10.0 * sys.length_m;
-    let mut status = Status::Ok;
-    let mut error = None;
-    let total = n_cross + usize::from(last.is_some()) + n_tail;
-    // The steps a short transfer touches, and what the scheme misses of the load there.
-    let corrections: Vec<(usize, [Vec<C>; 4])> =
-        transfer_steps(load, h, n_cross, if last.is_some() { h_last } else { 0.0 })
-            .into_iter()
-            .map(|(step, t0, hs)| {
-                let ents: Vec<PosEntry> = CORRECTION_PSI_AT
-                    .iter()
-                    .map(|th| {
-                        let x = (v * (t0 + th * hs)).min(sys.length_m);
-                        fs.entry(sys, x, false, &mut buf)
-                    })
-                    .collect();
-                let j = transfer_correction(
-                    &fs.mu,
-                    load,
-                    t0,
-                    hs,
-                    std::array::from_fn(|q| &ents[q].psi[..]),
-                    std::array::from_fn(|q| ents[q].phi2),
-                    if mass { load.mass_kg } else { 0.0 },
-                );
-                (step, j)
-            })
-            .collect();
-    let correct_at = |step: usize, th: usize, z: &mut [C]| {
-        if let Some((_, j)) = corrections.iter().find(|(s, _)| *s == step) {
+    /// The unknowns and the tracker sample at time t, s, for state z.
+    fn eval(&self, z: &[C], t: f64, ent: Option<&PosEntry>, k_load: f64) -> (Unknowns, Sample) {
+        let u = self.unknowns(z, t, ent, k_load);
+        (u, self.sample(z, t, ent, k_load, &u))
+    }
+}
+
+/// The steps a short transfer touches, and what the scheme misses of the load there: the
+/// state increments at the fractions THETAS of the step ([`transfer_correction`]).
+struct Corrections(Vec<(usize, [Vec<C>; 4])>);
+
+impl Corrections {
+    /// The corrections of the run's steps (`buf`: N scratch values).
+    fn new(sc: &Scalar, plan: &StepPlan, buf: &mut [f64]) -> Corrections {
+        let (fs, sys, load) = (sc.fs, sc.sys, sc.load);
+        let h_last = if plan.last { plan.h_last } else { 0.0 };
+        let steps = transfer_steps(load, plan.h, plan.n_cross, h_last);
+        Corrections(
+            steps
+                .into_iter()
+                .map(|(step, t0, hs)| {
+                    let ents: Vec<PosEntry> = CORRECTION_PSI_AT
+                        .iter()
+                        .map(|th| {
+                            let x = (sc.v * (t0 + th * hs)).min(sys.length_m);
+                            fs.entry(sys, x, false, buf)
+                        })
+                        .collect();
+                    let j = transfer_correction(
+                        &fs.mu,
+                        load,
+                        t0,
+                        hs,
+                        std::array::from_fn(|q| &ents[q].psi[..]),
+                        std::array::from_fn(|q| ents[q].phi2),
+                        if sc.mass { load.mass_kg } else { 0.0 },
+                    );
+                    (step, j)
+                })
+                .collect(),
+        )
+    }
+
+    /// Adds step `step`'s correction at fraction THETAS[th] to z, where it has one.
+    #[inline]
+    fn apply(&self, step: usize, th: usize, z: &mut [C]) {
+        if let Some((_, j)) = self.0.iter().find(|(s, _)| *s == step) {
             for (zi, ji) in z.iter_mut().zip(&j[th]) {
                 *zi += ji;
             }
         }
-    };
-    // The ringing split (see `ring_weight`): per loaded kind of step, the weights
-    // U±[(θ·m2 + k)·m2 + i] of the ringing coordinates i (empty: none rings).
-    let nh = load.harmonics;
-    let ring_table = |hs: f64| -> Vec<[C; 2]> {
-        if !mass || !(0..fs.mc).any(|i| rings(fs.mu[i], hs)) {
-            return Vec::new();
-        }
-        let mut tab = vec![[C::new(0.0, 0.0); 2]; 4 * m2 * m2];
-        for (th, &theta) in THETAS.iter().enumerate() {
-            for i in (0..fs.mc).filter(|&i| rings(fs.mu[i], hs)) {
-                let mu = fs.mu[i];
-                let rot = [mu, mu.conj()].map(|nu| ring_rotation(nu, hs, theta));
-                for k in 0..m2 {
-                    tab[(th * m2 + k) * m2 + i] = [
-                        ring_weight(fs.mu[k], mu, hs, theta, rot[0]),
-                        ring_weight(fs.mu[k], mu.conj(), hs, theta, rot[1]),
-                    ];
-                }
+    }
+}
+
+/// The ringing weights of a loaded step of length `hs`, s (see [`ring_weight`]): U± of the
+/// ringing coordinates i at [(θ·m2 + k)·m2 + i] for coordinate k and fraction THETAS[θ]
+/// (empty: none rings, or there is no moving mass).
+fn ring_table(sc: &Scalar, hs: f64) -> Vec<[C; 2]> {
+    let fs = sc.fs;
+    let m2 = fs.m2;
+    if !sc.mass || !(0..fs.mc).any(|i| rings(fs.mu[i], hs)) {
+        return Vec::new();
+    }
+    let mut tab = vec![[C::new(0.0, 0.0); 2]; 4 * m2 * m2];
+    for (th, &theta) in THETAS.iter().enumerate() {
+        for i in (0..fs.mc).filter(|&i| rings(fs.mu[i], hs)) {
+            let mu = fs.mu[i];
+            let rot = [mu, mu.conj()].map(|nu| ring_rotation(nu, hs, theta));
+            for k in 0..m2 {
+                tab[(th * m2 + k) * m2 + i] = [
+                    ring_weight(fs.mu[k], mu, hs, theta, rot[0]),
+                    ring_weight(fs.mu[k], mu.conj(), hs, theta, rot[1]),
+                ];
             }
         }
-        tab
-    };
-    let ring_full = ring_table(h);
-    let ring_last = if last.is_some() {
-        ring_table(h_last)
-    } else {
-        Vec::new()
-    };
-    // Only when some step rings: 1/(±iω_k − μ_i) per complex coordinate and harmonic,
-    // and g's phase factors at the start of each residue, then of the last step.
-    let any_ring = !ring_full.is_empty() || !ring_last.is_empty();
-    let inv_res: Vec<[C; 2]> = (0..if any_ring { fs.mc * nh } else { 0 })
-        .map(|ik| {
-            let (i, k) = (ik / nh, ik % nh);
-            let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
-            [resolvent(om, fs.mu[i]), resolvent(-om, fs.mu[i])]
-        })
-        .collect();
-    let ring_phases: Vec<C> = (0..if any_ring { mm + 1 } else { 0 })
-        .flat_map(|r| {
-            let t0 = if r < mm {
-                r as f64 * h
-            } else {
-                n_cross as f64 * h
-            };
-            (0..nh).map(move |k| harmonic_phase(load, k, t0))
-        })
-        .collect();
-    // The step start's load entry and unknowns (the previous step end's), kept for the
-    // ringing split.
-    let mut prev_ent = ent0.clone();
-    let mut prev_u = u_start;
-    // The ringing part was above the floor in the last loaded step.
-    let mut ring_live = false;
-    let mut t = 0.0;
-    for step in 0..total {
-        let (sw, r, hs, on) = if step < n_cross {
-            (&full, step % mm, h, true)
-        } else if step == n_cross && last.is_some() {
-            (last.as_ref().unwrap(), 0, h_last, true)
+    }
+    tab
+}
+
+/// The ringing split of a run (see [`ring_weight`]), set up once.
+struct RingSetup {
+    /// The load's harmonics.
+    nh: usize,
+    /// The ringing weights of the full steps and of the last step ([`ring_table`]).
+    full: Vec<[C; 2]>,
+    last: Vec<[C; 2]>,
+    /// 1/(±iω_k − μ_i) per complex coordinate i and harmonic k, at [i·nh + k] (empty
+    /// unless some step rings).
+    inv_res: Vec<[C; 2]>,
+    /// g's phase factors at the start of each residue r, at [r·nh + k], then of the last
+    /// step (empty unless some step rings).
+    phases: Vec<C>,
+}
+
+impl RingSetup {
+    /// The ringing split of the run's loaded steps.
+    fn new(sc: &Scalar, plan: &StepPlan) -> RingSetup {
+        let (fs, load) = (sc.fs, sc.load);
+        let (mm, h, n_cross) = (plan.mm, plan.h, plan.n_cross);
+        let nh = load.harmonics;
+        let full = ring_table(sc, h);
+        let last = if plan.last {
+            ring_table(sc, plan.h_last)
         } else {
-            (tailw.as_ref().unwrap(), 0, h_tail, false)
+            Vec::new()
         };
-        let t_next = if step + 1 == n_cross && last.is_none() {
-            t_cross
+        let any_ring = !full.is_empty() || !last.is_empty();
+        let inv_res = (0..if any_ring { fs.mc * nh } else { 0 })
+            .map(|ik| {
+                let (i, k) = (ik / nh, ik % nh);
+                let om = 2.0 * std::f64::consts::PI * (k + 1) as f64 * load.fp_hz;
+                [resolvent(om, fs.mu[i]), resolvent(-om, fs.mu[i])]
+            })
+            .collect();
+        let phases = (0..if any_ring { mm + 1 } else { 0 })
+            .flat_map(|r| {
+                let t0 = if r < mm {
+                    r as f64 * h
+                } else {
+                    n_cross as f64 * h
+                };
+                (0..nh).map(move |k| harmonic_phase(load, k, t0))
+            })
+            .collect();
+        RingSetup {
+            nh,
+            full,
+            last,
+            inv_res,
+            phases,
+        }
+    }
+
+    /// Some loaded step rings.
+    fn any(&self) -> bool {
+        !self.full.is_empty() || !self.last.is_empty()
+    }
+
+    /// The ringing weights of a full step (`full`) or of the last one.
+    fn weights(&self, full: bool) -> &[[C; 2]] {
+        if full {
+            &self.full
+        } else {
+            &self.last
+        }
+    }
+
+    /// g's phases at the start of a full step of residue `r` (`full`) or of the last step,
+    /// from the start of its residue (as the weights).
+    fn step_phases(&self, full: bool, r: usize) -> &[C] {
+        let nh = self.nh;
+        if full {
+            &self.phases[r * nh..(r + 1) * nh]
+        } else {
+            &self.phases[self.phases.len() - nh..]
+        }
+    }
+}
+
+/// One step of the run: its place in the plan, its times, weights and loads.
+struct Step<'w> {
+    /// The step's index, and its residue (full steps; 0 otherwise).
+    index: usize,
+    r: usize,
+    /// Its start, length and end, s.
+    t: f64,
+    hs: f64,
+    t_next: f64,
+    /// One of the full steps of the crossing.
+    full: bool,
+    /// The walker is on the bridge (a step of the crossing).
+    on: bool,
+    /// The weights at the fractions THETAS.
+    sw: &'w [SubWeights],
+    /// The load entries at the fractions THETAS (empty off the bridge).
+    ents: Vec<PosEntry>,
+    /// The load amplitudes K_j = W·e_j at the nodes, N (e: the transfer envelope).
+    kn: [f64; 3],
+    /// The loads K_j·g_j at the nodes, N.
+    kg: [f64; 3],
+    /// The load at the step end, N.
+    k_end: f64,
+}
+
+impl<'w> Step<'w> {
+    /// Step `index` of `plan`, starting at `t`, s (`buf`: N scratch values).
+    fn new(
+        sc: &Scalar,
+        plan: &StepPlan,
+        wt: &'w StepWeights,
+        index: usize,
+        t: f64,
+        buf: &mut [f64],
+    ) -> Step<'w> {
+        let (load, w_n) = (sc.load, sc.w_n);
+        let full = index < plan.n_cross;
+        let (sw, r, hs, on) = if full {
+            (&wt.full[..], index % plan.mm, plan.h, true)
+        } else if index == plan.n_cross && plan.last {
+            (&wt.last.as_ref().unwrap()[..], 0, plan.h_last, true)
+        } else {
+            (&wt.tail.as_ref().unwrap()[..], 0, plan.h_tail, false)
+        };
+        let t_next = if index + 1 == plan.n_cross && !plan.last {
+            load.t_cross_s
         } else {
             t + hs
         };
-        let pos = |th: f64| (v * (t + th * hs)).min(sys.length_m);
-        let mut scratch: Vec<PosEntry> = Vec::new();
+        let mut ents = Vec::new();
         if on {
             for th in THETAS {
-                scratch.push(fs.entry(sys, pos(th), convective, &mut buf));
+                ents.push(sc.entry((sc.v * (t + th * hs)).min(sc.sys.length_m), buf));
             }
         }
-        let entry_at = |slot: usize| -> &PosEntry { &scratch[slot] };
-        let ents: Option<[&PosEntry; 3]> = on.then(|| std::array::from_fn(entry_at));
         let kn: [f64; 3] = std::array::from_fn(|j| {
             if on {
                 w_n * load.envelope(t + NODES[j] * hs)
@@ -1149,263 +1336,457 @@ pub(crate) fn integrate(
         });
         // g(t) repeats every M full steps: tabulated per residue.
         let g_at = |slot: usize| -> f64 {
-            if step < n_cross {
-                g_tab[r * 4 + slot]
+            if full {
+                wt.g_full[r * 4 + slot]
             } else {
                 load.harmonic_factor(t + THETAS[slot] * hs)
             }
         };
-        let g_node = |j: usize| if on { kn[j] * g_at(j) } else { 0.0 };
-        let ent_end = on.then(|| entry_at(3));
+        let kg = std::array::from_fn(|j| if on { kn[j] * g_at(j) } else { 0.0 });
         let k_end = if on {
             w_n * load.envelope(t_next) * g_at(3)
         } else {
             0.0
         };
-        let fix = |mut u: Unknowns| {
-            if !on {
-                u.p = 0.0;
-            }
-            u
-        };
-        let implicit = mass && on || nonlinear;
-        let mut un: [Unknowns; 3] = std::array::from_fn(|j| fix(interp(&hist, t + NODES[j] * hs)));
-        // The ringing part of the reaction at the nodes (the history keeps p less it).
-        let mut ring_nodes = [0.0; 3];
-        if implicit {
-            // Predictor → states at the Gauss nodes → unknowns there. The moving-mass
-            // reaction is linear in the node values, so it is solved for exactly (3×3).
-            let coupled = mass && on;
-            // The ringing part of the reaction, Re(A_i e^{μ_i τ}) per ringing coordinate.
-            let ring_w = if step < n_cross {
-                &ring_full
-            } else {
-                &ring_last
-            };
-            let ring_test = ring_live || step % RING_TEST_EVERY == 0;
-            let ring: Vec<(usize, C)> = if coupled && !ring_w.is_empty() && ring_test {
-                let en = *ents.as_ref().unwrap();
-                // g's phases at the step start, from the start of its residue (as the weights).
-                let phases = if step < n_cross {
-                    &ring_phases[r * nh..(r + 1) * nh]
-                } else {
-                    &ring_phases[mm * nh..]
-                };
-                let k_start = w_n * load.envelope(t);
-                let mp1 = load.mass_on_deck_kg(t + NODES[1] * hs);
-                let mcoef = mp1 / (1.0 + mp1 * en[1].phi2);
-                (0..fs.mc)
-                    .filter(|&i| rings(fs.mu[i], hs))
-                    .map(|i| {
-                        let y = particular_solution(
-                            fs.mu[i],
-                            prev_ent.psi[i],
-                            [fs.psi_end[0][i], fs.psi_end[1][i]],
-                            k_start,
-                            phases,
-                            &inv_res[i * nh..(i + 1) * nh],
-                            prev_u.p,
-                            prev_u.s0,
-                            prev_u.sl,
-                        );
-                        let mut row = en[1].xi[i];
-                        if convective {
-                            row += en[1].xi1[i] * (2.0 * v) + en[1].xi2[i] * (v * v);
-                        }
-                        (i, -(row * (z[i] - y)) * mcoef)
-                    })
-                    .filter(|(_, a)| a.norm_sqr() > (RING_FLOOR * w_n).powi(2))
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            if coupled {
-                ring_live = !ring.is_empty();
-            }
-            // Its exact integral at fraction THETAS[th], added to coordinate k.
-            let ring_exact = |th: usize, k: usize| -> C {
-                let en = ents.as_ref().unwrap();
-                let mut acc = C::new(0.0, 0.0);
-                for &(i, a) in &ring {
-                    let [up, um] = ring_w[(th * m2 + k) * m2 + i];
-                    acc += up * a + um * a.conj();
-                }
-                en[1].psi[k] * acc * 0.5
-            };
-            // Its values at the nodes, which the node quadrature must leave out.
-            let ring_at: [f64; 3] =
-                std::array::from_fn(|j| ring.iter().map(|&(i, a)| (a * sw[j].e[i]).re).sum());
-            // The predicted reaction p̂: the ringing part (exact) and the predicted rest (the
-            // history holds the nodes' p − p_ring, which is smooth). The nodes take p̂ less
-            // its ringing part (which is added exactly); p itself is solved for exactly below,
-            // and p − p̂ added. Taken without p̂, the node remainders would miss the
-            // reaction's share of the node travel: an O(h²) error of the whole scheme
-            // (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°, without dashpots).
-            // (Without a moving mass, or off the bridge, the predicted p is zero.)
-            ring_nodes = ring_at;
-            let p_hat: [f64; 3] = std::array::from_fn(|j| un[j].p + ring_at[j]);
+        Step {
+            index,
+            r,
+            t,
+            hs,
+            t_next,
+            full,
+            on,
+            sw,
+            ents,
+            kn,
+            kg,
+            k_end,
+        }
+    }
+
+    /// The load entries at the nodes (None: off the bridge).
+    #[inline]
+    fn nodes(&self) -> Option<[&PosEntry; 3]> {
+        self.on.then(|| std::array::from_fn(|j| &self.ents[j]))
+    }
+
+    /// The load entry at the step end (None: off the bridge).
+    fn end_entry(&self) -> Option<&PosEntry> {
+        self.on.then(|| &self.ents[3])
+    }
+
+    /// The time of node j, s.
+    #[inline]
+    fn node_t(&self, j: usize) -> f64 {
+        self.t + NODES[j] * self.hs
+    }
+
+    /// `u` with no moving-mass reaction off the bridge.
+    #[inline]
+    fn fix(&self, mut u: Unknowns) -> Unknowns {
+        if !self.on {
+            u.p = 0.0;
+        }
+        u
+    }
+
+    /// The state at fraction THETAS[th] of the step from z into `out`, with the node
+    /// unknowns `un`.
+    #[inline]
+    fn advance(&self, sc: &Scalar, z: &[C], out: &mut [C], th: usize, un: &[Unknowns; 3]) {
+        let fs = sc.fs;
+        let sw = &self.sw[th];
+        let ents = self.nodes();
+        for i in 0..fs.m2 {
+            let mut acc = sw.e[i] * z[i];
+            let mut s0 = C::new(0.0, 0.0);
+            let mut sl = C::new(0.0, 0.0);
             for j in 0..3 {
-                advance(&z, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                correct_at(step, j, &mut znode[j]);
+                let wj = sw.w[j][i];
+                if let Some(en) = &ents {
+                    acc += en[j].psi[i] * (sw.wg[self.r][j][i] * self.kn[j] + wj * un[j].p);
+                }
+                s0 += wj * un[j].s0;
+                sl += wj * un[j].sl;
             }
-            if !ring.is_empty() {
-                for (j, zj) in znode.iter_mut().enumerate() {
-                    for (k, zk) in zj.iter_mut().enumerate() {
-                        *zk += ring_exact(j, k);
-                    }
-                }
+            acc -= fs.psi_end[0][i] * s0 + fs.psi_end[1][i] * sl;
+            out[i] = acc;
+        }
+    }
+}
+
+/// The ringing part of a loaded step's reaction, Re(A_i e^{μ_i τ}) per ringing
+/// coordinate i (see [`ring_weight`]).
+struct Ring<'r> {
+    /// The ringing coordinates and their amplitudes A_i, N (none: nothing rings above the
+    /// floor, or the step is not tested).
+    amps: Vec<(usize, C)>,
+    /// The step's ringing weights ([`ring_table`]).
+    weights: &'r [[C; 2]],
+    /// Its values at the nodes, N, which the node quadrature must leave out.
+    at: [f64; 3],
+}
+
+impl Ring<'_> {
+    /// Adds its exact integral at fraction THETAS[th] of step `st` to the state z.
+    fn add(&self, st: &Step, th: usize, z: &mut [C]) {
+        let m2 = z.len();
+        for (k, zk) in z.iter_mut().enumerate() {
+            let mut acc = C::new(0.0, 0.0);
+            for &(i, a) in &self.amps {
+                let [up, um] = self.weights[(th * m2 + k) * m2 + i];
+                acc += up * a + um * a.conj();
             }
-            let mut corrected = un;
-            for j in 0..3 {
-                let u = unknowns_at(
-                    &znode[j],
-                    t + NODES[j] * hs,
-                    ents.as_ref().map(|e| e[j]),
-                    g_node(j),
-                );
-                corrected[j] = fix(u);
-            }
-            if coupled {
-                let en = *ents.as_ref().unwrap();
-                // p_j = p0_j + Σ_k S_jk p_k
-                let mut a = [[0.0f64; 3]; 3];
-                let mut b = [0.0f64; 3];
-                for j in 0..3 {
-                    let mpj = load.mass_on_deck_kg(t + NODES[j] * hs);
-                    let f = -mpj / (1.0 + mpj * en[j].phi2);
-                    for k in 0..3 {
-                        let mut acc = 0.0;
-                        for i in 0..m2 {
-                            let dz = en[k].psi[i] * sw[j].w[k][i];
-                            let mut row = en[j].xi[i];
-                            if convective {
-                                row += en[j].xi1[i] * (2.0 * v) + en[j].xi2[i] * (v * v);
-                            }
-                            acc += (row * dz).re;
-                        }
-                        a[j][k] = if j == k { 1.0 } else { 0.0 } - f * acc;
-                    }
-                    b[j] = corrected[j].p;
-                }
-                // The nodes took p̂: p = p0 + (I − a)·(p − p̂), so a·p = p0 + (a − I)·p̂.
-                for j in 0..3 {
-                    for k in 0..3 {
-                        let s_jk = a[j][k] - if j == k { 1.0 } else { 0.0 };
-                        b[j] += s_jk * p_hat[k];
-                    }
-                }
-                let pj = solve3(a, b);
-                for j in 0..3 {
-                    corrected[j].p = pj[j];
-                }
-                for j in 0..3 {
-                    for i in 0..m2 {
-                        let mut dz = C::new(0.0, 0.0);
-                        for k in 0..3 {
-                            dz += en[k].psi[i] * sw[j].w[k][i] * (pj[k] - p_hat[k]);
-                        }
-                        znode[j][i] += dz;
-                    }
-                }
-            }
-            un = corrected;
-            if !ring.is_empty() {
-                let mut rest = un;
-                for (u, pr) in rest.iter_mut().zip(ring_at) {
-                    u.p -= pr;
-                }
-                advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &rest);
-                for (k, zk) in zn.iter_mut().enumerate() {
-                    *zk += ring_exact(3, k);
-                }
-            } else {
-                advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
-            }
+            *zk += st.ents[1].psi[k] * acc * 0.5;
+        }
+    }
+}
+
+/// The scheme's state between steps.
+struct Run {
+    /// The state at the step start (eigen coordinates, 2N); after the step, its end.
+    z: Vec<C>,
+    /// The state at the step end (after the step: the state at its start).
+    zn: Vec<C>,
+    /// The states at the step's Gauss nodes.
+    znode: [Vec<C>; 3],
+    /// The last three node unknowns, with p less its ringing part (which is smooth).
+    hist: Vec<Unknowns>,
+    /// The step start's load entry and unknowns (the previous step end's), kept for the
+    /// ringing split.
+    prev_ent: PosEntry,
+    prev_u: Unknowns,
+    /// The ringing part was above the floor in the last loaded step.
+    ring_live: bool,
+}
+
+impl Run {
+    /// The predicted node unknowns of step `st`: the history extrapolated.
+    fn predict(&self, st: &Step) -> [Unknowns; 3] {
+        std::array::from_fn(|j| st.fix(interp(&self.hist, st.node_t(j))))
+    }
+
+    /// The ringing part of the reaction in step `st`: tested where it rang in the last
+    /// loaded step and every RING_TEST_EVERY steps, with a moving mass on the bridge.
+    fn ring<'r>(&self, sc: &Scalar, st: &Step, rs: &'r RingSetup) -> Ring<'r> {
+        let coupled = sc.mass && st.on;
+        let weights = rs.weights(st.full);
+        let ring_test = self.ring_live || st.index.is_multiple_of(RING_TEST_EVERY);
+        let amps = if coupled && !weights.is_empty() && ring_test {
+            self.ring_amplitudes(sc, st, rs)
         } else {
-            advance(&z, &mut zn, &sw[3], r, ents.as_ref(), &kn, &un);
+            Vec::new()
+        };
+        let at = std::array::from_fn(|j| amps.iter().map(|&(i, a)| (a * st.sw[j].e[i]).re).sum());
+        Ring { amps, weights, at }
+    }
+
+    /// The amplitudes A = −m_p/(1 + m_p φ²)·ξ·(z − y) of the ringing coordinates of a
+    /// loaded step `st` (y: the particular solution from the step start) above the floor.
+    fn ring_amplitudes(&self, sc: &Scalar, st: &Step, rs: &RingSetup) -> Vec<(usize, C)> {
+        let (fs, load, nh) = (sc.fs, sc.load, rs.nh);
+        let en = st.nodes().expect("a loaded step");
+        let phases = rs.step_phases(st.full, st.r);
+        let k_start = sc.w_n * load.envelope(st.t);
+        let mp1 = load.mass_on_deck_kg(st.node_t(1));
+        let mcoef = mp1 / (1.0 + mp1 * en[1].phi2);
+        let (pe, pu) = (&self.prev_ent, &self.prev_u);
+        (0..fs.mc)
+            .filter(|&i| rings(fs.mu[i], st.hs))
+            .map(|i| {
+                let y = particular_solution(
+                    fs.mu[i],
+                    pe.psi[i],
+                    [fs.psi_end[0][i], fs.psi_end[1][i]],
+                    k_start,
+                    phases,
+                    &rs.inv_res[i * nh..(i + 1) * nh],
+                    pu.p,
+                    pu.s0,
+                    pu.sl,
+                );
+                (i, -(sc.xi_row(en[1], i) * (self.z[i] - y)) * mcoef)
+            })
+            .filter(|(_, a)| a.norm_sqr() > (RING_FLOOR * sc.w_n).powi(2))
+            .collect()
+    }
+
+    /// A step with unknowns to solve for (a moving mass on the bridge, or nonlinear
+    /// supports): predictor → states at the Gauss nodes → unknowns there (the moving-mass
+    /// reaction, linear in the node values, solved for exactly, 3×3) → the state at the
+    /// step end into `zn`. `un` holds the predicted node unknowns and gets the corrected
+    /// ones; returns the ringing part of the reaction at the nodes, N.
+    fn implicit(
+        &mut self,
+        sc: &Scalar,
+        st: &Step,
+        rs: &RingSetup,
+        corrections: &Corrections,
+        un: &mut [Unknowns; 3],
+    ) -> [f64; 3] {
+        let ring = self.ring(sc, st, rs);
+        if sc.mass && st.on {
+            self.ring_live = !ring.amps.is_empty();
         }
-        correct_at(step, 3, &mut zn);
-        std::mem::swap(&mut z, &mut zn);
-        let (u_end, sample) = eval(&z, t_next, ent_end, k_end);
-        if on && any_ring {
-            prev_ent = scratch[3].clone();
-            prev_u = u_end;
+        // The predicted reaction p̂: the ringing part (exact) and the predicted rest (the
+        // history holds the nodes' p − p_ring, which is smooth). The nodes take p̂ less
+        // its ringing part (which is added exactly); p itself is solved for exactly below,
+        // and p − p̂ added. Taken without p̂, the node remainders would miss the
+        // reaction's share of the node travel: an O(h²) error of the whole scheme
+        // (1.6e-5 of the peak at 16 steps on QZS β_s 0.7, θ0 5°, without dashpots).
+        // (Without a moving mass, or off the bridge, the predicted p is zero.)
+        let p_hat: [f64; 3] = std::array::from_fn(|j| un[j].p + ring.at[j]);
+        for j in 0..3 {
+            st.advance(sc, &self.z, &mut self.znode[j], j, un);
+            corrections.apply(st.index, j, &mut self.znode[j]);
         }
+        if !ring.amps.is_empty() {
+            for (j, zj) in self.znode.iter_mut().enumerate() {
+                ring.add(st, j, zj);
+            }
+        }
+        *un = correct(sc, st, &mut self.znode, un, p_hat);
+        if !ring.amps.is_empty() {
+            let mut rest = *un;
+            for (u, pr) in rest.iter_mut().zip(ring.at) {
+                u.p -= pr;
+            }
+            st.advance(sc, &self.z, &mut self.zn, 3, &rest);
+            ring.add(st, 3, &mut self.zn);
+        } else {
+            st.advance(sc, &self.z, &mut self.zn, 3, un);
+        }
+        ring.at
+    }
+
+    /// The node states of a step without unknowns to solve for, from its start (in `zn`
+    /// once the step is taken).
+    fn explicit_nodes(
+        &mut self,
+        sc: &Scalar,
+        st: &Step,
+        corrections: &Corrections,
+        un: &[Unknowns; 3],
+    ) {
+        for j in 0..3 {
+            st.advance(sc, &self.zn, &mut self.znode[j], j, un);
+            corrections.apply(st.index, j, &mut self.znode[j]);
+        }
+    }
+
+    /// Takes the node unknowns `un` into the history, with p less the ringing part
+    /// `ring_nodes`, N; keeps the last three.
+    fn push_history(&mut self, un: [Unknowns; 3], ring_nodes: [f64; 3]) {
         for (mut u, pr) in un.into_iter().zip(ring_nodes) {
             u.p -= pr;
-            hist.push(u);
+            self.hist.push(u);
         }
-        if hist.len() > 3 {
-            hist.drain(..hist.len() - 3);
+        if self.hist.len() > 3 {
+            self.hist.drain(..self.hist.len() - 3);
         }
-        let finite =
-            sample.w.iter().all(|x| x.is_finite()) && sample.force.iter().all(|x| x[0].is_finite());
-        if !finite || sample.w[0].abs() > limit {
-            status = Status::Diverged;
-            error = Some(format!("non-finite or runaway state at t = {t_next:.6} s"));
-            break;
+    }
+}
+
+/// The corrector: the unknowns at the node states `znode` (which took the predicted `un`,
+/// with the reaction `p_hat`, N), and with a moving mass on the bridge the reaction solved
+/// for exactly ([`solve_reaction`]).
+fn correct(
+    sc: &Scalar,
+    st: &Step,
+    znode: &mut [Vec<C>; 3],
+    un: &[Unknowns; 3],
+    p_hat: [f64; 3],
+) -> [Unknowns; 3] {
+    let ents = st.nodes();
+    let mut corrected = *un;
+    for j in 0..3 {
+        let u = sc.unknowns(&znode[j], st.node_t(j), ents.map(|e| e[j]), st.kg[j]);
+        corrected[j] = st.fix(u);
+    }
+    if sc.mass && st.on {
+        solve_reaction(sc, st, znode, &mut corrected, p_hat);
+    }
+    corrected
+}
+
+/// The moving-mass reaction at the nodes of a loaded step, p_j = p0_j + Σ_k S_jk p_k,
+/// solved by Cramer's rule (`un` holds p0 and gets p), and the node states moved by
+/// p − p̂ (they took the prediction p̂ = `p_hat`, N).
+fn solve_reaction(
+    sc: &Scalar,
+    st: &Step,
+    znode: &mut [Vec<C>; 3],
+    un: &mut [Unknowns; 3],
+    p_hat: [f64; 3],
+) {
+    let (m2, sw) = (sc.fs.m2, st.sw);
+    let en = st.nodes().expect("a loaded step");
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for j in 0..3 {
+        let mpj = sc.load.mass_on_deck_kg(st.node_t(j));
+        let f = -mpj / (1.0 + mpj * en[j].phi2);
+        for k in 0..3 {
+            let mut acc = 0.0;
+            for i in 0..m2 {
+                let dz = en[k].psi[i] * sw[j].w[k][i];
+                acc += (sc.xi_row(en[j], i) * dz).re;
+            }
+            a[j][k] = if j == k { 1.0 } else { 0.0 } - f * acc;
+        }
+        b[j] = un[j].p;
+    }
+    // The nodes took p̂: p = p0 + (I − a)·(p − p̂), so a·p = p0 + (a − I)·p̂.
+    for j in 0..3 {
+        for k in 0..3 {
+            let s_jk = a[j][k] - if j == k { 1.0 } else { 0.0 };
+            b[j] += s_jk * p_hat[k];
+        }
+    }
+    let pj = solve3(a, b);
+    for j in 0..3 {
+        un[j].p = pj[j];
+    }
+    for j in 0..3 {
+        for i in 0..m2 {
+            let mut dz = C::new(0.0, 0.0);
+            for k in 0..3 {
+                dz += en[k].psi[i] * sw[j].w[k][i] * (pj[k] - p_hat[k]);
+            }
+            znode[j][i] += dz;
+        }
+    }
+}
+
+/// Gives a step's samples to the tracker: the acceleration piece over its start
+/// (`acc_start`, m/s²), nodes and end, the deflection peaks where the walker is on, and
+/// every sample to the interpolation chain (as in the lockstep kernel: the strokes' and
+/// forces' peaks are located on the same sub-steps there).
+fn track_step(tracker: &mut Tracker, st: &Step, acc_start: f64, nodes: [Sample; 3], end: Sample) {
+    tracker.acc.push_step(
+        st.t,
+        st.hs,
+        &[
+            acc_start,
+            nodes[0].w[2],
+            nodes[1].w[2],
+            nodes[2].w[2],
+            end.w[2],
+        ],
+    );
+    if st.on {
+        tracker.add_step_w2(st.t_next, st.hs, std::array::from_fn(|j| nodes[j].w[0]));
+    }
+    for smp in nodes {
+        tracker.push(smp);
+    }
+    tracker.push(end);
+}
+
+/// Why the run stops at the step end `sample` (time `t_next`, s): a non-finite state or
+/// a mid-span deflection beyond `limit`, m.
+fn diverged(sample: &Sample, limit: f64, t_next: f64) -> Option<String> {
+    let finite =
+        sample.w.iter().all(|x| x.is_finite()) && sample.force.iter().all(|x| x[0].is_finite());
+    (!finite || sample.w[0].abs() > limit)
+        .then(|| format!("non-finite or runaway state at t = {t_next:.6} s"))
+}
+
+/// Why the run stops at the step end `sample` (time t, s): a support's travel at its
+/// stroke limit (the right one's, where both are).
+fn stroke_exceeded(sys: &System, sample: &Sample, t: f64) -> Option<String> {
+    let mut stop = None;
+    for (e, end) in sys.ends.iter().enumerate() {
+        if end.exceeded(sample.u[e][0]) {
+            let side = if e == 0 { "left" } else { "right" };
+            let lim = if sample.u[e][0] > 0.0 {
+                end.stroke_down
+            } else {
+                end.stroke_up
+            };
+            stop = Some(format!(
+                "{side} support travel {:.6} m reached its stroke limit {:.6} m at t = {:.6} s",
+                sample.u[e][0], lim, t
+            ));
+        }
+    }
+    stop
+}
+
+/// Integrates one run with the fast scheme; `steps_per_period` sets h = T_p / M.
+pub(crate) fn integrate(
+    fs: &FastSystem,
+    sys: &System,
+    load: &PedestrianLoad,
+    load_model: LoadModel,
+    steps_per_period: usize,
+) -> (Status, Responses, Option<String>) {
+    let sc = Scalar::new(fs, sys, load, load_model);
+    let plan = StepPlan::new(load, steps_per_period);
+    let weights = StepWeights::new(&fs.mu, load, &plan);
+    let mut buf = vec![0.0; fs.n];
+    let corrections = Corrections::new(&sc, &plan, &mut buf);
+    let rs = RingSetup::new(&sc, &plan);
+    let mut tracker = Tracker::with_step_rule(load.t_cross_s).with_laws(&sys.ends);
+    let z = vec![C::new(0.0, 0.0); fs.m2];
+    let ent0 = sc.entry(0.0, &mut buf);
+    let (u_start, s_start) = sc.eval(&z, 0.0, Some(&ent0), load.force_n(0.0));
+    let mut hist = Vec::with_capacity(4);
+    hist.push(u_start);
+    tracker.push(s_start);
+    tracker.acc.observe(s_start.w[2]);
+    let mut acc_start = s_start.w[2];
+    let mut run = Run {
+        zn: z.clone(),
+        znode: std::array::from_fn(|_| z.clone()),
+        z,
+        hist,
+        prev_ent: ent0,
+        prev_u: u_start,
+        ring_live: false,
+    };
+    let limit = 10.0 * sys.length_m;
+    let mut t = 0.0;
+    for step in 0..plan.total() {
+        let mut st = Step::new(&sc, &plan, &weights, step, t, &mut buf);
+        let implicit = sc.mass && st.on || sc.nonlinear;
+        let mut un = run.predict(&st);
+        // The ringing part of the reaction at the nodes (the history keeps p less it).
+        let ring_nodes = if implicit {
+            run.implicit(&sc, &st, &rs, &corrections, &mut un)
+        } else {
+            st.advance(&sc, &run.z, &mut run.zn, 3, &un);
+            [0.0; 3]
+        };
+        corrections.apply(step, 3, &mut run.zn);
+        std::mem::swap(&mut run.z, &mut run.zn);
+        let (u_end, sample) = sc.eval(&run.z, st.t_next, st.end_entry(), st.k_end);
+        run.push_history(un, ring_nodes);
+        if let Some(msg) = diverged(&sample, limit, st.t_next) {
+            return (Status::Diverged, tracker.responses(), Some(msg));
         }
         // The node samples: every step's acceleration piece takes them, and the deflection
         // peaks are located on them too wherever one may lie in this step.
         if !implicit {
-            for j in 0..3 {
-                advance(&zn, &mut znode[j], &sw[j], r, ents.as_ref(), &kn, &un);
-                correct_at(step, j, &mut znode[j]);
-            }
+            run.explicit_nodes(&sc, &st, &corrections, &un);
         }
+        let ents = st.nodes();
         let node_samples: [Sample; 3] = std::array::from_fn(|j| {
-            sample_at(
-                &znode[j],
-                t + NODES[j] * hs,
-                ents.as_ref().map(|e| e[j]),
-                g_node(j),
-                &un[j],
-            )
+            let u = &un[j];
+            sc.sample(&run.znode[j], st.node_t(j), ents.map(|e| e[j]), st.kg[j], u)
         });
-        tracker.acc.push_step(
-            t,
-            hs,
-            &[
-                acc_start,
-                node_samples[0].w[2],
-                node_samples[1].w[2],
-                node_samples[2].w[2],
-                sample.w[2],
-            ],
-        );
+        track_step(&mut tracker, &st, acc_start, node_samples, sample);
         acc_start = sample.w[2];
-        if on {
-            tracker.add_step_w2(t_next, hs, std::array::from_fn(|j| node_samples[j].w[0]));
+        t = st.t_next;
+        if let Some(msg) = stroke_exceeded(sys, &sample, t) {
+            return (Status::StrokeExceeded, tracker.responses(), Some(msg));
         }
-        // Every node sample joins the interpolation chain, as in the lockstep kernel: the
-        // strokes' and forces' peaks are located on the same sub-steps there.
-        for smp in node_samples {
-            tracker.push(smp);
-        }
-        tracker.push(sample);
-        t = t_next;
-        let mut stop = None;
-        for (e, end) in sys.ends.iter().enumerate() {
-            if end.exceeded(sample.u[e][0]) {
-                let side = if e == 0 { "left" } else { "right" };
-                let lim = if sample.u[e][0] > 0.0 {
-                    end.stroke_down
-                } else {
-                    end.stroke_up
-                };
-                stop = Some(format!(
-                    "{side} support travel {:.6} m reached its stroke limit {:.6} m at t = {:.6} s",
-                    sample.u[e][0], lim, t
-                ));
-            }
-        }
-        if let Some(msg) = stop {
-            status = Status::StrokeExceeded;
-            error = Some(msg);
-            break;
+        if st.on && rs.any() {
+            run.prev_ent = st.ents.swap_remove(3);
+            run.prev_u = u_end;
         }
     }
-    (status, tracker.responses(), error)
+    (Status::Ok, tracker.responses(), None)
 }
 
 #[cfg(test)]
