@@ -19,7 +19,7 @@ use super::*;
 
 /// The step counts of one lane: full steps of `h`, the last (shorter) step of the
 /// crossing, and the tail after it.
-pub(super) struct LaneLoad {
+struct LaneLoad {
     h: f64,
     h_last: f64,
     n_tail: usize,
