@@ -487,22 +487,6 @@ impl Design {
         (r, h.unwrap_or_default())
     }
 
-    /// The parts the lockstep kernel runs on (tests).
-    #[cfg(test)]
-    pub(crate) fn lockstep_parts(
-        &self,
-    ) -> Option<(
-        &crate::fast::FastSystem,
-        &System,
-        &crate::fast::lockstep::StepData,
-    )> {
-        Some((
-            self.fast.as_ref()?,
-            self.system.as_ref()?,
-            self.steps.as_ref()?,
-        ))
-    }
-
     /// Runs with the per-run fast scheme, never the lockstep kernel, at the step count
     /// error control chooses for this pedestrian alone: the path that constant-speed and
     /// convective walkers take, here for any walker, so that tests can hold both paths to
@@ -520,10 +504,10 @@ impl Design {
         .expect("one result")
     }
 
-    /// The per-run fast scheme at `m` steps per pacing period (tests: both paths at one
-    /// step count).
-    #[cfg(test)]
-    pub(crate) fn run_single_at(&self, pedestrian: &Pedestrian, m: usize) -> RunResult {
+    /// Runs with the per-run fast scheme at `m` steps per pacing period, without error
+    /// control: [`Design::run_at`] for one run, never through the lockstep kernel (tests
+    /// hold the two paths to the same results at one step count).
+    pub fn run_single_at(&self, pedestrian: &Pedestrian, m: usize) -> RunResult {
         self.run_inner(pedestrian, Integrator::Fast, None, m).0
     }
 
@@ -762,24 +746,27 @@ pub fn validate(model: &Model) -> Result<(), SolverError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_models::{bench_pacing_hz, default_qzs};
+    use crate::test_models::{bench_pacing_hz, default_cases};
 
     /// Every pacing frequency of the bench runs in lockstep at every step count of the
-    /// ladder (a fixed cap on the step once sent the runs below 1.67 Hz to the per-run
-    /// scheme at coarse counts).
+    /// ladder, in every default case (a fixed cap on the step once sent the runs below
+    /// 1.67 Hz to the per-run scheme at coarse counts; tests/instruction_sets.rs relies on
+    /// these runs going through the kernel).
     #[test]
     fn every_bench_frequency_runs_in_lockstep_at_every_ladder_count() {
-        let m = default_qzs();
-        let d = Design::new(&m).unwrap();
-        for mm in STEP_LADDER {
-            let sd = d.step_data(mm).expect("a step-length walker is tabulated");
-            for p in m.pedestrians_at(&bench_pacing_hz()) {
-                let load = PedestrianLoad::new(&p, m.bridge.length_m, m.bridge.gravity_m_per_s2);
-                assert!(
-                    sd.accepts(&load, LoadModel::Mass, mm),
-                    "{mm} steps: f_p {} falls out of lockstep",
-                    p.fp_hz
-                );
+        for (name, m) in default_cases() {
+            let d = Design::new(&m).unwrap();
+            for mm in STEP_LADDER {
+                let sd = d.step_data(mm).expect("a step-length walker is tabulated");
+                for p in m.pedestrians_at(&bench_pacing_hz()) {
+                    let load =
+                        PedestrianLoad::new(&p, m.bridge.length_m, m.bridge.gravity_m_per_s2);
+                    assert!(
+                        sd.accepts(&load, p.load_model, mm),
+                        "{name}, {mm} steps: f_p {} falls out of lockstep",
+                        p.fp_hz
+                    );
+                }
             }
         }
         assert_eq!(crate::fast::steps_in_period(1.0 / 1.5, 5), 5);
@@ -798,24 +785,5 @@ mod tests {
         assert!(p.windows(2).all(|w| w[0] < w[1]));
         let p = probe_indices(9);
         assert_eq!((p.len(), p[0], *p.last().unwrap()), (8, 0, 8));
-    }
-
-    /// Every run reports the results of `run_at` of it alone at the count it names, bit
-    /// for bit, with an estimate within the tolerance, and its count is one of the pair
-    /// the plan starts at or finer.
-    #[test]
-    fn verified_runs_are_the_runs_at_their_count() {
-        let m = default_qzs();
-        let d = Design::new(&m).unwrap();
-        let peds = m.pedestrians_at(&bench_pacing_hz());
-        let plan = d.plan(&peds);
-        let got = d.run_planned(&peds, &plan);
-        for (g, p) in got.iter().zip(&peds) {
-            let a = g.accuracy.unwrap();
-            assert!(a.met && a.est_rel_err <= m.solver.rtol, "{a:?}");
-            assert!(a.steps_per_period >= plan.accuracy.steps_per_period);
-            let alone = d.run_at(std::slice::from_ref(p), a.steps_per_period as usize);
-            assert_eq!(g.responses, alone[0].responses);
-        }
     }
 }
