@@ -215,7 +215,16 @@ impl<'a> Rhs<'a> {
         let mut info = RhsInfo::default();
         if self.load.on_bridge(t) {
             let x = self.load.position_m(t).min(sys.length_m);
-            sys.basis.shapes_at(x, &mut self.phi_p);
+            if self.model == LoadModel::MassConvective {
+                sys.basis.shapes_and_derivatives_at(
+                    x,
+                    &mut self.phi_p,
+                    &mut self.dphi_p,
+                    &mut self.ddphi_p,
+                );
+            } else {
+                sys.basis.shapes_at(x, &mut self.phi_p);
+            }
             let g = self.load.force_n(t);
             info.load_n = g;
             for r in 0..n {
@@ -227,8 +236,6 @@ impl<'a> Rhs<'a> {
                 LoadModel::Mass | LoadModel::MassConvective => {
                     // Sherman–Morrison: (I + m_p φφᵀ)⁻¹ R = R − φ·m_p·(φᵀR)/(1 + m_p φᵀφ).
                     if self.model == LoadModel::MassConvective {
-                        sys.basis.derivatives_at(x, 1, &mut self.dphi_p);
-                        sys.basis.derivatives_at(x, 2, &mut self.ddphi_p);
                         let v = self.load.speed_m_per_s;
                         let c = 2.0 * v * System::dot(&self.dphi_p, dq)
                             + v * v * System::dot(&self.ddphi_p, q);

@@ -786,6 +786,30 @@ impl ModalBasis {
             *o = m.eval(x, self.length_m, order as usize);
         }
     }
+    /// φ_r, φ_r' and φ_r'' at x for every mode, from one evaluation of each mode's basis
+    /// functions: the bits of [`shapes_at`](Self::shapes_at) and two
+    /// [`derivatives_at`](Self::derivatives_at) calls at a third of their cost (the
+    /// convective load model needs all three at every evaluation). `x_m` is clamped to
+    /// [0, L]. No allocation.
+    pub fn shapes_and_derivatives_at(
+        &self,
+        x_m: f64,
+        phi: &mut [f64],
+        dphi: &mut [f64],
+        ddphi: &mut [f64],
+    ) {
+        let n = self.modes.len();
+        assert!(
+            phi.len() >= n && dphi.len() >= n && ddphi.len() >= n,
+            "output slice shorter than the number of modes"
+        );
+        let x = x_m.clamp(0.0, self.length_m);
+        for (r, m) in self.modes.iter().enumerate() {
+            let mut o = [0.0; 4];
+            m.eval_orders(x, self.length_m, &mut o, 2);
+            (phi[r], dphi[r], ddphi[r]) = (o[0], o[1], o[2]);
+        }
+    }
     /// φ_r, φ_r', φ_r'', φ_r''' at x for every mode: `out[r] = [φ, φ', φ'', φ''']`.
     ///
     /// Cheaper than four `derivatives_at` calls (the basis functions are
@@ -1357,10 +1381,16 @@ mod tests {
         let mut one = vec![0.0; 8];
         for x in [0.0, 1.0, 12.5, 25.0, 49.0, 50.0] {
             b.all_derivatives_at(x, &mut all);
+            let mut three = [vec![0.0; 8], vec![0.0; 8], vec![0.0; 8]];
+            let [p0, p1, p2] = &mut three;
+            b.shapes_and_derivatives_at(x, p0, p1, p2);
             for order in 0..4u32 {
                 b.derivatives_at(x, order, &mut one);
                 for r in 0..8 {
-                    assert_eq!(all[r][order as usize], one[r]);
+                    assert_eq!(all[r][order as usize].to_bits(), one[r].to_bits());
+                    if order < 3 {
+                        assert_eq!(three[order as usize][r].to_bits(), one[r].to_bits());
+                    }
                 }
             }
         }
