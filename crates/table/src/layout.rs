@@ -173,25 +173,24 @@ pub(crate) fn chunk_static_fields() -> Vec<Field> {
 /// The crowd-check columns of `designs.parquet` (docs/model.md §4b), after every other column;
 /// null where the job has no `[crowd]`.
 pub(crate) fn design_crowd_fields() -> Vec<Field> {
-    let mut f = vec![
-        Field::new("crowd_traffic_class", DataType::Utf8, true),
-        Field::new("crowd_density_p_per_m2", DataType::Float64, true),
-        Field::new("crowd_design_status", DataType::Utf8, true),
-        Field::new("crowd_max_acc_m_s2", DataType::Float64, true),
-        Field::new("crowd_mode", DataType::UInt32, true),
-        Field::new("crowd_f_hz", DataType::Float64, true),
-        Field::new("crowd_at_x_m", DataType::Float64, true),
-        Field::new("crowd_comfort_class", DataType::Utf8, true),
-    ];
-    for name in [
-        "crowd_k_lin_left_n_per_m",
-        "crowd_k_lin_right_n_per_m",
-        "crowd_z_s_left_m",
-        "crowd_z_s_right_m",
-    ] {
-        f.push(Field::new(name, DataType::Float64, true));
-    }
-    f
+    use DataType::{Float64, UInt32, Utf8};
+    [
+        ("crowd_traffic_class", Utf8),
+        ("crowd_density_p_per_m2", Float64),
+        ("crowd_design_status", Utf8),
+        ("crowd_max_acc_m_s2", Float64),
+        ("crowd_mode", UInt32),
+        ("crowd_f_hz", Float64),
+        ("crowd_at_x_m", Float64),
+        ("crowd_comfort_class", Utf8),
+        ("crowd_k_lin_left_n_per_m", Float64),
+        ("crowd_k_lin_right_n_per_m", Float64),
+        ("crowd_z_s_left_m", Float64),
+        ("crowd_z_s_right_m", Float64),
+    ]
+    .into_iter()
+    .map(|(name, ty)| Field::new(name, ty, true))
+    .collect()
 }
 
 /// The Arrow type of status columns: dictionary-encoded strings.
