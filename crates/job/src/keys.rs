@@ -324,35 +324,20 @@ pub(crate) fn unknown(key: &str) -> JobError {
     }
 }
 
-/// Resolved settings of one support, in job-file units.
+/// Resolved settings of one support: the solver's [`Support`] as the job sets it, with the
+/// bar angle in the job file's degrees (`model.theta0_rad` is set from it by
+/// [`support_model`] only, so that messages and the canonical text keep the degrees given).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct SupportSettings {
-    pub kind: SupportKind,
-    pub k_v: VerticalStiffness,
-    pub bar_length_m: f64,
-    pub bars: u32,
+    pub model: Support,
     pub theta0_deg: f64,
-    pub k_h: HorizontalStiffness,
-    pub lambda_n_s_per_m: f64,
-    pub admissible_beta_s: [f64; 2],
-    pub stroke_limit_m: Option<f64>,
-    pub static_load_n: Option<f64>,
 }
 
 impl Default for SupportSettings {
     fn default() -> Self {
-        let s = Support::default();
         SupportSettings {
-            kind: s.kind,
-            k_v: s.k_v,
-            bar_length_m: s.bar_length_m,
-            bars: s.bars,
+            model: Support::default(),
             theta0_deg: 42.5,
-            k_h: s.k_h,
-            lambda_n_s_per_m: s.lambda_n_s_per_m,
-            admissible_beta_s: s.admissible_beta_s,
-            stroke_limit_m: s.stroke_limit_m,
-            static_load_n: s.static_load_n,
         }
     }
 }
@@ -591,17 +576,19 @@ pub(crate) fn set_field(
             };
             for sup in support_mut(s, end).into_iter().flatten() {
                 match (&p, f) {
-                    (P::Kind(k), _) => sup.kind = *k,
-                    (P::KV(k), _) => sup.k_v = *k,
-                    (P::Count(n), _) => sup.bars = *n,
-                    (P::Pair(a), _) => sup.admissible_beta_s = *a,
-                    (P::Num(x), SupportField::BarLength) => sup.bar_length_m = *x,
+                    (P::Kind(k), _) => sup.model.kind = *k,
+                    (P::KV(k), _) => sup.model.k_v = *k,
+                    (P::Count(n), _) => sup.model.bars = *n,
+                    (P::Pair(a), _) => sup.model.admissible_beta_s = *a,
+                    (P::Num(x), SupportField::BarLength) => sup.model.bar_length_m = *x,
                     (P::Num(x), SupportField::Theta0) => sup.theta0_deg = *x,
-                    (P::Num(x), SupportField::BetaS) => sup.k_h = HorizontalStiffness::BetaS(*x),
-                    (P::Num(x), SupportField::KH) => sup.k_h = HorizontalStiffness::Value(*x),
-                    (P::Num(x), SupportField::Lambda) => sup.lambda_n_s_per_m = *x,
-                    (P::Num(x), SupportField::StrokeLimit) => sup.stroke_limit_m = Some(*x),
-                    (P::Num(x), SupportField::StaticLoad) => sup.static_load_n = Some(*x),
+                    (P::Num(x), SupportField::BetaS) => {
+                        sup.model.k_h = HorizontalStiffness::BetaS(*x)
+                    }
+                    (P::Num(x), SupportField::KH) => sup.model.k_h = HorizontalStiffness::Value(*x),
+                    (P::Num(x), SupportField::Lambda) => sup.model.lambda_n_s_per_m = *x,
+                    (P::Num(x), SupportField::StrokeLimit) => sup.model.stroke_limit_m = Some(*x),
+                    (P::Num(x), SupportField::StaticLoad) => sup.model.static_load_n = Some(*x),
                     (P::Num(_), _) => unreachable!("numeric support field"),
                 }
             }
@@ -649,13 +636,13 @@ fn check_support(sup: &SupportSettings, key: &str, f: SupportField) -> Result<()
     use SupportField::*;
     match f {
         Kind => Ok(()),
-        Bars if sup.bars >= 1 => Ok(()),
+        Bars if sup.model.bars >= 1 => Ok(()),
         Bars => Err(JobError::OutOfRange {
             key: key.to_string(),
-            value: sup.bars.to_string(),
+            value: sup.model.bars.to_string(),
             allowed: "an integer ≥ 1 (number of bars)".to_string(),
         }),
-        KV => match sup.k_v {
+        KV => match sup.model.k_v {
             VerticalStiffness::Analytic => Ok(()),
             VerticalStiffness::Value(x) => rule(
                 key,
@@ -666,15 +653,15 @@ fn check_support(sup: &SupportSettings, key: &str, f: SupportField) -> Result<()
         },
         BarLength => rule(
             key,
-            sup.bar_length_m,
-            sup.bar_length_m > 0.0,
+            sup.model.bar_length_m,
+            sup.model.bar_length_m > 0.0,
             "a finite number > 0 (m)",
         ),
         Theta0 => {
             let t = sup.theta0_deg;
             rule(key, t, t > 0.0 && t < 90.0, "0 < theta0_deg < 90 (degrees)")
         }
-        BetaS | KH => match sup.k_h {
+        BetaS | KH => match sup.model.k_h {
             HorizontalStiffness::BetaS(b) => {
                 let key = key.replace("k_h_n_per_m", "beta_s");
                 rule(&key, b, b >= 0.0, "a finite number ≥ 0 (dimensionless)")
@@ -686,12 +673,12 @@ fn check_support(sup: &SupportSettings, key: &str, f: SupportField) -> Result<()
         },
         Lambda => rule(
             key,
-            sup.lambda_n_s_per_m,
-            sup.lambda_n_s_per_m >= 0.0,
+            sup.model.lambda_n_s_per_m,
+            sup.model.lambda_n_s_per_m >= 0.0,
             "a finite number ≥ 0 (N·s/m)",
         ),
         Admissible => {
-            let [lo, hi] = sup.admissible_beta_s;
+            let [lo, hi] = sup.model.admissible_beta_s;
             let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi;
             if ok {
                 Ok(())
@@ -703,11 +690,11 @@ fn check_support(sup: &SupportSettings, key: &str, f: SupportField) -> Result<()
                 })
             }
         }
-        StrokeLimit => match sup.stroke_limit_m {
+        StrokeLimit => match sup.model.stroke_limit_m {
             None => Ok(()),
             Some(x) => rule(key, x, x > 0.0, "a finite number > 0 (m)"),
         },
-        StaticLoad => match sup.static_load_n {
+        StaticLoad => match sup.model.static_load_n {
             None => Ok(()),
             Some(x) => rule(key, x, x > 0.0, "a finite number > 0 (N)"),
         },
@@ -848,7 +835,7 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
 /// The support fields that matter for a support of this kind.
 fn relevant(sup: &SupportSettings) -> &'static [SupportField] {
     use SupportField::*;
-    match (sup.kind, sup.k_v) {
+    match (sup.model.kind, sup.model.k_v) {
         (SupportKind::Rigid, _) => &[],
         (SupportKind::Linear, VerticalStiffness::Analytic) => {
             &[KV, Lambda, StrokeLimit, StaticLoad, BarLength, Theta0]
@@ -891,24 +878,16 @@ pub(crate) fn validate(s: &Settings) -> Result<(), JobError> {
 fn support_model(sup: &SupportSettings) -> Support {
     let d = Support::default();
     let full = Support {
-        kind: sup.kind,
-        k_v: sup.k_v,
-        bar_length_m: sup.bar_length_m,
-        bars: sup.bars,
         theta0_rad: sup.theta0_deg.to_radians(),
-        k_h: sup.k_h,
-        lambda_n_s_per_m: sup.lambda_n_s_per_m,
-        admissible_beta_s: sup.admissible_beta_s,
-        stroke_limit_m: sup.stroke_limit_m,
-        static_load_n: sup.static_load_n,
+        ..sup.model.clone()
     };
     // Ignored keys take the defaults, so that the solver never sees them.
-    match sup.kind {
+    match full.kind {
         SupportKind::Rigid => Support {
             kind: SupportKind::Rigid,
             ..d
         },
-        SupportKind::Linear => match sup.k_v {
+        SupportKind::Linear => match full.k_v {
             VerticalStiffness::Analytic => Support {
                 bars: d.bars,
                 k_h: d.k_h,

@@ -333,27 +333,33 @@ fn support_table(s: &SupportSettings) -> Table {
     let mut t = Table::new();
     t.insert(
         "admissible_beta_s".into(),
-        Value::Array(s.admissible_beta_s.iter().map(|x| float(*x)).collect()),
+        Value::Array(
+            s.model
+                .admissible_beta_s
+                .iter()
+                .map(|x| float(*x))
+                .collect(),
+        ),
     );
-    t.insert("bar_length_m".into(), float(s.bar_length_m));
-    t.insert("bars".into(), Value::Integer(i64::from(s.bars)));
-    match s.k_h {
+    t.insert("bar_length_m".into(), float(s.model.bar_length_m));
+    t.insert("bars".into(), Value::Integer(i64::from(s.model.bars)));
+    match s.model.k_h {
         HorizontalStiffness::BetaS(b) => t.insert("beta_s".into(), float(b)),
         HorizontalStiffness::Value(k) => t.insert("k_h_n_per_m".into(), float(k)),
     };
     t.insert(
         "k_v_n_per_m".into(),
-        match s.k_v {
+        match s.model.k_v {
             VerticalStiffness::Analytic => Value::String("analytic".into()),
             VerticalStiffness::Value(k) => float(k),
         },
     );
-    t.insert("kind".into(), Value::String(s.kind.name().into()));
-    t.insert("lambda_n_s_per_m".into(), float(s.lambda_n_s_per_m));
-    if let Some(x) = s.static_load_n {
+    t.insert("kind".into(), Value::String(s.model.kind.name().into()));
+    t.insert("lambda_n_s_per_m".into(), float(s.model.lambda_n_s_per_m));
+    if let Some(x) = s.model.static_load_n {
         t.insert("static_load_n".into(), float(x));
     }
-    if let Some(x) = s.stroke_limit_m {
+    if let Some(x) = s.model.stroke_limit_m {
         t.insert("stroke_limit_m".into(), float(x));
     }
     t.insert("theta0_deg".into(), float(s.theta0_deg));
