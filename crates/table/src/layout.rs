@@ -128,41 +128,28 @@ pub(crate) const COUNT_COLUMNS: [&str; 7] = [
 
 /// Static-result columns carried by every chunk row, so designs can be rebuilt from chunks alone.
 pub(crate) fn chunk_static_fields() -> Vec<Field> {
+    use DataType::{Boolean, Float64, Utf8};
+    // Each end's columns `static_{end}_{name}`: (name, type, nullable).
+    let per_end = [
+        ("kind", Utf8, false),
+        ("k_v_n_per_m", Float64, true),
+        ("k_h_n_per_m", Float64, true),
+        ("beta_s", Float64, true),
+        ("static_load_n", Float64, true),
+        ("z_s_m", Float64, true),
+        ("k_lin_n_per_m", Float64, true),
+        ("stroke_down_m", Float64, true),
+        ("stroke_up_m", Float64, true),
+        ("equilibrium_found", Boolean, false),
+        ("stable", Boolean, false),
+        ("negative_stiffness_in_stroke", Boolean, false),
+        ("admissible", Boolean, false),
+    ];
     let mut f = vec![Field::new("static_status", status_type(), false)];
     for end in ["left", "right"] {
-        f.push(Field::new(
-            format!("static_{end}_kind"),
-            DataType::Utf8,
-            false,
-        ));
-        for name in [
-            "k_v_n_per_m",
-            "k_h_n_per_m",
-            "beta_s",
-            "static_load_n",
-            "z_s_m",
-            "k_lin_n_per_m",
-            "stroke_down_m",
-            "stroke_up_m",
-        ] {
-            f.push(Field::new(
-                format!("static_{end}_{name}"),
-                DataType::Float64,
-                true,
-            ));
-        }
-        for name in [
-            "equilibrium_found",
-            "stable",
-            "negative_stiffness_in_stroke",
-            "admissible",
-        ] {
-            f.push(Field::new(
-                format!("static_{end}_{name}"),
-                DataType::Boolean,
-                false,
-            ));
-        }
+        f.extend(per_end.iter().map(|(name, ty, nullable)| {
+            Field::new(format!("static_{end}_{name}"), ty.clone(), *nullable)
+        }));
     }
     f.push(Field::new("static_frequencies_hz", list_f64_type(), false));
     // The design's crowd check as text (null without one), see `CrowdRow::to_text`.
