@@ -10,29 +10,55 @@
 //! goes through the kernel.
 
 use qzs_solver::test_models::{bench_pacing_hz, default_cases};
-use qzs_solver::{limit_instruction_set, Design, InstructionSet, RunResult, STEP_LADDER};
+use qzs_solver::{
+    instruction_set, limit_instruction_set, Design, InstructionSet, RunResult, Status, STEP_LADDER,
+};
+
+/// Whether this CPU has `isa` (the baseline always).
+fn has_set(isa: InstructionSet) -> bool {
+    match isa {
+        InstructionSet::Baseline => true,
+        #[cfg(target_arch = "x86_64")]
+        InstructionSet::Avx2 => std::is_x86_feature_detected!("avx2"),
+        #[cfg(target_arch = "x86_64")]
+        InstructionSet::Avx512 => std::is_x86_feature_detected!("avx512f"),
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => false,
+    }
+}
 
 #[test]
 fn every_instruction_set_gives_the_same_bits() {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let has = |f: bool, name: &str| {
-            if !f {
-                eprintln!(
-                    "every_instruction_set_gives_the_same_bits: no {name} on this CPU, its \
-                     kernel is not compared"
-                );
-            }
-        };
-        has(std::is_x86_feature_detected!("avx512f"), "AVX-512");
-        has(std::is_x86_feature_detected!("avx2"), "AVX2");
+    for isa in [InstructionSet::Avx512, InstructionSet::Avx2] {
+        if !has_set(isa) {
+            eprintln!(
+                "every_instruction_set_gives_the_same_bits: no {} on this CPU, its kernel is \
+                 not compared",
+                isa.name()
+            );
+        }
     }
     for (name, m) in default_cases() {
         let d = Design::new(&m).unwrap();
         let peds = m.pedestrians_at(&bench_pacing_hz());
-        let runs = |isa| -> Vec<RunResult> {
+        let runs = |isa: InstructionSet| -> Vec<RunResult> {
             limit_instruction_set(isa);
-            d.run_at(&peds, STEP_LADDER[0])
+            if has_set(isa) {
+                assert_eq!(instruction_set(), isa.name(), "the kernel did not switch");
+            }
+            let r = d.run_at(&peds, STEP_LADDER[0]);
+            // Every run integrates: one that failed validation would give the same NaN on
+            // every kernel and compare nothing.
+            for (p, run) in peds.iter().zip(&r) {
+                assert_eq!(
+                    run.status,
+                    Status::Ok,
+                    "{name} f_p {}: {:?}",
+                    p.fp_hz,
+                    run.error
+                );
+            }
+            r
         };
         let best = runs(InstructionSet::Avx512);
         for isa in [InstructionSet::Baseline, InstructionSet::Avx2] {

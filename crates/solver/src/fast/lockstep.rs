@@ -835,7 +835,7 @@ pub(crate) fn instruction_set() -> &'static str {
 
 /// Integrates up to [`LANES`] runs of one design in lockstep; every load must pass
 /// [`StepData::accepts`]. The kernel uses at most the instruction set `widest` (what the
-/// process allows: [`widest`]; a test picks narrower ones). Returns (status, responses,
+/// process allows: [`widest`]). Returns (status, responses,
 /// error) per load, in order.
 pub(crate) fn integrate(
     fs: &FastSystem,
