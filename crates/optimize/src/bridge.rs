@@ -6,7 +6,6 @@
 use crate::config::{Constraint, OptimizeConfig};
 use crate::de::Record;
 use crate::error::OptimizeError;
-use crate::output;
 use crate::problem::{Evaluation, Problem};
 use arrow_array::{ArrayRef, Float64Array, StringArray};
 use qzs_job::{AxisValue, Job};
@@ -273,7 +272,7 @@ impl BridgeProblem {
             )),
             true,
         ));
-        output::write_columns(path, cols, metadata)
+        Ok(qzs_table::write_columns(path, cols, metadata)?)
     }
 
     /// A job file for the design `best`: the job's canonical text without

@@ -10,7 +10,6 @@
 use crate::error::OptimizeError;
 use crate::evolution::Evolution;
 use crate::nsga2::MultiEvaluation;
-use crate::output::{atomic_write_text, row_count, TMP_SUFFIX};
 use crate::problem::Evaluation;
 use crate::rng::Rng;
 use crate::search::{generation_path, state_path, Identity};
@@ -217,7 +216,7 @@ fn prepare_dir(dir: &Path) -> Result<(), OptimizeError> {
     for d in [dir.to_path_buf(), eval_dir] {
         let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
         for e in entries.flatten() {
-            if e.file_name().to_string_lossy().ends_with(TMP_SUFFIX) {
+            if qzs_table::atomic::is_temp_name(&e.file_name().to_string_lossy()) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
@@ -238,7 +237,8 @@ pub(crate) fn read_state(dir: &Path) -> Result<Option<(PathBuf, String)>, Optimi
 /// Writes the checkpoint `c` as `DIR/state.json` (pretty JSON, atomically).
 pub(crate) fn write_state(dir: &Path, c: &impl Serialize) -> Result<(), OptimizeError> {
     let text = serde_json::to_string_pretty(c).expect("checkpoint serializes");
-    atomic_write_text(&state_path(dir), &text)
+    let path = state_path(dir);
+    qzs_table::atomic::write_atomic(&path, text.as_bytes()).map_err(|e| OptimizeError::io(&path, e))
 }
 
 /// Refuses to resume when one of the first `generations_done` committed generation files
@@ -246,7 +246,7 @@ pub(crate) fn write_state(dir: &Path, c: &impl Serialize) -> Result<(), Optimize
 fn check_committed(dir: &Path, generations_done: usize) -> Result<(), OptimizeError> {
     for g in 0..generations_done {
         let p = generation_path(dir, g);
-        row_count(&p).map_err(|e| OptimizeError::Checkpoint {
+        qzs_table::row_count(&p).map_err(|e| OptimizeError::Checkpoint {
             path: p.display().to_string(),
             reason: format!(
                 "committed generation {g} is missing or corrupt ({e}); start again in a new folder"

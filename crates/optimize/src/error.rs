@@ -44,14 +44,9 @@ pub enum OptimizeError {
         #[source]
         source: std::io::Error,
     },
-    /// A Parquet file could not be written or read.
-    #[error("{path}: parquet: {reason}")]
-    Parquet {
-        /// The file.
-        path: String,
-        /// Why.
-        reason: String,
-    },
+    /// A table (Parquet file) could not be written or read.
+    #[error(transparent)]
+    Table(#[from] qzs_table::TableError),
     /// The job could not be turned into a model.
     #[error(transparent)]
     Job(#[from] qzs_job::JobError),

@@ -195,13 +195,6 @@ fn restore(c: &Checkpoint) -> Nsga2State {
     }
 }
 
-fn table_err(e: qzs_table::TableError) -> OptimizeError {
-    OptimizeError::Parquet {
-        path: String::new(),
-        reason: e.to_string(),
-    }
-}
-
 /// Names of the columns of a record table: variables, derived values (those not named like a
 /// variable or an objective), objectives.
 struct Columns {
@@ -312,7 +305,7 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
         .collect();
     let mut flags = Vec::new();
     for p in &parts {
-        let f = qzs_table::read_frame(p).map_err(table_err)?;
+        let f = qzs_table::read_frame(p)?;
         let g = f.f64("generation").unwrap_or_default();
         let i = f.f64("index").unwrap_or_default();
         flags.extend(
@@ -336,13 +329,11 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
             Arc::new(BooleanArray::from(flags)) as ArrayRef,
         )],
         &eval_meta,
-    )
-    .map_err(table_err)?;
+    )?;
     let mut pareto_meta = meta.clone();
     pareto_meta.push(("table".into(), "pareto".into()));
     let front = sorted_front(&state.archive);
-    qzs_table::write_frame(&pareto_path(dir), cols.build(&front, false), &pareto_meta)
-        .map_err(table_err)?;
+    qzs_table::write_frame(&pareto_path(dir), cols.build(&front, false), &pareto_meta)?;
     let mut hist_meta = meta;
     hist_meta.push(("table".into(), "history".into()));
     hist_meta.push(("reference_point".into(), reference));
@@ -379,7 +370,11 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
             )),
         ),
     ];
-    qzs_table::write_frame(&history_path(dir), hist, &hist_meta).map_err(table_err)
+    Ok(qzs_table::write_frame(
+        &history_path(dir),
+        hist,
+        &hist_meta,
+    )?)
 }
 
 /// Runs (or continues) the NSGA-II search of `problem` in `spec.dir`, in the current rayon
@@ -430,8 +425,7 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
             let records = nsga2::generation(problem, &spec.nsga, &mut state);
             let mut meta = spec.metadata.clone();
             meta.push(("generation".into(), g.to_string()));
-            qzs_table::write_frame(&generation_path(dir, g), cols.build(&records, true), &meta)
-                .map_err(table_err)?;
+            qzs_table::write_frame(&generation_path(dir, g), cols.build(&records, true), &meta)?;
             save(spec, &state, false)?;
             if progress(&report(&state)).is_break() && !state.finished(&spec.nsga) {
                 return Ok(outcome(&state, false));

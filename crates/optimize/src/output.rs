@@ -1,99 +1,14 @@
-//! Files of a search folder: atomic writes, the evaluation tables (Parquet,
-//! zstd) and their merge.
+//! The evaluation tables of a search folder (Parquet, written and read through
+//! [`qzs_table`], which owns the on-disk formats and the atomic writes).
 
 use crate::de::Record;
 use crate::error::OptimizeError;
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
-use std::fs::File;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
+use std::path::Path;
 use std::sync::Arc;
 
 /// Version of the layout of `evaluations.parquet` (bumped on any change of its columns).
 pub const EVALUATIONS_SCHEMA_VERSION: u32 = 1;
-
-/// Suffix of temporary files (removed at start).
-pub const TMP_SUFFIX: &str = ".tmp";
-
-fn tmp_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(TMP_SUFFIX);
-    PathBuf::from(s)
-}
-
-/// Writes `path` atomically: to a temporary file, fsync, rename, fsync the folder.
-pub fn atomic_write(
-    path: &Path,
-    write: impl FnOnce(&mut File) -> Result<(), OptimizeError>,
-) -> Result<(), OptimizeError> {
-    let tmp = tmp_path(path);
-    let mut f = File::create(&tmp).map_err(|e| OptimizeError::io(&tmp, e))?;
-    write(&mut f)?;
-    f.sync_all().map_err(|e| OptimizeError::io(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| OptimizeError::io(path, e))?;
-    if let Some(dir) = path.parent() {
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
-        }
-    }
-    Ok(())
-}
-
-/// Writes text atomically.
-pub fn atomic_write_text(path: &Path, text: &str) -> Result<(), OptimizeError> {
-    atomic_write(path, |f| {
-        f.write_all(text.as_bytes())
-            .map_err(|e| OptimizeError::io(path, e))
-    })
-}
-
-fn pq_err(path: &Path, e: impl std::fmt::Display) -> OptimizeError {
-    OptimizeError::Parquet {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    }
-}
-
-fn props(metadata: &[(String, String)]) -> WriterProperties {
-    WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_key_value_metadata(Some(
-            metadata
-                .iter()
-                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
-                .collect(),
-        ))
-        .build()
-}
-
-/// Writes named columns as one Parquet file, atomically, with key-value metadata.
-pub fn write_columns(
-    path: &Path,
-    columns: Vec<(String, ArrayRef, bool)>,
-    metadata: &[(String, String)],
-) -> Result<(), OptimizeError> {
-    let fields: Vec<Field> = columns
-        .iter()
-        .map(|(n, a, nullable)| Field::new(n.clone(), a.data_type().clone(), *nullable))
-        .collect();
-    let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), columns.into_iter().map(|c| c.1).collect())
-        .map_err(|e| pq_err(path, e))?;
-    atomic_write(path, |f| {
-        let mut w =
-            ArrowWriter::try_new(f, schema, Some(props(metadata))).map_err(|e| pq_err(path, e))?;
-        w.write(&batch).map_err(|e| pq_err(path, e))?;
-        w.close().map_err(|e| pq_err(path, e))?;
-        Ok(())
-    })
-}
 
 /// Column names of the evaluation table for these variable and derived names:
 /// derived names equal to a variable's column are left out (same value).
@@ -177,58 +92,7 @@ pub fn write_records(
         )),
         false,
     ));
-    write_columns(path, cols, metadata)
-}
-
-/// Reads every row group of the Parquet files `parts` (same schema) and writes them as one file.
-pub fn merge(
-    path: &Path,
-    parts: &[PathBuf],
-    metadata: &[(String, String)],
-) -> Result<u64, OptimizeError> {
-    let mut batches = Vec::new();
-    let mut schema = None;
-    for p in parts {
-        let f = File::open(p).map_err(|e| OptimizeError::io(p, e))?;
-        let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq_err(p, e))?;
-        let s = Arc::new(Schema::new(reader.schema().fields().clone()));
-        for b in reader.build().map_err(|e| pq_err(p, e))? {
-            let b = b.map_err(|e| pq_err(p, e))?;
-            batches.push(
-                RecordBatch::try_new(s.clone(), b.columns().to_vec()).map_err(|e| pq_err(p, e))?,
-            );
-        }
-        schema.get_or_insert(s);
-    }
-    let schema = schema.unwrap_or_else(|| {
-        Arc::new(Schema::new(vec![Field::new(
-            "generation",
-            DataType::UInt32,
-            false,
-        )]))
-    });
-    let mut rows = 0u64;
-    atomic_write(path, |f| {
-        let mut w = ArrowWriter::try_new(f, schema.clone(), Some(props(metadata)))
-            .map_err(|e| pq_err(path, e))?;
-        for b in &batches {
-            if b.schema().fields() != schema.fields() {
-                return Err(pq_err(path, "evaluation parts with different columns"));
-            }
-            rows += b.num_rows() as u64;
-            w.write(b).map_err(|e| pq_err(path, e))?;
-        }
-        w.close().map_err(|e| pq_err(path, e))?;
-        Ok(())
-    })?;
-    Ok(rows)
-}
-
-/// Number of rows of a Parquet file (from its footer); an error for a truncated or corrupt file.
-pub fn row_count(path: &Path) -> Result<u64, OptimizeError> {
-    let f = File::open(path).map_err(|e| OptimizeError::io(path, e))?;
-    let r = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| pq_err(path, e))?;
-    Ok(r.metadata().file_metadata().num_rows() as u64)
+    Ok(qzs_table::write_columns(path, cols, metadata)?)
 }
 
 #[cfg(test)]
@@ -255,11 +119,14 @@ mod tests {
         let p2 = dir.path().join("g2.parquet");
         write_records(&p1, &vars, &derived, &[rec(0, 0), rec(0, 1)], &[]).unwrap();
         write_records(&p2, &vars, &derived, &[rec(1, 0)], &[]).unwrap();
-        assert!(!tmp_path(&p1).exists());
+        assert!(!qzs_table::atomic::temp_path(&p1).exists());
         let out = dir.path().join("all.parquet");
         let meta = vec![("k".to_string(), "v".to_string())];
-        assert_eq!(merge(&out, &[p1, p2], &meta).unwrap(), 3);
-        assert_eq!(row_count(&out).unwrap(), 3);
+        assert_eq!(
+            qzs_table::concat_frames(&out, &[p1, p2], Vec::new(), &meta).unwrap(),
+            3
+        );
+        assert_eq!(qzs_table::row_count(&out).unwrap(), 3);
         let frame = qzs_table::read_frame(&out).unwrap();
         assert_eq!(
             frame.column_names(),
@@ -277,6 +144,6 @@ mod tests {
         );
         assert_eq!(frame.meta("k"), Some("v"));
         std::fs::write(dir.path().join("bad.parquet"), b"PAR1xx").unwrap();
-        assert!(row_count(&dir.path().join("bad.parquet")).is_err());
+        assert!(qzs_table::row_count(&dir.path().join("bad.parquet")).is_err());
     }
 }

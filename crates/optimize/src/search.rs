@@ -239,8 +239,13 @@ pub fn run_search<P: Problem + ?Sized>(
 
     if let Some(c) = &stored {
         if let Some(fb) = &c.search.final_best {
-            output::row_count(&local_path(dir))?;
-            output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
+            qzs_table::row_count(&local_path(dir))?;
+            qzs_table::concat_frames(
+                &evaluations_path(dir),
+                &parts(dir, gens),
+                Vec::new(),
+                &spec.metadata,
+            )?;
             let best = fb.to();
             let _ = progress(&Progress {
                 phase: Phase::Local,
@@ -347,7 +352,12 @@ pub fn run_search<P: Problem + ?Sized>(
     }
     state.evolution.evaluations += local.len() as u64;
     save(spec, &state, Some(&best))?;
-    output::merge(&evaluations_path(dir), &parts(dir, gens), &spec.metadata)?;
+    qzs_table::concat_frames(
+        &evaluations_path(dir),
+        &parts(dir, gens),
+        Vec::new(),
+        &spec.metadata,
+    )?;
     let _ = progress(&report(
         &state,
         Phase::Local,
@@ -448,7 +458,7 @@ mod tests {
             "{:?}",
             o.best.x
         );
-        let rows = output::row_count(&evaluations_path(d.path())).unwrap();
+        let rows = qzs_table::row_count(&evaluations_path(d.path())).unwrap();
         assert_eq!(rows, o.evaluations);
     }
 

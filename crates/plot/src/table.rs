@@ -6,7 +6,6 @@ use arrow_array::cast::AsArray;
 use arrow_array::types::*;
 use arrow_array::{Array, ArrayAccessor, ArrayRef};
 use arrow_schema::DataType;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -65,38 +64,28 @@ pub struct Table {
 }
 
 impl Table {
-    /// Reads a whole Parquet file.
+    /// Reads a whole Parquet file (through [`qzs_table::read_frame`]).
     pub fn read(path: &Path) -> Result<Table, PlotError> {
-        let file = std::fs::File::open(path).map_err(|e| PlotError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        let frame = qzs_table::read_frame(path).map_err(|e| match e {
+            qzs_table::TableError::Io { source, .. } => PlotError::Io {
+                path: path.to_path_buf(),
+                message: source.to_string(),
+            },
+            other => PlotError::Parquet {
+                path: path.to_path_buf(),
+                message: other.to_string(),
+            },
         })?;
-        let perr = |e: &dyn std::fmt::Display| PlotError::Parquet {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        };
-        let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| perr(&e))?;
-        let mut metadata = BTreeMap::new();
-        if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
-            for entry in kv {
-                metadata.insert(entry.key.clone(), entry.value.clone().unwrap_or_default());
-            }
-        }
-        let reader = builder.build().map_err(|e| perr(&e))?;
-        let mut names: Vec<String> = Vec::new();
-        let mut columns: Vec<Option<Column>> = Vec::new();
+        let metadata: BTreeMap<String, String> = frame.metadata.iter().cloned().collect();
+        let names: Vec<String> = frame
+            .schema
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        let mut columns: Vec<Option<Column>> = vec![None; names.len()];
         let mut rows = 0;
-        for batch in reader {
-            let batch = batch.map_err(|e| perr(&e))?;
-            if names.is_empty() {
-                names = batch
-                    .schema()
-                    .fields()
-                    .iter()
-                    .map(|f| f.name().clone())
-                    .collect();
-                columns = vec![None; names.len()];
-            }
+        for batch in &frame.batches {
             for (i, array) in batch.columns().iter().enumerate() {
                 let Some(col) = convert(array) else {
                     continue;

@@ -3,10 +3,7 @@
 //! number of curves or cells.
 
 use arrow_array::types::Int32Type;
-use arrow_array::{
-    ArrayRef, BooleanArray, DictionaryArray, Float64Array, RecordBatch, UInt64Array,
-};
-use parquet::arrow::ArrowWriter;
+use arrow_array::{ArrayRef, BooleanArray, DictionaryArray, Float64Array, UInt64Array};
 use qzs_plot::frequencies::{self, Sweep};
 use qzs_plot::heatmap::{self, HeatRequest, COLORBAR_STEPS, OTHER_RECTS};
 use qzs_plot::history::{self, Rms};
@@ -484,7 +481,7 @@ fn parquet_files_are_read_with_dictionary_status() {
     let keys = arrow_array::Int32Array::from(vec![0, 0, 1]);
     let values = arrow_array::StringArray::from(vec!["ok", "unstable"]);
     let status = DictionaryArray::<Int32Type>::try_new(keys, Arc::new(values)).unwrap();
-    let batch = RecordBatch::try_from_iter(vec![
+    let columns: Vec<(&str, ArrayRef)> = vec![
         (
             "design_id",
             Arc::new(UInt64Array::from(vec![0u64, 0, 1])) as ArrayRef,
@@ -502,12 +499,12 @@ fn parquet_files_are_read_with_dictionary_status() {
             Arc::new(BooleanArray::from(vec![true, true, false])) as ArrayRef,
         ),
         ("status", Arc::new(status) as ArrayRef),
-    ])
-    .unwrap();
-    let mut w =
-        ArrowWriter::try_new(std::fs::File::create(&path).unwrap(), batch.schema(), None).unwrap();
-    w.write(&batch).unwrap();
-    w.close().unwrap();
+    ];
+    let columns = columns
+        .into_iter()
+        .map(|(n, a)| (n.to_string(), a))
+        .collect();
+    qzs_table::write_frame(&path, columns, &[]).unwrap();
     let t = Table::read(&path).unwrap();
     assert_eq!(t.rows, 3);
     assert_eq!(t.numbers("design_id").unwrap(), &[0.0, 0.0, 1.0]);

@@ -2,7 +2,7 @@
 
 use crate::backend::{Backend, ChunkSummary};
 use crate::error::SweepError;
-use crate::fsutil::{self, is_temp_name, now_unix_s, write_atomic, FileLock, TryLock};
+use crate::fsutil::{self, now_unix_s, FileLock, TryLock};
 use crate::manifest::{
     engine_compatible, job_differences, Manifest, OverrideRecord, MANIFEST_FORMAT,
 };
@@ -10,6 +10,7 @@ use crate::plan::ChunkPlan;
 use crate::progress::{format_duration, Level, Observer, Reporter, Silent};
 use crate::shard::Shard;
 use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT};
+use qzs_table::atomic::{self, is_temp_name};
 use rayon::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -331,7 +332,7 @@ fn read_summary<B: Backend>(
         }
     }
     let s = backend.summarize_chunk(chunk, &chunk_path(dir, chunk))?;
-    let _ = fsutil::write_replace(
+    let _ = atomic::write_replace(
         &sp,
         serde_json::to_string(&s)
             .expect("summary serializes")
@@ -657,12 +658,10 @@ impl<B: Backend> Sweep<'_, B> {
                         &chunk_path(self.dir, c),
                     )?;
                     self.opts.observer.chunk_computed(c);
-                    fsutil::write_replace(
-                        &summary_path(self.dir, c),
-                        serde_json::to_string(&s)
-                            .expect("summary serializes")
-                            .as_bytes(),
-                    )?;
+                    let sp = summary_path(self.dir, c);
+                    let text = serde_json::to_string(&s).expect("summary serializes");
+                    atomic::write_replace(&sp, text.as_bytes())
+                        .map_err(|e| SweepError::io(&sp, e))?;
                     counters
                         .runs
                         .fetch_add(self.plan.runs_in(c), Ordering::SeqCst);
@@ -716,9 +715,7 @@ fn reduce_locked<B: Backend>(
         fs::rename(e.path(), &to).map_err(|err| SweepError::io(&to, err))?;
     }
     fs::remove_dir_all(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
-    if let Ok(d) = fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
+    atomic::sync_folder_of(&reduce_marker(dir));
     if !partial {
         let marker = serde_json::json!({
             "complete": true,
@@ -726,7 +723,9 @@ fn reduce_locked<B: Backend>(
             "runs": plan.run_count(),
             "reduced_unix_s": now_unix_s(),
         });
-        write_atomic(&reduce_marker(dir), marker.to_string().as_bytes())?;
+        let path = reduce_marker(dir);
+        atomic::write_atomic(&path, marker.to_string().as_bytes())
+            .map_err(|e| SweepError::io(&path, e))?;
     }
     Ok(line)
 }

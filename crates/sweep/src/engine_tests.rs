@@ -102,7 +102,8 @@ impl Backend for Fake {
             }
         }
         out += "end\n";
-        crate::fsutil::write_atomic(path, out.as_bytes())?;
+        qzs_table::atomic::write_atomic(path, out.as_bytes())
+            .map_err(|e| SweepError::io(path, e))?;
         self.computed.lock().unwrap().push(chunk);
         Ok(s)
     }

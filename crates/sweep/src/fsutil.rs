@@ -1,58 +1,11 @@
-//! File-system helpers: atomic writes, advisory locks, free space, signals.
+//! File-system helpers: advisory locks, free space, signals (atomic writes are
+//! [`qzs_table::atomic`]'s).
 
 use crate::error::SweepError;
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// The folder of `path` and the temporary file beside it (`.NAME.tmp-PID`) that a write
-/// goes to before the rename.
-fn temp_beside(path: &Path) -> (&Path, PathBuf) {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    (dir, tmp)
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename, fsync of the folder.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let (dir, tmp) = temp_beside(path);
-    let res = (|| -> std::io::Result<()> {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)?;
-        if let Ok(d) = File::open(dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if res.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    res.map_err(|e| SweepError::io(path, e))
-}
-
-/// Writes `bytes` to `path` by temporary file and rename, without fsync: for files that are
-/// caches or reports (chunk summaries, progress), where a lost write after a power cut is harmless
-/// (a missing or unreadable summary is rebuilt from its chunk).
-pub fn write_replace(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let (_, tmp) = temp_beside(path);
-    let res = fs::write(&tmp, bytes).and_then(|()| fs::rename(&tmp, path));
-    if res.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    res.map_err(|e| SweepError::io(path, e))
-}
-
-/// Whether a file name is a temporary file left by an atomic write (ours or the table crate's).
-pub fn is_temp_name(name: &str) -> bool {
-    name.contains(".tmp")
-}
 
 /// An exclusive advisory lock (flock) held as long as the value lives; the OS
 /// releases it when the process dies, so a lock file left by a killed process never blocks.
@@ -238,14 +191,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn atomic_write_and_locks() {
+    fn locks_free_space_and_processes() {
         let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("a.json");
-        write_atomic(&p, b"one").unwrap();
-        write_atomic(&p, b"two").unwrap();
-        assert_eq!(fs::read_to_string(&p).unwrap(), "two");
-        assert_eq!(fs::read_dir(d.path()).unwrap().count(), 1);
-
         let lp = d.path().join("locks/x.lock");
         let held = match FileLock::try_exclusive(&lp).unwrap() {
             TryLock::Acquired(l) => l,

@@ -1,7 +1,6 @@
 //! `DIR/manifest.json`: what the folder holds and how it is cut into chunks.
 
 use crate::error::SweepError;
-use crate::fsutil::write_atomic;
 use crate::plan::ChunkPlan;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -109,9 +108,15 @@ impl Manifest {
 
     /// Writes `DIR/manifest.json` and `DIR/job.toml` atomically.
     pub fn store(&self, dir: &Path) -> Result<(), SweepError> {
-        write_atomic(&dir.join("job.toml"), self.job_text.as_bytes())?;
         let text = serde_json::to_string_pretty(self).expect("manifest serializes");
-        write_atomic(&dir.join("manifest.json"), text.as_bytes())
+        for (name, bytes) in [
+            ("job.toml", self.job_text.as_bytes()),
+            ("manifest.json", text.as_bytes()),
+        ] {
+            let path = dir.join(name);
+            qzs_table::atomic::write_atomic(&path, bytes).map_err(|e| SweepError::io(&path, e))?;
+        }
+        Ok(())
     }
 }
 

@@ -4,7 +4,7 @@
 //! the command line turns what the observer gets into a bar, plain lines or silence.
 
 use crate::error::SweepError;
-use crate::fsutil::{now_unix_s, write_replace};
+use crate::fsutil::now_unix_s;
 use crate::shard::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -131,7 +131,9 @@ impl Fixed {
     fn write(&self, c: &Counters, state: &str) -> Result<(), SweepError> {
         let p = self.snapshot(c, state);
         let text = serde_json::to_string_pretty(&p).expect("progress serializes");
-        write_replace(&progress_path(&self.dir, self.shard), text.as_bytes())
+        let path = progress_path(&self.dir, self.shard);
+        qzs_table::atomic::write_replace(&path, text.as_bytes())
+            .map_err(|e| SweepError::io(&path, e))
     }
 }
 

@@ -28,16 +28,7 @@ pub(crate) fn writer_props(kv: Vec<KeyValue>, row_group_rows: usize) -> WriterPr
         .build()
 }
 
-/// The temporary name of `path` while it is being written: `.NAME.tmp` in the same directory.
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
-}
-
-/// A Parquet file being written under its temporary name (`.NAME.tmp` in the same directory).
+/// A Parquet file being written under its temporary name ([`crate::atomic::temp_path`]).
 pub(crate) struct AtomicWriter {
     tmp: PathBuf,
     path: PathBuf,
@@ -50,7 +41,7 @@ impl AtomicWriter {
         schema: SchemaRef,
         props: WriterProperties,
     ) -> Result<AtomicWriter, TableError> {
-        let tmp = temp_path(path);
+        let tmp = crate::atomic::temp_path(path);
         let file = File::create(&tmp).map_err(|e| TableError::io(&tmp, e))?;
         let mut w = AtomicWriter {
             tmp: tmp.clone(),
@@ -86,19 +77,8 @@ impl AtomicWriter {
 
     /// Renames the finished temp file into place and fsyncs the directory.
     pub(crate) fn rename(self) -> Result<(), TableError> {
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| TableError::io(&self.path, e))?;
-        if let Some(dir) = self.path.parent() {
-            let dir = if dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                dir
-            };
-            // Best effort: makes the rename durable on POSIX file systems.
-            if let Ok(d) = File::open(dir) {
-                let _ = d.sync_all();
-            }
-        }
-        Ok(())
+        crate::atomic::rename_into_place(&self.tmp, &self.path)
+            .map_err(|e| TableError::io(&self.path, e))
     }
 
     /// Removes the temp file (after an error).

@@ -157,9 +157,19 @@ pub fn write_frame(
     columns: Vec<(String, ArrayRef)>,
     metadata: &[(String, String)],
 ) -> Result<(), TableError> {
+    let columns = columns.into_iter().map(|(n, a)| (n, a, true)).collect();
+    write_columns(path, columns, metadata)
+}
+
+/// [`write_frame`] with each column's nullability given: (name, values, nullable).
+pub fn write_columns(
+    path: &Path,
+    columns: Vec<(String, ArrayRef, bool)>,
+    metadata: &[(String, String)],
+) -> Result<(), TableError> {
     let fields: Vec<Field> = columns
         .iter()
-        .map(|(n, a)| Field::new(n.clone(), a.data_type().clone(), true))
+        .map(|(n, a, nullable)| Field::new(n.clone(), a.data_type().clone(), *nullable))
         .collect();
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), columns.into_iter().map(|c| c.1).collect())
@@ -177,6 +187,15 @@ pub fn write_frame(
             Err(e)
         }
     }
+}
+
+/// The number of rows of a Parquet file, from its footer: an error for a missing, truncated
+/// or corrupt file (a cheap check that a committed file is whole).
+pub fn row_count(path: &Path) -> Result<u64, TableError> {
+    let file = File::open(path).map_err(|e| TableError::io(path, e))?;
+    let reader =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| TableError::parquet(path, e))?;
+    Ok(reader.metadata().file_metadata().num_rows() as u64)
 }
 
 /// Reads a whole Parquet file.

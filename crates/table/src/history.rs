@@ -77,7 +77,7 @@ mod tests {
             extra: vec![("model_defaults".into(), "{}".into())],
         };
         write_history(&path, &h, &meta).unwrap();
-        assert!(!crate::temp_path(&path).exists());
+        assert!(!crate::atomic::temp_path(&path).exists());
         let b =
             ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&path).unwrap()).unwrap();
         let kv = b

@@ -19,6 +19,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod atomic;
 mod chunk;
 mod error;
 mod frame;
@@ -28,9 +29,12 @@ pub mod pareto;
 mod reduce;
 mod rows;
 
-pub use chunk::{chunk_is_valid, read_chunk, temp_path, write_chunk};
+pub use chunk::{chunk_is_valid, read_chunk, write_chunk};
 pub use error::TableError;
-pub use frame::{concat_frames, mark_pareto, read_frame, write_frame, Frame, PARETO_COLUMN};
+pub use frame::{
+    concat_frames, mark_pareto, read_frame, row_count, write_columns, write_frame, Frame,
+    PARETO_COLUMN,
+};
 pub use history::write_history;
 pub use layout::{Layout, RESPONSES, WORST};
 pub use reduce::{reduce, ReduceSummary};

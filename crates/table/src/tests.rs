@@ -205,7 +205,7 @@ fn write_chunk_rejects_bad_designs() {
         write_chunk(&path, &layout, &ds, &meta()),
         Err(TableError::EmptyDesign { .. })
     ));
-    assert!(!path.exists() && !crate::temp_path(&path).exists());
+    assert!(!path.exists() && !crate::atomic::temp_path(&path).exists());
 }
 
 /// Reduces and checks everything that does not depend on the f_p position.
@@ -394,7 +394,7 @@ fn reduce_partial_set_of_chunks_and_corrupt_chunk() {
     std::fs::write(&paths[3], &bytes[..bytes.len() / 2]).unwrap();
     assert!(reduce(&paths, dir.path(), &layout, &meta()).is_err());
     assert_eq!(std::fs::read(&s.runs_path).unwrap(), before);
-    assert!(!crate::temp_path(&s.runs_path).exists());
+    assert!(!crate::atomic::temp_path(&s.runs_path).exists());
     assert!(!dir.path().join(".reduce-spill.tmp").exists());
 }
 

@@ -211,7 +211,8 @@ fn search<P: Problem>(
 }
 
 fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
-    qzs_optimize::output::atomic_write_text(path, text).map_err(map_err)
+    qzs_table::atomic::write_atomic(path, text.as_bytes())
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 /// Runs `qzs optimize`.

@@ -765,7 +765,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         qzs_sweep::GIT_COMMIT
     );
     let out = args.out.clone().unwrap_or_else(|| dir.join("report.html"));
-    qzs_optimize::output::atomic_write_text(&out, &html)
+    qzs_table::atomic::write_atomic(&out, html.as_bytes())
         .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     eprintln!(
         "report: wrote {} ({} figures, {} notes on what it could not show)",
