@@ -213,6 +213,18 @@ fn restore(c: &Checkpoint) -> DeState {
     }
 }
 
+/// Writes `evaluations.parquet`: the generation files and the local steps, merged.
+fn merge_evaluations(spec: &SearchSpec, generations: usize) -> Result<u64, OptimizeError> {
+    let dir = &spec.dir;
+    let parts = parts(dir, generations);
+    Ok(qzs_table::concat_frames(
+        &evaluations_path(dir),
+        &parts,
+        Vec::new(),
+        &spec.metadata,
+    )?)
+}
+
 /// The merged parts in order: every DE generation, then the local refinement.
 fn parts(dir: &Path, generations: usize) -> Vec<PathBuf> {
     let mut p: Vec<PathBuf> = (0..generations).map(|g| generation_path(dir, g)).collect();
@@ -240,12 +252,7 @@ pub fn run_search<P: Problem + ?Sized>(
     if let Some(c) = &stored {
         if let Some(fb) = &c.search.final_best {
             qzs_table::row_count(&local_path(dir))?;
-            qzs_table::concat_frames(
-                &evaluations_path(dir),
-                &parts(dir, gens),
-                Vec::new(),
-                &spec.metadata,
-            )?;
+            merge_evaluations(spec, gens)?;
             let best = fb.to();
             let _ = progress(&Progress {
                 phase: Phase::Local,
@@ -352,12 +359,7 @@ pub fn run_search<P: Problem + ?Sized>(
     }
     state.evolution.evaluations += local.len() as u64;
     save(spec, &state, Some(&best))?;
-    qzs_table::concat_frames(
-        &evaluations_path(dir),
-        &parts(dir, gens),
-        Vec::new(),
-        &spec.metadata,
-    )?;
+    merge_evaluations(spec, gens)?;
     let _ = progress(&report(
         &state,
         Phase::Local,
