@@ -71,6 +71,15 @@ impl Table {
                 path: path.to_path_buf(),
                 message: source.to_string(),
             },
+            // The table's error names the path itself: keep only what the reader said.
+            qzs_table::TableError::Parquet { source, .. } => PlotError::Parquet {
+                path: path.to_path_buf(),
+                message: source.to_string(),
+            },
+            qzs_table::TableError::Arrow { source, .. } => PlotError::Parquet {
+                path: path.to_path_buf(),
+                message: source.to_string(),
+            },
             other => PlotError::Parquet {
                 path: path.to_path_buf(),
                 message: other.to_string(),

@@ -103,7 +103,7 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
     if let Ok(rd) = fs::read_dir(&chunks_dir) {
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') || name.contains(".tmp") {
+            if name.starts_with('.') || qzs_table::atomic::is_temp_name(&name) {
                 continue;
             }
             if let Some(c) = chunk_index_of_name(&name) {

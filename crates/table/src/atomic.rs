@@ -21,10 +21,14 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
-/// Whether a file name is a temporary file of an atomic write (this one's, or the `.tmp`
-/// names of earlier engine versions).
+/// Whether a file name is a temporary file of an atomic write: this one's (`.NAME.tmp-PID`)
+/// or those of earlier engine versions (`.NAME.tmp` of the table writer, `NAME.tmp` of the
+/// optimizer). A name that merely contains `.tmp` (`notes.tmpl`, `a.tmp.csv`) is not one.
 pub fn is_temp_name(name: &str) -> bool {
-    name.contains(".tmp")
+    name.ends_with(".tmp")
+        || name.rsplit_once(".tmp-").is_some_and(|(head, pid)| {
+            head.starts_with('.') && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+        })
 }
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
@@ -92,6 +96,17 @@ mod tests {
             &temp_path(&p).file_name().unwrap().to_string_lossy()
         ));
         assert!(!is_temp_name("a.json"));
+        for old in [
+            ".a.json.tmp",
+            "a.json.tmp",
+            ".reduce.tmp-12",
+            ".reduce-spill.tmp",
+        ] {
+            assert!(is_temp_name(old), "{old}");
+        }
+        for real in ["notes.tmpl", "a.tmp.csv", "run.tmp-x", "a.tmp-12"] {
+            assert!(!is_temp_name(real), "{real}");
+        }
     }
 
     #[test]

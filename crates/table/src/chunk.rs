@@ -75,10 +75,13 @@ impl AtomicWriter {
         file.sync_all().map_err(|e| TableError::io(&self.tmp, e))
     }
 
-    /// Renames the finished temp file into place and fsyncs the directory.
+    /// Renames the finished temp file into place and fsyncs the directory (a failed rename
+    /// removes the temp file).
     pub(crate) fn rename(self) -> Result<(), TableError> {
-        crate::atomic::rename_into_place(&self.tmp, &self.path)
-            .map_err(|e| TableError::io(&self.path, e))
+        crate::atomic::rename_into_place(&self.tmp, &self.path).map_err(|e| {
+            let _ = std::fs::remove_file(&self.tmp);
+            TableError::io(&self.path, e)
+        })
     }
 
     /// Removes the temp file (after an error).
