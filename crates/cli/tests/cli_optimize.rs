@@ -164,6 +164,34 @@ fn a_changed_job_in_an_existing_folder_is_refused() {
 }
 
 #[test]
+fn a_folder_another_process_searches_in_is_refused_and_left_as_it_was() {
+    let t = tempfile::tempdir().unwrap();
+    let job = write_job(
+        t.path(),
+        "job.toml",
+        "[optimize]\npopulation = 6\ngenerations = 2\nlocal_max_evaluations = 3\n",
+    );
+    let out = t.path().join("o");
+    ok(&test_search(&job, &out, "1", &[]));
+    let state = std::fs::read(out.join("state.json")).unwrap();
+    // This test process plays the other search: it holds the folder's lock.
+    let held = match qzs_table::lock::FileLock::try_exclusive(&out.join("optimize.lock")).unwrap() {
+        qzs_table::lock::TryLock::Acquired(l) => l,
+        qzs_table::lock::TryLock::Busy(h) => panic!("lock held after the search ended: {h}"),
+    };
+    let o = test_search(&job, &out, "1", &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("another process") && err.contains(&format!("pid {}", std::process::id())),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("state.json")).unwrap(), state);
+    drop(held);
+    ok(&test_search(&job, &out, "1", &[]));
+}
+
+#[test]
 fn bad_optimize_values_are_bad_input_naming_the_key() {
     let t = tempfile::tempdir().unwrap();
     for (text, key) in [

@@ -559,9 +559,10 @@ fn progress_modes_print_what_they_promise() {
     let o = sweep(&job, &quiet, &["--chunk-runs", "4"], &[]);
     ok(&o);
     assert_eq!(stderr(&o), "", "--progress quiet printed something");
-    // A leftover temporary file is a warning: printed also when quiet.
+    // A leftover temporary file is a warning: printed also when quiet. (Its writer's pid
+    // is beyond Linux's largest pid_max: no process; a running writer's file is left alone.)
     fs::write(
-        quiet.join("chunks/.chunk-000001.parquet.tmp-1"),
+        quiet.join("chunks/.chunk-000001.parquet.tmp-4194999"),
         b"left over",
     )
     .unwrap();

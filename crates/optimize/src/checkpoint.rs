@@ -13,6 +13,7 @@ use crate::nsga2::MultiEvaluation;
 use crate::problem::Evaluation;
 use crate::rng::Rng;
 use crate::search::{generation_path, state_path, Identity};
+use qzs_table::lock::{FileLock, TryLock};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -193,23 +194,40 @@ impl<S, T> Checkpoint<S, T> {
     }
 }
 
-/// Opens the folder `dir` of a search: prepares it ([`prepare_dir`]), reads its checkpoint
-/// with `load` (`None`: a new search) and refuses it when a generation file the checkpoint
-/// counts as committed is missing or does not read.
+/// Opens the folder `dir` of a search: takes its lock, `DIR/optimize.lock` (refusing when another process holds
+/// it), prepares it ([`prepare_dir`]), reads its checkpoint with `load` (`None`: a new search)
+/// and refuses it when a generation file the checkpoint counts as committed is missing or
+/// does not read. The search holds the returned lock until it ends.
 pub(crate) fn open<S, T>(
     dir: &Path,
     load: impl FnOnce() -> Result<Option<Checkpoint<S, T>>, OptimizeError>,
-) -> Result<Option<Checkpoint<S, T>>, OptimizeError> {
+) -> Result<(FileLock, Option<Checkpoint<S, T>>), OptimizeError> {
+    std::fs::create_dir_all(dir).map_err(|e| OptimizeError::io(dir, e))?;
+    let lock_path = dir.join("optimize.lock");
+    let lock =
+        match FileLock::try_exclusive(&lock_path).map_err(|e| OptimizeError::io(&lock_path, e))? {
+            TryLock::Acquired(lock) => lock,
+            TryLock::Busy(holder) => {
+                return Err(OptimizeError::Busy {
+                    dir: dir.display().to_string(),
+                    holder: if holder.is_empty() {
+                        "pid unknown".into()
+                    } else {
+                        holder
+                    },
+                })
+            }
+        };
     prepare_dir(dir)?;
     let stored = load()?;
     if let Some(c) = &stored {
         check_committed(dir, c.generations_done)?;
     }
-    Ok(stored)
+    Ok((lock, stored))
 }
 
 /// Creates `dir/evaluations` and removes the temporary files an interrupted write left in
-/// `dir` and `dir/evaluations`.
+/// `dir` and `dir/evaluations` (under the folder's lock: no other search writes them).
 fn prepare_dir(dir: &Path) -> Result<(), OptimizeError> {
     let eval_dir = dir.join("evaluations");
     std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;

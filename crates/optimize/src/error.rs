@@ -27,6 +27,14 @@ pub enum OptimizeError {
         /// The current value.
         current: String,
     },
+    /// Another process is running a search in the output folder (refused, exit 3).
+    #[error("{dir}: another process runs a search in this folder ({holder}); wait for it, or use a new --out folder")]
+    Busy {
+        /// The output folder.
+        dir: String,
+        /// What the holder of `DIR/optimize.lock` wrote into it (`pid N`), or `pid unknown`.
+        holder: String,
+    },
     /// The checkpoint cannot be read.
     #[error("{path}: unreadable checkpoint: {reason}")]
     Checkpoint {

@@ -389,7 +389,7 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
     let cols = Columns::of(problem);
     let gens = spec.nsga.generations;
     let budget = (spec.nsga.population * gens) as u64;
-    let stored = checkpoint::open(dir, || load(spec))?;
+    let (_folder_lock, stored) = checkpoint::open(dir, || load(spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
     let mut state = match &stored {
         Some(c) => restore(c),

@@ -246,7 +246,7 @@ pub fn run_search<P: Problem + ?Sized>(
     let derived = problem.derived_names();
     let gens = spec.de.generations;
     let budget = (spec.de.population * gens + spec.local.max_evaluations) as u64;
-    let stored = checkpoint::open(dir, || load(dir, spec))?;
+    let (_folder_lock, stored) = checkpoint::open(dir, || load(dir, spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
 
     if let Some(c) = &stored {

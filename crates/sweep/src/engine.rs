@@ -2,7 +2,7 @@
 
 use crate::backend::{Backend, ChunkSummary};
 use crate::error::SweepError;
-use crate::fsutil::{self, now_unix_s, FileLock, TryLock};
+use crate::fsutil::{self, now_unix_s};
 use crate::manifest::{
     engine_compatible, job_differences, Manifest, OverrideRecord, MANIFEST_FORMAT,
 };
@@ -11,6 +11,7 @@ use crate::progress::{format_duration, Level, Observer, Reporter, Silent};
 use crate::shard::Shard;
 use crate::{DEFAULT_CHUNK_RUNS, ENGINE_VERSION, GIT_COMMIT};
 use qzs_table::atomic::{self, is_temp_name};
+use qzs_table::lock::{FileLock, TryLock};
 use rayon::prelude::*;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -279,7 +280,7 @@ fn check_compatible<B: Backend>(
 
 fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
     let p = dir.join("locks").join(format!("{}.lock", shard.tag()));
-    match FileLock::try_exclusive(&p)? {
+    match FileLock::try_exclusive(&p).map_err(|e| SweepError::io(&p, e))? {
         TryLock::Acquired(l) => Ok(l),
         TryLock::Busy(holder) => Err(SweepError::refused(format!(
             "shard {shard} of {} is being computed by another process ({}); two processes cannot write the same shard",
@@ -289,8 +290,17 @@ fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
     }
 }
 
+/// Takes `DIR/locks/dir.lock`, waiting for its holder: held while the manifest is written
+/// or checked, while temporary files are removed, and while the tables are reduced.
+fn dir_lock(dir: &Path) -> Result<FileLock, SweepError> {
+    let p = dir.join("locks").join("dir.lock");
+    FileLock::exclusive(&p).map_err(|e| SweepError::io(&p, e))
+}
+
 /// Removes temporary files in `DIR/chunks` (all of them when `all`, else only those of `shard`'s chunks)
-/// and in `DIR` itself (when `all`).
+/// and in `DIR` itself (when `all`). Called under the folder lock. A file whose writer (the
+/// pid in its name) still runs on this machine is left alone: `qzs report DIR` writes its
+/// page into the folder without taking the lock.
 fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
     let mut removed = 0;
     let mut folders = vec![dir.join("chunks")];
@@ -301,7 +311,9 @@ fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
         let rd = fs::read_dir(&folder).map_err(|e| SweepError::io(&folder, e))?;
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if !is_temp_name(&name) {
+            let live_writer = atomic::temp_writer_pid(&name)
+                .is_some_and(|pid| pid != std::process::id() && fsutil::pid_alive(pid));
+            if !is_temp_name(&name) || live_writer {
                 continue;
             }
             let mine = all || chunk_index_of_name(&name).is_some_and(|c| shard.owns(c));
@@ -380,7 +392,7 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     };
     let dir = opts.out_dir.as_path();
     if missing.is_empty() {
-        let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+        let _dir_lock = dir_lock(dir)?;
         if reduce_marker(dir).exists() {
             opts.say(
                 Level::Info,
@@ -532,10 +544,11 @@ impl<B: Backend> Sweep<'_, B> {
         let shard_lock = take_shard_lock(self.dir, self.shard)?;
         // Every running sweep holds this lock shared; holding it exclusively proves no other
         // sweep runs (and temporary files are safe to remove).
-        let (running, alone) =
-            FileLock::try_exclusive_or_open(&self.dir.join("locks").join("running.lock"))?;
-        {
-            let _dir_lock = FileLock::exclusive(&self.dir.join("locks").join("dir.lock"))?;
+        let running_path = self.dir.join("locks").join("running.lock");
+        let (running, alone) = FileLock::try_exclusive_or_open(&running_path)
+            .map_err(|e| SweepError::io(&running_path, e))?;
+        let removed = {
+            let _dir_lock = dir_lock(self.dir)?;
             match Manifest::load(self.dir)? {
                 None => new_manifest(
                     self.backend,
@@ -559,9 +572,13 @@ impl<B: Backend> Sweep<'_, B> {
                     }
                 }
             }
-        }
-        let removed = clean_temps(self.dir, self.shard, alone)?;
-        running.share()?;
+            // Under the folder lock: a `qzs reduce` of this folder (which holds it while it
+            // writes `.reduce.tmp-PID/`) is not running, or has finished.
+            clean_temps(self.dir, self.shard, alone)?
+        };
+        running
+            .share()
+            .map_err(|e| SweepError::io(&running_path, e))?;
         if removed > 0 {
             self.opts.say(
                 Level::Warning,
@@ -741,7 +758,7 @@ pub fn reduce_dir<B: Backend>(
     let m = Manifest::require(dir)?;
     let plan = m.plan();
     mkdir(&dir.join("locks"))?;
-    let _dir_lock = FileLock::exclusive(&dir.join("locks").join("dir.lock"))?;
+    let _dir_lock = dir_lock(dir)?;
     let missing = missing_chunks(dir, plan.chunk_count);
     if !missing.is_empty() && !partial {
         return Err(SweepError::refused(format!(

@@ -256,6 +256,32 @@ fn corrupt_chunk_recomputed_and_temps_removed() {
 }
 
 #[test]
+fn temps_are_removed_under_the_folder_lock_and_a_live_writer_keeps_its_own() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(4, 2);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    // A pid beyond Linux's largest pid_max is no process; pid 1 always runs.
+    let dead = dir.join(".reduce.tmp-4194999");
+    fs::create_dir(&dead).unwrap();
+    fs::write(dead.join("designs.parquet"), "partial").unwrap();
+    let dead_page = dir.join(".report.html.tmp-4194999");
+    let live_page = dir.join(".report.html.tmp-1");
+    fs::write(&dead_page, "partial").unwrap();
+    fs::write(&live_page, "being written").unwrap();
+    // A `qzs reduce` holds the folder lock: the sweep waits for it before it cleans up.
+    let reduce = qzs_table::lock::FileLock::exclusive(&dir.join("locks/dir.lock")).unwrap();
+    std::thread::scope(|s| {
+        let sweep = s.spawn(|| run_sweep(&b, &opts(&dir)));
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(dead.exists(), "removed while the folder lock was held");
+        drop(reduce);
+        sweep.join().unwrap().unwrap();
+    });
+    assert!(!dead.exists() && !dead_page.exists());
+    assert!(live_page.exists(), "a running writer's file was removed");
+}
+
+#[test]
 fn changed_job_refused_or_forced_and_recorded() {
     let (_tmp, dir) = out_dir();
     let b = Fake::new(4, 2);
@@ -285,8 +311,8 @@ fn second_process_on_same_shard_refused() {
     let (_tmp, dir) = out_dir();
     fs::create_dir_all(dir.join("locks")).unwrap();
     let held =
-        crate::fsutil::FileLock::try_exclusive(&dir.join("locks/shard-1-of-1.lock")).unwrap();
-    assert!(matches!(held, crate::fsutil::TryLock::Acquired(_)));
+        qzs_table::lock::FileLock::try_exclusive(&dir.join("locks/shard-1-of-1.lock")).unwrap();
+    assert!(matches!(held, qzs_table::lock::TryLock::Acquired(_)));
     let b = Fake::new(4, 2);
     let err = run_sweep(&b, &opts(&dir)).unwrap_err();
     assert!(matches!(err, SweepError::Refused { .. }), "{err}");

@@ -1,117 +1,10 @@
-//! File-system helpers: advisory locks, free space, signals (atomic writes are
-//! [`qzs_table::atomic`]'s).
+//! File-system helpers: free space, processes, signals (atomic writes and locks are
+//! [`qzs_table::atomic`]'s and [`qzs_table::lock`]'s).
 
 use crate::error::SweepError;
-use std::fs::{self, File, OpenOptions};
-use std::io::{Read, Seek, Write};
-use std::path::{Path, PathBuf};
+use std::fs;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// An exclusive advisory lock (flock) held as long as the value lives; the OS
-/// releases it when the process dies, so a lock file left by a killed process never blocks.
-#[derive(Debug)]
-pub struct FileLock {
-    file: File,
-    path: PathBuf,
-}
-
-/// The outcome of a non-blocking lock attempt.
-#[derive(Debug)]
-pub enum TryLock {
-    /// The lock is ours.
-    Acquired(FileLock),
-    /// Someone else holds it; the text is what the holder wrote into the file (its pid).
-    Busy(String),
-}
-
-fn open_lock(path: &Path) -> Result<File, SweepError> {
-    if let Some(d) = path.parent() {
-        fs::create_dir_all(d).map_err(|e| SweepError::io(d, e))?;
-    }
-    OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(path)
-        .map_err(|e| SweepError::io(path, e))
-}
-
-impl FileLock {
-    /// Tries to take the lock without waiting; on success writes `pid <pid>` into the file.
-    pub fn try_exclusive(path: &Path) -> Result<TryLock, SweepError> {
-        let mut file = open_lock(path)?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(fs::TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = file.read_to_string(&mut holder);
-                return Ok(TryLock::Busy(holder.trim().to_string()));
-            }
-            Err(fs::TryLockError::Error(e)) => return Err(SweepError::io(path, e)),
-        }
-        let _ = file.set_len(0);
-        let _ = file.rewind();
-        let _ = writeln!(file, "pid {}", std::process::id());
-        let _ = file.flush();
-        Ok(TryLock::Acquired(FileLock {
-            file,
-            path: path.to_path_buf(),
-        }))
-    }
-
-    /// Takes the lock, waiting for the holder to release it.
-    pub fn exclusive(path: &Path) -> Result<FileLock, SweepError> {
-        let file = open_lock(path)?;
-        loop {
-            match file.lock() {
-                Ok(()) => break,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                Err(e) => return Err(SweepError::io(path, e)),
-            }
-        }
-        Ok(FileLock {
-            file,
-            path: path.to_path_buf(),
-        })
-    }
-
-    /// Opens the lock file and tries to take it exclusively without waiting: returns the
-    /// open lock and whether it is held exclusively (no other process holds it at all).
-    /// Follow with [`share`](Self::share) to hold it shared.
-    pub fn try_exclusive_or_open(path: &Path) -> Result<(FileLock, bool), SweepError> {
-        let file = open_lock(path)?;
-        let alone = match file.try_lock() {
-            Ok(()) => true,
-            Err(fs::TryLockError::WouldBlock) => false,
-            Err(fs::TryLockError::Error(e)) => return Err(SweepError::io(path, e)),
-        };
-        let lock = FileLock {
-            file,
-            path: path.to_path_buf(),
-        };
-        Ok((lock, alone))
-    }
-
-    /// Holds the lock shared (from exclusive, or from none), waiting for an exclusive holder.
-    pub fn share(&self) -> Result<(), SweepError> {
-        self.file
-            .lock_shared()
-            .map_err(|e| SweepError::io(&self.path, e))
-    }
-
-    /// The lock file.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-}
-
-impl Drop for FileLock {
-    fn drop(&mut self) {
-        // Closing the file would release it too.
-        let _ = self.file.unlock();
-    }
-}
 
 /// Free bytes available to this user on the file system holding `path` (statvfs).
 pub fn free_bytes(path: &Path) -> Result<u64, SweepError> {
@@ -191,25 +84,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn locks_free_space_and_processes() {
+    fn free_space_processes_and_memory_are_known() {
         let d = tempfile::tempdir().unwrap();
-        let lp = d.path().join("locks/x.lock");
-        let held = match FileLock::try_exclusive(&lp).unwrap() {
-            TryLock::Acquired(l) => l,
-            TryLock::Busy(_) => panic!("fresh lock busy"),
-        };
-        // flock locks belong to the open file description: a second open conflicts.
-        match FileLock::try_exclusive(&lp).unwrap() {
-            TryLock::Busy(holder) => assert_eq!(holder, format!("pid {}", std::process::id())),
-            TryLock::Acquired(_) => panic!("lock taken twice"),
-        }
-        drop(held);
-        assert!(matches!(
-            FileLock::try_exclusive(&lp).unwrap(),
-            TryLock::Acquired(_)
-        ));
         assert!(free_bytes(d.path()).unwrap() > 0);
         assert!(pid_alive(std::process::id()));
+        assert!(!pid_alive(0));
         assert!(peak_rss_bytes().unwrap() > 0);
     }
 }

@@ -25,10 +25,21 @@ pub fn temp_path(path: &Path) -> PathBuf {
 /// or those of earlier engine versions (`.NAME.tmp` of the table writer, `NAME.tmp` of the
 /// optimizer). A name that merely contains `.tmp` (`notes.tmpl`, `a.tmp.csv`) is not one.
 pub fn is_temp_name(name: &str) -> bool {
-    name.ends_with(".tmp")
-        || name.rsplit_once(".tmp-").is_some_and(|(head, pid)| {
-            head.starts_with('.') && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
-        })
+    name.ends_with(".tmp") || pid_digits(name).is_some()
+}
+
+/// The digits after `.tmp-` of a name `.NAME.tmp-DIGITS`.
+fn pid_digits(name: &str) -> Option<&str> {
+    let (head, pid) = name.rsplit_once(".tmp-")?;
+    let digits =
+        head.starts_with('.') && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit());
+    digits.then_some(pid)
+}
+
+/// The process id in a temporary file's name (`.NAME.tmp-PID`), if it has one: whoever
+/// cleans up can leave alone the file of a writer that still runs.
+pub fn temp_writer_pid(name: &str) -> Option<u32> {
+    pid_digits(name)?.parse().ok()
 }
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
@@ -106,7 +117,13 @@ mod tests {
         }
         for real in ["notes.tmpl", "a.tmp.csv", "run.tmp-x", "a.tmp-12"] {
             assert!(!is_temp_name(real), "{real}");
+            assert_eq!(temp_writer_pid(real), None, "{real}");
         }
+        assert_eq!(temp_writer_pid(".reduce.tmp-12"), Some(12));
+        assert_eq!(temp_writer_pid(".a.json.tmp"), None);
+        let mine = temp_path(&p);
+        let mine = mine.file_name().unwrap().to_string_lossy();
+        assert_eq!(temp_writer_pid(&mine), Some(std::process::id()));
     }
 
     #[test]

@@ -25,6 +25,7 @@ mod error;
 mod frame;
 mod history;
 mod layout;
+pub mod lock;
 pub mod pareto;
 mod reduce;
 mod rows;

@@ -52,7 +52,9 @@ pub struct Args {
 fn map_err(e: OptimizeError) -> anyhow::Error {
     match e {
         OptimizeError::Invalid { .. } | OptimizeError::Job(_) => CliError::bad_input(e.to_string()),
-        OptimizeError::Changed { .. } => CliError::refused(e.to_string()),
+        OptimizeError::Changed { .. } | OptimizeError::Busy { .. } => {
+            CliError::refused(e.to_string())
+        }
         e => anyhow::Error::new(e),
     }
 }

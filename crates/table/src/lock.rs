@@ -1,0 +1,165 @@
+//! Advisory file locks: the one lock every crate of qzs uses (a sweep folder's shard, run
+//! and folder locks, an optimizer folder's lock).
+//!
+//! The lock is the operating system's (`flock`, through std's [`File::lock`]): it belongs to
+//! the open file, is released when the value is dropped, and is released by the system
+//! when the process dies, so a lock file left behind by a killed process never blocks.
+//! The holder writes `pid N` into the file, so that a refused second process can say who
+//! holds it.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+/// A lock on a file, held (exclusively or shared) as long as the value lives.
+#[derive(Debug)]
+pub struct FileLock {
+    file: File,
+    path: PathBuf,
+}
+
+/// The outcome of a lock attempt that does not wait.
+#[derive(Debug)]
+pub enum TryLock {
+    /// The lock is ours.
+    Acquired(FileLock),
+    /// Someone else holds it; the text is what the holder wrote into the file (`pid N`).
+    Busy(String),
+}
+
+fn open_lock(path: &Path) -> io::Result<File> {
+    if let Some(d) = path.parent() {
+        fs::create_dir_all(d)?;
+    }
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+}
+
+impl FileLock {
+    /// Tries to take the lock exclusively without waiting; on success writes `pid <pid>`
+    /// into the file. Creates the file (and its folder) when missing.
+    pub fn try_exclusive(path: &Path) -> io::Result<TryLock> {
+        let mut file = open_lock(path)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                return Ok(TryLock::Busy(holder.trim().to_string()));
+            }
+            Err(fs::TryLockError::Error(e)) => return Err(e),
+        }
+        // The pid is for messages only: failing to write it does not lose the lock.
+        let _ = file.set_len(0);
+        let _ = file.rewind();
+        let _ = writeln!(file, "pid {}", std::process::id());
+        let _ = file.flush();
+        Ok(TryLock::Acquired(FileLock {
+            file,
+            path: path.to_path_buf(),
+        }))
+    }
+
+    /// Takes the lock exclusively, waiting for its holder to release it.
+    pub fn exclusive(path: &Path) -> io::Result<FileLock> {
+        let file = open_lock(path)?;
+        loop {
+            match file.lock() {
+                Ok(()) => break,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(FileLock {
+            file,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Opens the lock file and tries to take it exclusively without waiting: returns the
+    /// open lock and whether it is held exclusively (no other process holds it at all).
+    /// Follow with [`share`](Self::share) to hold it shared.
+    pub fn try_exclusive_or_open(path: &Path) -> io::Result<(FileLock, bool)> {
+        let file = open_lock(path)?;
+        let alone = match file.try_lock() {
+            Ok(()) => true,
+            Err(fs::TryLockError::WouldBlock) => false,
+            Err(fs::TryLockError::Error(e)) => return Err(e),
+        };
+        let lock = FileLock {
+            file,
+            path: path.to_path_buf(),
+        };
+        Ok((lock, alone))
+    }
+
+    /// Holds the lock shared (from exclusive, or from none), waiting for an exclusive holder.
+    pub fn share(&self) -> io::Result<()> {
+        self.file.lock_shared()
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for FileLock {
+    fn drop(&mut self) {
+        // Closing the file would release it too.
+        let _ = self.file.unlock();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_lock_is_held_once_names_its_holder_and_is_free_again_when_dropped() {
+        let d = tempfile::tempdir().unwrap();
+        let lp = d.path().join("locks/x.lock");
+        let held = match FileLock::try_exclusive(&lp).unwrap() {
+            TryLock::Acquired(l) => l,
+            TryLock::Busy(_) => panic!("fresh lock busy"),
+        };
+        // flock locks belong to the open file description: a second open conflicts.
+        match FileLock::try_exclusive(&lp).unwrap() {
+            TryLock::Busy(holder) => assert_eq!(holder, format!("pid {}", std::process::id())),
+            TryLock::Acquired(_) => panic!("lock taken twice"),
+        }
+        let (other, alone) = FileLock::try_exclusive_or_open(&lp).unwrap();
+        assert!(!alone, "an exclusive holder leaves no one alone");
+        drop(other);
+        drop(held);
+        assert!(matches!(
+            FileLock::try_exclusive(&lp).unwrap(),
+            TryLock::Acquired(_)
+        ));
+    }
+
+    #[test]
+    fn shared_holders_keep_an_exclusive_one_out() {
+        let d = tempfile::tempdir().unwrap();
+        let lp = d.path().join("running.lock");
+        let (a, alone) = FileLock::try_exclusive_or_open(&lp).unwrap();
+        assert!(alone);
+        a.share().unwrap();
+        let (b, alone) = FileLock::try_exclusive_or_open(&lp).unwrap();
+        assert!(!alone, "a shared holder is another process's sweep");
+        b.share().unwrap();
+        assert!(matches!(
+            FileLock::try_exclusive(&lp).unwrap(),
+            TryLock::Busy(_)
+        ));
+        drop((a, b));
+        assert!(matches!(
+            FileLock::try_exclusive(&lp).unwrap(),
+            TryLock::Acquired(_)
+        ));
+    }
+}
