@@ -877,37 +877,89 @@ pub(crate) fn integrate(
             // SAFETY: `kernel` chose these only where the CPU has their features.
             #[cfg(target_arch = "x86_64")]
             InstructionSet::Avx512 => unsafe {
-                block_avx512(&ctx, block, steps_per_period, &mut scratch)
+                block_avx512::all(&ctx, block, steps_per_period, &mut scratch)
             },
             #[cfg(target_arch = "x86_64")]
             InstructionSet::Avx2 => unsafe {
-                block_avx2(&ctx, block, steps_per_period, &mut scratch)
+                block_avx2::all(&ctx, block, steps_per_period, &mut scratch)
             },
-            _ => run_block(&ctx, block, steps_per_period, &mut scratch),
+            // SAFETY: the baseline copies need no CPU feature.
+            _ => unsafe { block_baseline::all(&ctx, block, steps_per_period, &mut scratch) },
         };
         out.extend(results);
     }
     out
 }
 
-/// `unsafe fn NAME(...)`: [`run_block`] compiled with the target feature `FEATURE` (the
-/// caller checks that the CPU has it).
-macro_rules! block_with_feature {
-    ($name:ident, $feature:literal) => {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $feature)]
-        unsafe fn $name(
-            ctx: &Ctx,
-            loads: &[PedestrianLoad],
-            mm: usize,
-            scratch: &mut Scratch,
-        ) -> Vec<(Status, Responses, Option<String>)> {
-            run_block(ctx, loads, mm, scratch)
+/// `mod NAME`: the block kernel ([`run_block_with`]) compiled for one instruction set
+/// (`FEATURE`; none: the baseline), in three copies for the design's numbers of coordinates
+/// (complex pairs, real eigenvalues): two with the common counts as constants, where the
+/// loops over the coordinates unroll and need no bounds checks, and one for any other
+/// counts. `NAME::all` runs a block in the copy for its design.
+///
+/// Each copy is a function of its own, in a module of its own, so that each is a codegen
+/// unit of its own: inlined into one function per instruction set, the three copies took
+/// LLVM 268 s of one core to compile; as nine functions, 85 s on two cores, with the same
+/// instructions (2 % fewer executed) and the same bits (docs/testing.md, "Build time").
+macro_rules! kernel_copies {
+    ($name:ident $(, $feature:literal)?) => {
+        mod $name {
+            use super::*;
+            macro_rules! copy {
+                ($copy:ident, $counts:expr) => {
+                    mod $copy {
+                        use super::*;
+                        $(#[target_feature(enable = $feature)])?
+                        #[inline(never)]
+                        pub(super) unsafe fn run(
+                            ctx: &Ctx,
+                            loads: &[PedestrianLoad],
+                            mm: usize,
+                            scratch: &mut Scratch,
+                        ) -> Vec<(Status, Responses, Option<String>)> {
+                            // The counts, constant in the copies for common ones.
+                            #[allow(clippy::redundant_closure_call)]
+                            let (mc, m) = ($counts)(ctx.fs.mc, ctx.fs.m2);
+                            run_block_with(ctx, loads, mm, scratch, mc, m)
+                        }
+                    }
+                };
+            }
+            // Every mode underdamped (elastic or rigid supports).
+            copy!(complex4, |_, _| (4, 4));
+            // Two rigid-body modes, damped by the dashpots (ideal QZS: k_lin = 0).
+            copy!(complex2_real4, |_, _| (2, 6));
+            // Any other counts.
+            copy!(any, |mc, m| (mc, m));
+
+            /// A block in the copy for its design's coordinate counts.
+            ///
+            /// # Safety
+            /// The CPU has the module's target feature.
+            pub(super) unsafe fn all(
+                ctx: &Ctx,
+                loads: &[PedestrianLoad],
+                mm: usize,
+                scratch: &mut Scratch,
+            ) -> Vec<(Status, Responses, Option<String>)> {
+                let (mc, m) = (ctx.fs.mc, ctx.fs.m2);
+                // SAFETY: the caller checked the features all three copies are compiled for.
+                unsafe {
+                    match (mc, m - mc) {
+                        (4, 0) => complex4::run(ctx, loads, mm, scratch),
+                        (2, 4) => complex2_real4::run(ctx, loads, mm, scratch),
+                        _ => any::run(ctx, loads, mm, scratch),
+                    }
+                }
+            }
         }
     };
 }
-block_with_feature!(block_avx512, "avx512f");
-block_with_feature!(block_avx2, "avx2");
+#[cfg(target_arch = "x86_64")]
+kernel_copies!(block_avx512, "avx512f");
+#[cfg(target_arch = "x86_64")]
+kernel_copies!(block_avx2, "avx2");
+kernel_copies!(block_baseline);
 
 /// Which kind of step the lanes take.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -933,26 +985,6 @@ fn extrapolation(hp: f64, hc: f64) -> [[f64; 3]; 3] {
             c
         })
     })
-}
-
-/// A block of lanes, with the kernel compiled for the design's numbers of coordinates
-/// (complex pairs, real eigenvalues) when they are among the common ones: with constant
-/// counts the loops over the coordinates unroll and need no bounds checks.
-#[inline(always)]
-fn run_block(
-    ctx: &Ctx,
-    loads: &[PedestrianLoad],
-    mm: usize,
-    scratch: &mut Scratch,
-) -> Vec<(Status, Responses, Option<String>)> {
-    let (mc, m) = (ctx.fs.mc, ctx.fs.m2);
-    match (mc, m - mc) {
-        // Every mode underdamped (elastic or rigid supports).
-        (4, 0) => run_block_with(ctx, loads, mm, scratch, 4, 4),
-        // Two rigid-body modes, damped by the dashpots (ideal QZS: k_lin = 0).
-        (2, 4) => run_block_with(ctx, loads, mm, scratch, 2, 6),
-        _ => run_block_with(ctx, loads, mm, scratch, mc, m),
-    }
 }
 
 /// The transfer envelope e(t) per lane ([`crate::load::envelope`], the same bits): 1

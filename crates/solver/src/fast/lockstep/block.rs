@@ -7,8 +7,9 @@
 //! ([`Lanes`]).
 //!
 //! Every helper is `#[inline(always)]` and takes the coordinate counts `mc` and `m` as
-//! plain arguments, never in a struct or a closure's capture: [`super::run_block`] calls
-//! [`run_block_with`] with constant counts in the common cases, and only while they stay
+//! plain arguments, never in a struct or a closure's capture: the kernel's copies
+//! (`kernel_copies!` in the parent module) call [`run_block_with`] with constant counts in
+//! the common cases, and only while they stay
 //! constants through the inlining do the loops over the coordinates unroll without bounds
 //! checks (a closure that borrowed them cost 13 % of the instructions per run at 16 steps
 //! per period). Inlined, the helpers also get the instruction set of the target-feature
@@ -926,7 +927,7 @@ fn track_step(
     }
 }
 
-/// [`run_block`] for `mc` complex and `m − mc` real coordinates.
+/// A block of lanes for `mc` complex and `m − mc` real coordinates.
 #[inline(always)]
 pub(super) fn run_block_with(
     ctx: &Ctx,
