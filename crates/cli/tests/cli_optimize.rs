@@ -153,6 +153,10 @@ fn a_changed_job_in_an_existing_folder_is_refused() {
         "other.toml",
         "[optimize]\npopulation = 6\ngenerations = 2\nseed = 2\nlocal_max_evaluations = 3\n",
     );
+    // A refused resume changes nothing, not even a leftover temporary file (its writer's pid
+    // is beyond Linux's largest pid_max: no process).
+    let leftover = out.join(".best.json.tmp-4194999");
+    std::fs::write(&leftover, "partial").unwrap();
     let o = test_search(&other, &out, "1", &[]);
     assert_eq!(
         o.status.code(),
@@ -161,6 +165,7 @@ fn a_changed_job_in_an_existing_folder_is_refused() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("differs"));
+    assert!(leftover.exists(), "a refused resume cleaned the folder");
 }
 
 #[test]
@@ -188,7 +193,14 @@ fn a_folder_another_process_searches_in_is_refused_and_left_as_it_was() {
     );
     assert_eq!(std::fs::read(out.join("state.json")).unwrap(), state);
     drop(held);
+    // Free again, the search cleans up what dead writers left, but not the page that a
+    // running `qzs report` (pid 1 always runs) is writing into the folder.
+    let dead = out.join(".best.json.tmp-4194999");
+    let live = out.join(".report.html.tmp-1");
+    std::fs::write(&dead, "partial").unwrap();
+    std::fs::write(&live, "being written").unwrap();
     ok(&test_search(&job, &out, "1", &[]));
+    assert!(!dead.exists() && live.exists());
 }
 
 #[test]

@@ -194,47 +194,81 @@ impl<S, T> Checkpoint<S, T> {
     }
 }
 
-/// Opens the folder `dir` of a search: takes its lock, `DIR/optimize.lock` (refusing when another process holds
-/// it), prepares it ([`prepare_dir`]), reads its checkpoint with `load` (`None`: a new search)
-/// and refuses it when a generation file the checkpoint counts as committed is missing or
-/// does not read. The search holds the returned lock until it ends.
-pub(crate) fn open<S, T>(
-    dir: &Path,
-    load: impl FnOnce() -> Result<Option<Checkpoint<S, T>>, OptimizeError>,
-) -> Result<(FileLock, Option<Checkpoint<S, T>>), OptimizeError> {
+/// A search's hold on its output folder: an advisory lock on `DIR/optimize.lock`, which the
+/// OS releases when the value is dropped or the process dies. Take it with [`lock_folder`]
+/// before anything is written into the folder and keep it until the last output is
+/// written: [`run_search`](crate::search::run_search) and
+/// [`run_mo_search`](crate::mo_search::run_mo_search) take it as proof.
+#[derive(Debug)]
+pub struct FolderLock {
+    dir: PathBuf,
+    _lock: FileLock,
+}
+
+impl FolderLock {
+    /// The folder held.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+/// Takes the lock of the search folder `dir` (creating the folder when missing), or refuses
+/// with [`OptimizeError::Busy`] naming the holder when another process holds it.
+pub fn lock_folder(dir: &Path) -> Result<FolderLock, OptimizeError> {
     std::fs::create_dir_all(dir).map_err(|e| OptimizeError::io(dir, e))?;
     let lock_path = dir.join("optimize.lock");
-    let lock =
-        match FileLock::try_exclusive(&lock_path).map_err(|e| OptimizeError::io(&lock_path, e))? {
-            TryLock::Acquired(lock) => lock,
-            TryLock::Busy(holder) => {
-                return Err(OptimizeError::Busy {
-                    dir: dir.display().to_string(),
-                    holder: if holder.is_empty() {
-                        "pid unknown".into()
-                    } else {
-                        holder
-                    },
-                })
-            }
-        };
-    prepare_dir(dir)?;
+    match FileLock::try_exclusive(&lock_path).map_err(|e| OptimizeError::io(&lock_path, e))? {
+        TryLock::Acquired(lock) => Ok(FolderLock {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+        }),
+        TryLock::Busy(holder) => Err(OptimizeError::Busy {
+            dir: dir.display().to_string(),
+            holder: if holder.is_empty() {
+                "pid unknown".into()
+            } else {
+                holder
+            },
+        }),
+    }
+}
+
+/// Opens the folder `dir` of a search, held by `lock`: reads its checkpoint with `load`
+/// (`None`: a new search), refuses it when a generation file the checkpoint counts as
+/// committed is missing or does not read, and only then prepares the folder
+/// ([`prepare_dir`]), so that a refused folder is left as it was.
+pub(crate) fn open<S, T>(
+    dir: &Path,
+    lock: &FolderLock,
+    load: impl FnOnce() -> Result<Option<Checkpoint<S, T>>, OptimizeError>,
+) -> Result<Option<Checkpoint<S, T>>, OptimizeError> {
+    assert_eq!(
+        lock.dir(),
+        dir,
+        "a search of {} was given the lock of another folder",
+        dir.display()
+    );
     let stored = load()?;
     if let Some(c) = &stored {
         check_committed(dir, c.generations_done)?;
     }
-    Ok((lock, stored))
+    prepare_dir(dir)?;
+    Ok(stored)
 }
 
 /// Creates `dir/evaluations` and removes the temporary files an interrupted write left in
-/// `dir` and `dir/evaluations` (under the folder's lock: no other search writes them).
+/// `dir` and `dir/evaluations`. Under the folder's lock no other search writes them; a
+/// temporary file in `dir` whose writer still runs (`qzs report DIR` writes its page there
+/// without a lock) is left alone.
 fn prepare_dir(dir: &Path) -> Result<(), OptimizeError> {
     let eval_dir = dir.join("evaluations");
     std::fs::create_dir_all(&eval_dir).map_err(|e| OptimizeError::io(&eval_dir, e))?;
-    for d in [dir.to_path_buf(), eval_dir] {
+    for (d, outside_writers) in [(dir.to_path_buf(), true), (eval_dir, false)] {
         let entries = std::fs::read_dir(&d).map_err(|e| OptimizeError::io(&d, e))?;
         for e in entries.flatten() {
-            if qzs_table::atomic::is_temp_name(&e.file_name().to_string_lossy()) {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let running = outside_writers && qzs_table::atomic::temp_writer_runs(&name);
+            if qzs_table::atomic::is_temp_name(&name) && !running {
                 let _ = std::fs::remove_file(e.path());
             }
         }

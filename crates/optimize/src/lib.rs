@@ -36,5 +36,6 @@ pub mod rng;
 pub mod search;
 pub mod test_problems;
 
+pub use checkpoint::{lock_folder, FolderLock};
 pub use error::OptimizeError;
 pub use problem::{Evaluation, Problem};

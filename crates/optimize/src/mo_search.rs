@@ -10,7 +10,7 @@
 //! its ranks and crowding distances, the archive and the random state bit for
 //! bit); a folder of another job, settings or problem is refused.
 
-use crate::checkpoint;
+use crate::checkpoint::{self, FolderLock};
 use crate::checkpoint::{
     bits, changed, check_format_version, read_state, unbits, unreadable, write_state,
     StoredMultiEval, StoredPoint,
@@ -379,17 +379,20 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
 
 /// Runs (or continues) the NSGA-II search of `problem` in `spec.dir`, in the current rayon
 /// pool. `progress` is called after each generation; it may stop the search
-/// (`ControlFlow::Break`), leaving a folder that a later call continues.
+/// (`ControlFlow::Break`), leaving a folder that a later call continues. `lock` is the
+/// folder's ([`lock_folder`](crate::lock_folder) of `spec.dir`), held by the caller until its
+/// last output is written.
 pub fn run_mo_search<P: MultiProblem + ?Sized>(
     problem: &P,
     spec: &MoSpec,
+    lock: &FolderLock,
     progress: &mut dyn FnMut(&MoProgress) -> ControlFlow<()>,
 ) -> Result<MoOutcome, OptimizeError> {
     let dir = &spec.dir;
     let cols = Columns::of(problem);
     let gens = spec.nsga.generations;
     let budget = (spec.nsga.population * gens) as u64;
-    let (_folder_lock, stored) = checkpoint::open(dir, || load(spec))?;
+    let stored = checkpoint::open(dir, lock, || load(spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
     let mut state = match &stored {
         Some(c) => restore(c),
@@ -443,6 +446,15 @@ pub fn run_mo_search<P: MultiProblem + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`run_mo_search`] holding the folder's lock for the call.
+    fn locked_run_mo_search<P: MultiProblem + ?Sized>(
+        p: &P,
+        s: &MoSpec,
+        progress: &mut dyn FnMut(&MoProgress) -> ControlFlow<()>,
+    ) -> Result<MoOutcome, OptimizeError> {
+        run_mo_search(p, s, &crate::lock_folder(&s.dir)?, progress)
+    }
     use crate::test_problems::{igd, Zdt, ZdtProblem};
 
     fn spec(dir: &Path, nsga: Nsga2Settings) -> MoSpec {
@@ -486,7 +498,7 @@ mod tests {
         for which in [Zdt::Zdt1, Zdt::Zdt2] {
             let d = tempfile::tempdir().unwrap();
             let p = ZdtProblem::new(which, 30);
-            let o = run_mo_search(&p, &spec(d.path(), zdt_settings()), &mut |_| {
+            let o = locked_run_mo_search(&p, &spec(d.path(), zdt_settings()), &mut |_| {
                 ControlFlow::Continue(())
             })
             .unwrap();
@@ -531,20 +543,20 @@ mod tests {
         let d1 = tempfile::tempdir().unwrap();
         let d2 = tempfile::tempdir().unwrap();
         in_pool(1, || {
-            run_mo_search(&p, &spec(d1.path(), s.clone()), &mut |_| {
+            locked_run_mo_search(&p, &spec(d1.path(), s.clone()), &mut |_| {
                 ControlFlow::Continue(())
             })
             .unwrap()
         });
         in_pool(2, || {
-            run_mo_search(&p, &spec(d2.path(), s.clone()), &mut |_| {
+            locked_run_mo_search(&p, &spec(d2.path(), s.clone()), &mut |_| {
                 ControlFlow::Continue(())
             })
             .unwrap()
         });
         let d3 = tempfile::tempdir().unwrap();
         let sp = spec(d3.path(), s.clone());
-        let o = run_mo_search(&p, &sp, &mut |pr| {
+        let o = locked_run_mo_search(&p, &sp, &mut |pr| {
             if pr.generations_done >= 11 {
                 ControlFlow::Break(())
             } else {
@@ -556,7 +568,7 @@ mod tests {
         std::fs::write(generation_path(d3.path(), 11), b"garbage").unwrap();
         std::fs::write(d3.path().join("state.json.tmp"), b"{").unwrap();
         let o = in_pool(2, || {
-            run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(()))
+            locked_run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(()))
         })
         .unwrap();
         assert_eq!(o.resumed_at, Some(11));
@@ -576,12 +588,12 @@ mod tests {
         }
         // A finished folder gives the same result again; another seed another one; another
         // setting is refused.
-        let again = run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(())).unwrap();
+        let again = locked_run_mo_search(&p, &sp, &mut |_| ControlFlow::Continue(())).unwrap();
         assert_eq!(again.pareto, o.pareto);
         let mut other = sp.clone();
         other.identity.settings = "x".into();
         assert!(matches!(
-            run_mo_search(&p, &other, &mut |_| ControlFlow::Continue(())),
+            locked_run_mo_search(&p, &other, &mut |_| ControlFlow::Continue(())),
             Err(OptimizeError::Changed { .. })
         ));
     }

@@ -9,7 +9,7 @@
 //! trajectory as an uninterrupted one. A folder of a different job, settings
 //! or problem is refused.
 
-use crate::checkpoint;
+use crate::checkpoint::{self, FolderLock};
 use crate::checkpoint::{
     changed, check_format_version, read_state, unreadable, write_state, StoredEval, StoredPoint,
 };
@@ -235,10 +235,12 @@ fn parts(dir: &Path, generations: usize) -> Vec<PathBuf> {
 /// Runs (or continues) the search of `problem` in `spec.dir`, in the current
 /// rayon pool. `progress` is called after each generation and local step; it
 /// may stop the search after a generation (`ControlFlow::Break`), leaving a
-/// folder that a later call continues.
+/// folder that a later call continues. `lock` is the folder's ([`lock_folder`](crate::lock_folder)
+/// of `spec.dir`), held by the caller until its last output is written.
 pub fn run_search<P: Problem + ?Sized>(
     problem: &P,
     spec: &SearchSpec,
+    lock: &FolderLock,
     progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
 ) -> Result<Outcome, OptimizeError> {
     let dir = &spec.dir;
@@ -246,7 +248,7 @@ pub fn run_search<P: Problem + ?Sized>(
     let derived = problem.derived_names();
     let gens = spec.de.generations;
     let budget = (spec.de.population * gens + spec.local.max_evaluations) as u64;
-    let (_folder_lock, stored) = checkpoint::open(dir, || load(dir, spec))?;
+    let stored = checkpoint::open(dir, lock, || load(dir, spec))?;
     let resumed_at = stored.as_ref().map(|c| c.generations_done);
 
     if let Some(c) = &stored {
@@ -392,6 +394,15 @@ fn empty_record<P: Problem + ?Sized>(problem: &P) -> Record {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`run_search`] holding the folder's lock for the call.
+    fn locked_run_search<P: Problem + ?Sized>(
+        p: &P,
+        s: &SearchSpec,
+        progress: &mut dyn FnMut(&Progress) -> ControlFlow<()>,
+    ) -> Result<Outcome, OptimizeError> {
+        run_search(p, s, &crate::lock_folder(&s.dir)?, progress)
+    }
     use crate::test_problems::{TestFunction, TestProblem};
 
     fn spec(dir: &Path, seed: u64) -> SearchSpec {
@@ -451,7 +462,7 @@ mod tests {
         s.de.generations = 60;
         s.local.max_evaluations = 400;
         s.local.tolerance = 1e-10;
-        let o = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        let o = locked_run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
         assert!(o.finished);
         assert!(o.best.eval.objective < 1e-6, "{}", o.best.eval.objective);
         let m = p.minimizer();
@@ -470,10 +481,10 @@ mod tests {
         let d1 = tempfile::tempdir().unwrap();
         let d2 = tempfile::tempdir().unwrap();
         let o1 = in_pool(1, || {
-            run_search(&p, &spec(d1.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
+            locked_run_search(&p, &spec(d1.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
         });
         let o2 = in_pool(2, || {
-            run_search(&p, &spec(d2.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
+            locked_run_search(&p, &spec(d2.path(), 5), &mut |_| ControlFlow::Continue(())).unwrap()
         });
         assert_eq!(bits(&o1.best), bits(&o2.best));
         assert_eq!(o1.evaluations, o2.evaluations);
@@ -481,7 +492,8 @@ mod tests {
         let s2 = std::fs::read_to_string(state_path(d2.path())).unwrap();
         assert_eq!(s1, s2, "checkpoints identical");
         let d3 = tempfile::tempdir().unwrap();
-        let o3 = run_search(&p, &spec(d3.path(), 6), &mut |_| ControlFlow::Continue(())).unwrap();
+        let o3 =
+            locked_run_search(&p, &spec(d3.path(), 6), &mut |_| ControlFlow::Continue(())).unwrap();
         assert_ne!(
             bits(&o1.best),
             bits(&o3.best),
@@ -493,22 +505,22 @@ mod tests {
     fn interrupted_then_resumed_equals_uninterrupted() {
         let p = TestProblem::new(TestFunction::Rosenbrock, 2);
         let whole = tempfile::tempdir().unwrap();
-        let o_whole = run_search(&p, &spec(whole.path(), 3), &mut |_| {
+        let o_whole = locked_run_search(&p, &spec(whole.path(), 3), &mut |_| {
             ControlFlow::Continue(())
         })
         .unwrap();
 
         let cut = tempfile::tempdir().unwrap();
         let s = spec(cut.path(), 3);
-        let o1 = run_search(&p, &s, &mut stop_after(7)).unwrap();
+        let o1 = locked_run_search(&p, &s, &mut stop_after(7)).unwrap();
         assert!(!o1.finished);
         // Simulate a crash after the generation file but before its checkpoint, and a stale temp file.
         std::fs::write(generation_path(cut.path(), 7), b"garbage").unwrap();
         std::fs::write(cut.path().join("state.json.tmp"), b"{").unwrap();
-        let o2 = run_search(&p, &s, &mut stop_after(15)).unwrap();
+        let o2 = locked_run_search(&p, &s, &mut stop_after(15)).unwrap();
         assert_eq!(o2.resumed_at, Some(7));
         assert!(!o2.finished);
-        let o3 = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        let o3 = locked_run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
         assert_eq!(o3.resumed_at, Some(15));
         assert!(o3.finished);
         assert_eq!(bits(&o3.best), bits(&o_whole.best));
@@ -520,7 +532,7 @@ mod tests {
             "same rows, no duplicates"
         );
         // A finished folder returns the stored result.
-        let o4 = run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        let o4 = locked_run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
         assert_eq!(bits(&o4.best), bits(&o_whole.best));
     }
 
@@ -530,16 +542,16 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let mut s = spec(d.path(), 1);
         s.de.generations = 2;
-        run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
+        locked_run_search(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap();
         let mut s2 = s.clone();
         s2.identity.job_hash = "other".into();
         assert!(
-            matches!(run_search(&p, &s2, &mut |_| ControlFlow::Continue(())), Err(OptimizeError::Changed { what, .. }) if what == "job hash")
+            matches!(locked_run_search(&p, &s2, &mut |_| ControlFlow::Continue(())), Err(OptimizeError::Changed { what, .. }) if what == "job hash")
         );
         let mut s3 = s.clone();
         s3.identity.settings = "other".into();
         assert!(matches!(
-            run_search(&p, &s3, &mut |_| ControlFlow::Continue(())),
+            locked_run_search(&p, &s3, &mut |_| ControlFlow::Continue(())),
             Err(OptimizeError::Changed { .. })
         ));
     }

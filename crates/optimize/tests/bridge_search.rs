@@ -59,8 +59,9 @@ fn reduced_search_beats_a_coarse_grid_and_is_feasible() {
         .num_threads(2)
         .build()
         .unwrap();
+    let lock = qzs_optimize::lock_folder(&spec.dir).unwrap();
     let outcome = pool
-        .install(|| run_search(&problem, &spec, &mut |_| ControlFlow::Continue(())))
+        .install(|| run_search(&problem, &spec, &lock, &mut |_| ControlFlow::Continue(())))
         .unwrap();
     let best = outcome.best;
     assert!(best.eval.feasible, "{best:?}");

@@ -298,27 +298,33 @@ fn dir_lock(dir: &Path) -> Result<FileLock, SweepError> {
 }
 
 /// Removes temporary files in `DIR/chunks` (all of them when `all`, else only those of `shard`'s chunks)
-/// and in `DIR` itself (when `all`). Called under the folder lock. A file whose writer (the
-/// pid in its name) still runs on this machine is left alone: `qzs report DIR` writes its
-/// page into the folder without taking the lock.
-fn clean_temps(dir: &Path, shard: Shard, all: bool) -> Result<u64, SweepError> {
+/// and in `DIR` itself (when `all`). Called under the folder lock (`_dir_lock`): what the
+/// locks prove stale (chunk files of our shard, or of any when `all`; `.reduce.tmp-PID/`,
+/// whose writer holds the folder lock) is removed. A file in `DIR` whose writer (the pid in
+/// its name) still runs on this machine is left alone: `qzs report DIR` writes its page
+/// into the folder without taking a lock.
+fn clean_temps(
+    dir: &Path,
+    shard: Shard,
+    all: bool,
+    _dir_lock: &FileLock,
+) -> Result<u64, SweepError> {
     let mut removed = 0;
     let mut folders = vec![dir.join("chunks")];
     if all {
         folders.push(dir.to_path_buf());
     }
     for folder in folders {
+        let chunks = folder != dir;
         let rd = fs::read_dir(&folder).map_err(|e| SweepError::io(&folder, e))?;
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            let live_writer = atomic::temp_writer_pid(&name)
-                .is_some_and(|pid| pid != std::process::id() && fsutil::pid_alive(pid));
-            if !is_temp_name(&name) || live_writer {
+            if !is_temp_name(&name) {
                 continue;
             }
             let mine = all || chunk_index_of_name(&name).is_some_and(|c| shard.owns(c));
             let is_dir = e.file_type().map(|t| t.is_dir()).unwrap_or(false);
-            if mine && !is_dir {
+            if mine && !is_dir && (chunks || !atomic::temp_writer_runs(&name)) {
                 remove_if_exists(&e.path())?;
                 removed += 1;
             } else if all && is_dir && name.starts_with(".reduce.tmp") {
@@ -548,7 +554,7 @@ impl<B: Backend> Sweep<'_, B> {
         let (running, alone) = FileLock::try_exclusive_or_open(&running_path)
             .map_err(|e| SweepError::io(&running_path, e))?;
         let removed = {
-            let _dir_lock = dir_lock(self.dir)?;
+            let dir_lock = dir_lock(self.dir)?;
             match Manifest::load(self.dir)? {
                 None => new_manifest(
                     self.backend,
@@ -574,7 +580,7 @@ impl<B: Backend> Sweep<'_, B> {
             }
             // Under the folder lock: a `qzs reduce` of this folder (which holds it while it
             // writes `.reduce.tmp-PID/`) is not running, or has finished.
-            clean_temps(self.dir, self.shard, alone)?
+            clean_temps(self.dir, self.shard, alone, &dir_lock)?
         };
         running
             .share()

@@ -1,4 +1,4 @@
-//! File-system helpers: free space, processes, signals (atomic writes and locks are
+//! File-system helpers: free space, signals, memory (atomic writes and locks are
 //! [`qzs_table::atomic`]'s and [`qzs_table::lock`]'s).
 
 use crate::error::SweepError;
@@ -20,16 +20,6 @@ pub fn free_bytes(path: &Path) -> Result<u64, SweepError> {
         return Err(SweepError::io(path, std::io::Error::last_os_error()));
     }
     Ok((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
-}
-
-/// Whether a process with this pid exists (kill(pid, 0)).
-pub fn pid_alive(pid: u32) -> bool {
-    if pid == 0 || pid > i32::MAX as u32 {
-        return false;
-    }
-    // SAFETY: signal 0 only checks for existence.
-    let rc = unsafe { libc::kill(pid as libc::pid_t, 0) };
-    rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -84,11 +74,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn free_space_processes_and_memory_are_known() {
+    fn free_space_and_memory_are_known() {
         let d = tempfile::tempdir().unwrap();
         assert!(free_bytes(d.path()).unwrap() > 0);
-        assert!(pid_alive(std::process::id()));
-        assert!(!pid_alive(0));
         assert!(peak_rss_bytes().unwrap() > 0);
     }
 }

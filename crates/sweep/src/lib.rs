@@ -13,7 +13,7 @@
 //! DIR/chunks/chunk-000000.parquet   one committed file per chunk (temp + fsync + rename)
 //! DIR/chunks/chunk-000000.summary.json   runs by status of that chunk (for `status`)
 //! DIR/locks/shard-I-of-N.lock       flock of the process working on shard I/N (pid inside)
-//! DIR/locks/dir.lock                flock for manifest creation and reduce
+//! DIR/locks/dir.lock                flock for the manifest, the removal of temporary files and reduce
 //! DIR/progress-shard-I-of-N.json    progress of shard I/N, rewritten every few seconds
 //! DIR/runs.parquet, DIR/designs.parquet, DIR/reduce.json   final tables once complete
 //! ```

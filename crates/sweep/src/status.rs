@@ -5,10 +5,11 @@
 use crate::backend::ChunkSummary;
 use crate::engine::chunk_index_of_name;
 use crate::error::SweepError;
-use crate::fsutil::{now_unix_s, pid_alive};
+use crate::fsutil::now_unix_s;
 use crate::manifest::Manifest;
 use crate::progress::{format_duration, ProgressFile};
 use crate::shard::Shard;
+use qzs_table::lock::process_runs;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
@@ -146,7 +147,7 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
     for p in read_progress_files(dir) {
         let ago = (now - p.updated_unix_s).max(0.0);
         let mut state = p.state.clone();
-        if state == "running" && (!pid_alive(p.pid) || ago > STALE_S) {
+        if state == "running" && (!process_runs(p.pid) || ago > STALE_S) {
             state = "stopped".into();
         }
         if state == "running" {

@@ -42,6 +42,14 @@ pub fn temp_writer_pid(name: &str) -> Option<u32> {
     pid_digits(name)?.parse().ok()
 }
 
+/// Whether `name` is the temporary file of a write that another process on this machine is
+/// still making (the pid in its name runs): whoever cleans up a folder that processes which
+/// take no lock write into (`qzs report` writes its page so) leaves it alone.
+pub fn temp_writer_runs(name: &str) -> bool {
+    temp_writer_pid(name)
+        .is_some_and(|pid| pid != std::process::id() && crate::lock::process_runs(pid))
+}
+
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let tmp = temp_path(path);

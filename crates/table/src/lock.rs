@@ -115,6 +115,21 @@ impl Drop for FileLock {
     }
 }
 
+/// Whether a process with this pid runs on this machine (`kill(pid, 0)`: it exists, whether
+/// or not we may signal it).
+pub fn process_runs(pid: u32) -> bool {
+    let Some(pid) = i32::try_from(pid)
+        .ok()
+        .and_then(rustix::process::Pid::from_raw)
+    else {
+        return false;
+    };
+    match rustix::process::test_kill_process(pid) {
+        Ok(()) => true,
+        Err(e) => e == rustix::io::Errno::PERM,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,6 +155,15 @@ mod tests {
             FileLock::try_exclusive(&lp).unwrap(),
             TryLock::Acquired(_)
         ));
+    }
+
+    #[test]
+    fn this_process_and_init_run_and_no_pid_beyond_pid_max_does() {
+        assert!(process_runs(std::process::id()));
+        assert!(process_runs(1));
+        assert!(!process_runs(0));
+        assert!(!process_runs(4_194_999));
+        assert!(!process_runs(u32::MAX));
     }
 
     #[test]

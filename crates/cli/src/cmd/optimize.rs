@@ -18,7 +18,7 @@ use qzs_optimize::mo_search::{run_mo_search, MoOutcome, MoProgress, MoSpec};
 use qzs_optimize::nsga2::MultiProblem;
 use qzs_optimize::search::{run_search, Identity, Outcome, Phase, Progress, SearchSpec};
 use qzs_optimize::test_problems::{TestFunction, TestProblem, ZdtProblem};
-use qzs_optimize::{OptimizeError, Problem};
+use qzs_optimize::{lock_folder, FolderLock, OptimizeError, Problem};
 use serde_json::{json, Value};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -193,17 +193,19 @@ impl<P: Problem> ProblemNames for P {
     }
 }
 
-/// Runs the search of `problem` in `pool`, reporting progress on `objective`.
+/// Runs the search of `problem` in `pool`, in the folder `lock` holds, reporting progress on
+/// `objective`.
 fn search<P: Problem>(
     problem: &P,
     spec: &SearchSpec,
+    lock: &FolderLock,
     pool: &rayon::ThreadPool,
     budget: u64,
     objective: &str,
 ) -> anyhow::Result<Outcome> {
     let mut rep = Reporter::new(budget, objective);
     let outcome = pool.install(|| {
-        run_search(problem, spec, &mut |p| {
+        run_search(problem, spec, lock, &mut |p| {
             rep.update(p);
             ControlFlow::Continue(())
         })
@@ -231,6 +233,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut metadata = metadata(&job, qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION);
     metadata.push(("objective".to_string(), config.objective.clone()));
     let dir = args.target.out.clone();
+    // Held until the last output is written: a second process is refused, whatever it runs.
+    let lock = lock_folder(&dir).map_err(map_err)?;
     let mut spec = SearchSpec {
         dir: dir.clone(),
         de: config.de.clone(),
@@ -256,7 +260,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             delay_ms: args.test_delay_ms,
         };
         spec.identity.problem = format!("test:{name}:{}", args.test_dim);
-        let outcome = search(&problem, &spec, &pool, budget, "f")?;
+        let outcome = search(&problem, &spec, &lock, &pool, budget, "f")?;
         let j = best_json(&problem, &outcome.best, outcome.evaluations, "f");
         write_text(&dir.join("best.json"), &format!("{j:#}\n"))?;
         println!("{j}");
@@ -264,7 +268,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     let problem = BridgeProblem::new(job.clone(), config.clone()).map_err(map_err)?;
-    let outcome = search(&problem, &spec, &pool, budget, &config.objective)?;
+    let outcome = search(&problem, &spec, &lock, &pool, budget, &config.objective)?;
     if let Some(at) = outcome.resumed_at {
         eprintln!(
             "optimize: continued the search in {} from generation {at}",
@@ -367,6 +371,8 @@ fn run_multi(
 ) -> anyhow::Result<()> {
     let nsga = config.nsga.clone().expect("a multi-objective config");
     let dir = args.target.out.clone();
+    // Held until the last output is written (as in `run`).
+    let lock = lock_folder(&dir).map_err(map_err)?;
     let mut spec = MoSpec {
         dir: dir.clone(),
         nsga,
@@ -404,7 +410,7 @@ fn run_multi(
     };
     let mut last = Instant::now() - Duration::from_secs(60);
     let outcome = pool.install(|| {
-        run_mo_search(problem, &spec, &mut |p| {
+        run_mo_search(problem, &spec, &lock, &mut |p| {
             if last.elapsed() >= Duration::from_secs(3) || p.generations_done == p.generations {
                 eprintln!("optimize: {}", mo_line(p));
                 last = Instant::now();
