@@ -224,11 +224,22 @@ fn bad_optimize_values_are_bad_input_naming_the_key() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{text}: {err}");
         assert!(err.contains(key), "{text}: {err}");
-        assert!(
-            !out.join("state.json").exists(),
-            "nothing computed for bad input"
-        );
+        assert!(!out.exists(), "{text}: a folder was made for bad input");
     }
+    let job = write_job(t.path(), "good.toml", TEST_JOB);
+    let out = t.path().join("bad-problem");
+    let o = run(&[
+        "optimize",
+        &job,
+        "--out",
+        out.to_str().unwrap(),
+        "--test-problem",
+        "nosuch",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--test-problem nosuch"), "{err}");
+    assert!(!out.exists(), "a folder was made for bad input");
 }
 
 #[test]

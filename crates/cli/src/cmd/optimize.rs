@@ -233,8 +233,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut metadata = metadata(&job, qzs_optimize::output::EVALUATIONS_SCHEMA_VERSION);
     metadata.push(("objective".to_string(), config.objective.clone()));
     let dir = args.target.out.clone();
-    // Held until the last output is written: a second process is refused, whatever it runs.
-    let lock = lock_folder(&dir).map_err(map_err)?;
     let mut spec = SearchSpec {
         dir: dir.clone(),
         de: config.de.clone(),
@@ -260,6 +258,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             delay_ms: args.test_delay_ms,
         };
         spec.identity.problem = format!("test:{name}:{}", args.test_dim);
+        let lock = lock_folder(&dir).map_err(map_err)?;
         let outcome = search(&problem, &spec, &lock, &pool, budget, "f")?;
         let j = best_json(&problem, &outcome.best, outcome.evaluations, "f");
         write_text(&dir.join("best.json"), &format!("{j:#}\n"))?;
@@ -268,6 +267,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     let problem = BridgeProblem::new(job.clone(), config.clone()).map_err(map_err)?;
+    // Taken once the input is known good (a bad one creates no folder) and held until the
+    // last output is written: a second process is refused, whatever it runs.
+    let lock = lock_folder(&dir).map_err(map_err)?;
     let outcome = search(&problem, &spec, &lock, &pool, budget, &config.objective)?;
     if let Some(at) = outcome.resumed_at {
         eprintln!(
@@ -371,8 +373,6 @@ fn run_multi(
 ) -> anyhow::Result<()> {
     let nsga = config.nsga.clone().expect("a multi-objective config");
     let dir = args.target.out.clone();
-    // Held until the last output is written (as in `run`).
-    let lock = lock_folder(&dir).map_err(map_err)?;
     let mut spec = MoSpec {
         dir: dir.clone(),
         nsga,
@@ -408,6 +408,8 @@ fn run_multi(
             &bridge
         }
     };
+    // Held until the last output is written (as in `run`).
+    let lock = lock_folder(&dir).map_err(map_err)?;
     let mut last = Instant::now() - Duration::from_secs(60);
     let outcome = pool.install(|| {
         run_mo_search(problem, &spec, &lock, &mut |p| {
