@@ -877,89 +877,96 @@ pub(crate) fn integrate(
             // SAFETY: `kernel` chose these only where the CPU has their features.
             #[cfg(target_arch = "x86_64")]
             InstructionSet::Avx512 => unsafe {
-                block_avx512::all(&ctx, block, steps_per_period, &mut scratch)
+                block_avx512(&ctx, block, steps_per_period, &mut scratch)
             },
             #[cfg(target_arch = "x86_64")]
             InstructionSet::Avx2 => unsafe {
-                block_avx2::all(&ctx, block, steps_per_period, &mut scratch)
+                block_avx2(&ctx, block, steps_per_period, &mut scratch)
             },
             // SAFETY: the baseline copies need no CPU feature.
-            _ => unsafe { block_baseline::all(&ctx, block, steps_per_period, &mut scratch) },
+            _ => unsafe { block_baseline(&ctx, block, steps_per_period, &mut scratch) },
         };
         out.extend(results);
     }
     out
 }
 
-/// `mod NAME`: the block kernel ([`run_block_with`]) compiled for one instruction set
-/// (`FEATURE`; none: the baseline), in three copies for the design's numbers of coordinates
-/// (complex pairs, real eigenvalues): two with the common counts as constants, where the
-/// loops over the coordinates unroll and need no bounds checks, and one for any other
-/// counts. `NAME::all` runs a block in the copy for its design.
+/// `unsafe fn NAME`: a block through the kernel ([`run_block_with`]) compiled for one
+/// instruction set (`FEATURE`; none: the baseline), in the copy for the design's numbers of
+/// coordinates (complex pairs, real eigenvalues). There are three copies, `C4`, `C2R4` and
+/// `ANY`: two with the common counts as constants, where the loops over the coordinates
+/// unroll and need no bounds checks, and one for any other counts.
 ///
-/// Each copy is a function of its own, in a module of its own, so that each is a codegen
-/// unit of its own: inlined into one function per instruction set, the three copies took
-/// LLVM 268 s of one core to compile; as nine functions, 85 s on two cores, with the same
-/// instructions (2 % fewer executed) and the same bits (docs/testing.md, "Build time").
+/// Each copy is a function of its own: inlined into one function per instruction set, the
+/// three copies made three giant functions that took LLVM 268 s of CPU to compile; as nine
+/// functions they take 83 s, with the same bits and the same speed. They stay in this
+/// module, one codegen unit with the rest of the kernel: a module (codegen unit) per copy
+/// or per instruction set compiled faster in parallel but ran 6 % or 2 % slower on
+/// AVX-512 (docs/decisions.md).
 macro_rules! kernel_copies {
-    ($name:ident $(, $feature:literal)?) => {
-        mod $name {
-            use super::*;
-            macro_rules! copy {
-                ($copy:ident, $counts:expr) => {
-                    mod $copy {
-                        use super::*;
-                        $(#[target_feature(enable = $feature)])?
-                        #[inline(never)]
-                        pub(super) unsafe fn run(
-                            ctx: &Ctx,
-                            loads: &[PedestrianLoad],
-                            mm: usize,
-                            scratch: &mut Scratch,
-                        ) -> Vec<(Status, Responses, Option<String>)> {
-                            // The counts, constant in the copies for common ones.
-                            #[allow(clippy::redundant_closure_call)]
-                            let (mc, m) = ($counts)(ctx.fs.mc, ctx.fs.m2);
-                            run_block_with(ctx, loads, mm, scratch, mc, m)
-                        }
-                    }
-                };
-            }
-            // Every mode underdamped (elastic or rigid supports).
-            copy!(complex4, |_, _| (4, 4));
-            // Two rigid-body modes, damped by the dashpots (ideal QZS: k_lin = 0).
-            copy!(complex2_real4, |_, _| (2, 6));
-            // Any other counts.
-            copy!(any, |mc, m| (mc, m));
+    ($name:ident, [$c4:ident, $c2r4:ident, $any:ident] $(, $feature:literal)?) => {
+        macro_rules! copy {
+            ($copy:ident, $counts:expr) => {
+                $(#[target_feature(enable = $feature)])?
+                #[inline(never)]
+                unsafe fn $copy(
+                    ctx: &Ctx,
+                    loads: &[PedestrianLoad],
+                    mm: usize,
+                    scratch: &mut Scratch,
+                ) -> Vec<(Status, Responses, Option<String>)> {
+                    // The counts, constant in the copies for common ones.
+                    #[allow(clippy::redundant_closure_call)]
+                    let (mc, m) = ($counts)(ctx.fs.mc, ctx.fs.m2);
+                    run_block_with(ctx, loads, mm, scratch, mc, m)
+                }
+            };
+        }
+        // Every mode underdamped (elastic or rigid supports).
+        copy!($c4, |_, _| (4, 4));
+        // Two rigid-body modes, damped by the dashpots (ideal QZS: k_lin = 0).
+        copy!($c2r4, |_, _| (2, 6));
+        // Any other counts.
+        copy!($any, |mc, m| (mc, m));
 
-            /// A block in the copy for its design's coordinate counts.
-            ///
-            /// # Safety
-            /// The CPU has the module's target feature.
-            pub(super) unsafe fn all(
-                ctx: &Ctx,
-                loads: &[PedestrianLoad],
-                mm: usize,
-                scratch: &mut Scratch,
-            ) -> Vec<(Status, Responses, Option<String>)> {
-                let (mc, m) = (ctx.fs.mc, ctx.fs.m2);
-                // SAFETY: the caller checked the features all three copies are compiled for.
-                unsafe {
-                    match (mc, m - mc) {
-                        (4, 0) => complex4::run(ctx, loads, mm, scratch),
-                        (2, 4) => complex2_real4::run(ctx, loads, mm, scratch),
-                        _ => any::run(ctx, loads, mm, scratch),
-                    }
+        /// A block in the copy for its design's coordinate counts.
+        ///
+        /// # Safety
+        /// The CPU has the copies' target feature.
+        unsafe fn $name(
+            ctx: &Ctx,
+            loads: &[PedestrianLoad],
+            mm: usize,
+            scratch: &mut Scratch,
+        ) -> Vec<(Status, Responses, Option<String>)> {
+            let (mc, m) = (ctx.fs.mc, ctx.fs.m2);
+            // SAFETY: the caller checked the features all three copies are compiled for.
+            unsafe {
+                match (mc, m - mc) {
+                    (4, 0) => $c4(ctx, loads, mm, scratch),
+                    (2, 4) => $c2r4(ctx, loads, mm, scratch),
+                    _ => $any(ctx, loads, mm, scratch),
                 }
             }
         }
     };
 }
 #[cfg(target_arch = "x86_64")]
-kernel_copies!(block_avx512, "avx512f");
+kernel_copies!(
+    block_avx512,
+    [avx512_complex4, avx512_complex2_real4, avx512_any],
+    "avx512f"
+);
 #[cfg(target_arch = "x86_64")]
-kernel_copies!(block_avx2, "avx2");
-kernel_copies!(block_baseline);
+kernel_copies!(
+    block_avx2,
+    [avx2_complex4, avx2_complex2_real4, avx2_any],
+    "avx2"
+);
+kernel_copies!(
+    block_baseline,
+    [baseline_complex4, baseline_complex2_real4, baseline_any]
+);
 
 /// Which kind of step the lanes take.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
