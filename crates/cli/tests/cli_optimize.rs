@@ -138,8 +138,9 @@ fn kill_9_then_rerun_gives_the_uninterrupted_result() {
     );
 }
 
-#[test]
-fn a_changed_job_in_an_existing_folder_is_refused() {
+/// A small search run to its end in `o` of a fresh temporary folder: (the folder's guard,
+/// the job file, the search folder).
+fn small_finished_search() -> (tempfile::TempDir, String, std::path::PathBuf) {
     let t = tempfile::tempdir().unwrap();
     let job = write_job(
         t.path(),
@@ -148,6 +149,12 @@ fn a_changed_job_in_an_existing_folder_is_refused() {
     );
     let out = t.path().join("o");
     ok(&test_search(&job, &out, "1", &[]));
+    (t, job, out)
+}
+
+#[test]
+fn a_changed_job_in_an_existing_folder_is_refused() {
+    let (t, _job, out) = small_finished_search();
     let other = write_job(
         t.path(),
         "other.toml",
@@ -170,14 +177,7 @@ fn a_changed_job_in_an_existing_folder_is_refused() {
 
 #[test]
 fn a_folder_another_process_searches_in_is_refused_and_left_as_it_was() {
-    let t = tempfile::tempdir().unwrap();
-    let job = write_job(
-        t.path(),
-        "job.toml",
-        "[optimize]\npopulation = 6\ngenerations = 2\nlocal_max_evaluations = 3\n",
-    );
-    let out = t.path().join("o");
-    ok(&test_search(&job, &out, "1", &[]));
+    let (_t, job, out) = small_finished_search();
     let state = std::fs::read(out.join("state.json")).unwrap();
     // This test process plays the other search: it holds the folder's lock.
     let held = match qzs_table::lock::FileLock::try_exclusive(&out.join("optimize.lock")).unwrap() {
