@@ -38,7 +38,7 @@ fn pid_digits(name: &str) -> Option<&str> {
 
 /// The process id in a temporary file's name (`.NAME.tmp-PID`), if it has one: whoever
 /// cleans up can leave alone the file of a writer that still runs.
-pub fn temp_writer_pid(name: &str) -> Option<u32> {
+fn temp_writer_pid(name: &str) -> Option<u32> {
     pid_digits(name)?.parse().ok()
 }
 

@@ -9,13 +9,12 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Read, Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A lock on a file, held (exclusively or shared) as long as the value lives.
 #[derive(Debug)]
 pub struct FileLock {
     file: File,
-    path: PathBuf,
 }
 
 /// The outcome of a lock attempt that does not wait.
@@ -58,10 +57,7 @@ impl FileLock {
         let _ = file.rewind();
         let _ = writeln!(file, "pid {}", std::process::id());
         let _ = file.flush();
-        Ok(TryLock::Acquired(FileLock {
-            file,
-            path: path.to_path_buf(),
-        }))
+        Ok(TryLock::Acquired(FileLock { file }))
     }
 
     /// Takes the lock exclusively, waiting for its holder to release it.
@@ -74,10 +70,7 @@ impl FileLock {
                 Err(e) => return Err(e),
             }
         }
-        Ok(FileLock {
-            file,
-            path: path.to_path_buf(),
-        })
+        Ok(FileLock { file })
     }
 
     /// Opens the lock file and tries to take it exclusively without waiting: returns the
@@ -90,21 +83,12 @@ impl FileLock {
             Err(fs::TryLockError::WouldBlock) => false,
             Err(fs::TryLockError::Error(e)) => return Err(e),
         };
-        let lock = FileLock {
-            file,
-            path: path.to_path_buf(),
-        };
-        Ok((lock, alone))
+        Ok((FileLock { file }, alone))
     }
 
     /// Holds the lock shared (from exclusive, or from none), waiting for an exclusive holder.
     pub fn share(&self) -> io::Result<()> {
         self.file.lock_shared()
-    }
-
-    /// The lock file.
-    pub fn path(&self) -> &Path {
-        &self.path
     }
 }
 
