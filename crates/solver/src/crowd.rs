@@ -797,6 +797,9 @@ pub(crate) fn integrate_with(
                     None => (r0[i].0 + h * r0[i].1, r0[i].1),
                 };
             }
+            // A travel outside the bars' range has no force (NaN): an iterate that gets
+            // there stops the run as a stroke exceedance, not as a divergence.
+            let mut outside = None;
             for _pass in 0..3 {
                 x1.copy_from_slice(&base);
                 for (i, e) in nle.iter().enumerate() {
@@ -807,6 +810,10 @@ pub(crate) fn integrate_with(
                     }
                 }
                 for (i, e) in nle.iter().enumerate() {
+                    let u = System::dot(&e.end.phi, &x1[..n]);
+                    if e.end.exceeded(u) {
+                        outside.get_or_insert(u);
+                    }
                     let (_, _, r, dr) = rates(e.end, &x1);
                     r1[i] = (r, dr);
                 }
@@ -814,7 +821,12 @@ pub(crate) fn integrate_with(
             for (i, e) in nle.iter().enumerate() {
                 last[i] = Some(hermite(r0[i], r1[i]));
                 let u = System::dot(&e.end.phi, &x1[..n]);
-                if e.end.exceeded(u) {
+                if e.end.exceeded(u) || (!u.is_finite() && outside.is_some()) {
+                    let u = if u.is_finite() {
+                        u
+                    } else {
+                        outside.unwrap_or(u)
+                    };
                     return fail(
                         CrowdStatus::StrokeExceeded,
                         &peak,
@@ -888,38 +900,44 @@ mod tests {
         }
     }
 
-    /// docs/model.md §4b's check value: on rigid supports mode 1 is a sine, and the steady-state
-    /// peak at mid-span is (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ).
+    /// docs/model.md §4b's check values, computed by hand from the section's formulas (not
+    /// from the code's own intermediate values): on rigid supports mode 1 is a sine of
+    /// f1 = (π/L)²·sqrt(EI/m′)/2π, and the steady-state peak at mid-span is
+    /// (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ); the check integrates 200 s, > 10 decay times.
     #[test]
     fn rigid_supports_match_the_closed_form_within_one_percent() {
         let m = rigid();
-        let (l, xi) = (m.bridge.length_m, m.bridge.damping_ratio);
-        for c in [
-            TrafficClass::Tc1,
-            TrafficClass::Tc2,
-            TrafficClass::Tc4,
-            TrafficClass::Tc5,
+        // (class, n′ 1/m², m′ kg/m, f1 Hz, ψ, closed-form peak m/s²)
+        for (c, n_eq, mass, f1, psi1, peak) in [
+            (TrafficClass::Tc1, 0.021164, 521.0, 1.9658, 1.0, 4.526),
+            (TrafficClass::Tc2, 0.027322, 535.0, 1.9399, 1.0, 5.690),
+            (TrafficClass::Tc3, 0.043200, 587.5, 1.8512, 1.0, 8.192),
+            (TrafficClass::Tc4, 0.165469, 675.0, 1.7271, 1.0, 27.311),
+            (TrafficClass::Tc5, 0.202657, 762.5, 1.6250, 0.8333, 24.673),
         ] {
             let r = crowd_check(&m, &class(c)).unwrap();
-            assert_eq!(r.status, CrowdStatus::Ok);
-            assert_eq!(r.mode, Some(1), "{c:?}");
-            let mp = r.loaded_mass_per_length_kg_per_m;
-            let f1 = r.statics.frequencies_hz[0];
-            let closed = 2.0 / (mp * l)
-                * (PEDESTRIAN_LOAD_N * r.n_equivalent_per_m2 * 2.5 * psi(f1) * 2.0 * l / PI)
-                / (2.0 * xi);
-            let err = (r.max_acc_m_s2 - closed).abs() / closed;
             eprintln!(
-                "{}: d {} f1 {f1:.4} Hz psi {:.4} peak {:.5} closed {:.5} m/s² err {:.2e} at {} m",
+                "{}: d {} n′ {} m′ {} f1 {:.4} Hz ψ {:.4} peak {:.4} m/s² at {} m",
                 c.name(),
                 r.density_p_per_m2,
-                psi(f1),
+                r.n_equivalent_per_m2,
+                r.loaded_mass_per_length_kg_per_m,
+                r.statics.frequencies_hz[0],
+                r.modes[0].psi,
                 r.max_acc_m_s2,
-                closed,
-                err,
                 r.at_x_m
             );
-            assert!(err < 0.01, "{c:?}: {} vs {closed}", r.max_acc_m_s2);
+            assert_eq!(r.status, CrowdStatus::Ok);
+            assert_eq!(r.mode, Some(1), "{c:?}");
+            assert_relative_eq!(r.n_equivalent_per_m2, n_eq, max_relative = 2e-5);
+            assert_relative_eq!(
+                r.loaded_mass_per_length_kg_per_m,
+                mass,
+                max_relative = 1e-12
+            );
+            assert_relative_eq!(r.statics.frequencies_hz[0], f1, max_relative = 5e-5);
+            assert_relative_eq!(r.modes[0].psi, psi1, max_relative = 1e-4);
+            assert_relative_eq!(r.max_acc_m_s2, peak, max_relative = 0.01);
             assert_relative_eq!(r.at_x_m, 25.0);
         }
     }
@@ -1075,6 +1093,55 @@ mod tests {
         best
     }
 
+    /// The loaded system of `crowd_check(model, crowd)`'s governing mode, rebuilt as
+    /// `crowd_check` builds it, with that mode's modal forces and ω.
+    fn governing_mode(model: &Model, crowd: &Crowd) -> (CrowdResult, usize, System, Vec<f64>, f64) {
+        let r = crowd_check(model, crowd).unwrap();
+        assert!(r.status.integrated(), "{:?}", r.status);
+        let j = r.mode.unwrap() - 1;
+        let b = &model.bridge;
+        let mut loaded = model.clone();
+        loaded.bridge.mass_per_length_kg_per_m = r.loaded_mass_per_length_kg_per_m;
+        let s = b.static_support_load_n();
+        let l0 = support_statics(&model.left, s);
+        loaded.left = built_support(&model.left, &l0, r.statics.left.static_load_n);
+        loaded.right = built_support(&model.right, &l0, r.statics.right.static_load_n);
+        let basis = ModalBasis::new(
+            &loaded.bridge,
+            r.statics.left.k_lin_n_per_m,
+            r.statics.right.k_lin_n_per_m,
+            4,
+        )
+        .unwrap();
+        let sys = System::new(&loaded, &r.statics, basis);
+        let amp = PEDESTRIAN_LOAD_N * r.n_equivalent_per_m2 * crowd.width_m * r.modes[j].psi;
+        let forces: Vec<f64> = sign_projection(&sys.basis, j, b.length_m)
+            .into_iter()
+            .map(|v| v * amp)
+            .collect();
+        let omega = 2.0 * PI * r.modes[j].f_hz;
+        (r, j, sys, forces, omega)
+    }
+
+    /// A crowd that drives a QZS end past its bars' range (where the spring has no force)
+    /// stops the check as a stroke exceedance, as a configured limit does, not as a
+    /// divergence.
+    #[test]
+    fn leaving_the_bars_range_is_a_stroke_exceedance() {
+        let (_, _, sys, forces, omega) = governing_mode(&default_qzs(), &Crowd::default());
+        assert!(!sys.ends[0].is_linear());
+        // 1e5 × TC2 on the default design: the travel leaves the bars' range within a step
+        // (engine 0.6.0 called that `diverged`, a non-finite state one step later).
+        let strong: Vec<f64> = forces.iter().map(|f| f * 1e5).collect();
+        let out = integrate(&sys, &strong, omega, 40.0);
+        assert_eq!(out.status, CrowdStatus::StrokeExceeded, "{:?}", out.error);
+        assert!(out
+            .error
+            .as_deref()
+            .is_some_and(|e| e.contains("left its stroke")));
+        assert!(!out.error.unwrap().contains("NaN"), "the travel is named");
+    }
+
     /// The step scheme against RK4 on strongly nonlinear QZS supports (β_s = 0.85, θ0 = 30°,
     /// dashpots) under TC3, and against itself at four times the steps.
     #[test]
@@ -1087,33 +1154,9 @@ mod tests {
                 duration_s: 40.0,
                 ..crowd
             };
-            let r = crowd_check(&model, &crowd).unwrap();
-            assert!(r.status.integrated(), "{:?}", r.status);
-            let j = r.mode.unwrap() - 1;
-            // Rebuild the loaded system as crowd_check does.
-            let b = &model.bridge;
+            let (r, j, sys, forces, omega) = governing_mode(&model, &crowd);
             let d = r.density_p_per_m2;
-            let mut loaded = model.clone();
-            loaded.bridge.mass_per_length_kg_per_m = r.loaded_mass_per_length_kg_per_m;
-            let s = b.static_support_load_n();
-            let l0 = support_statics(&model.left, s);
-            loaded.left = built_support(&model.left, &l0, r.statics.left.static_load_n);
-            loaded.right = built_support(&model.right, &l0, r.statics.right.static_load_n);
-            let basis = ModalBasis::new(
-                &loaded.bridge,
-                r.statics.left.k_lin_n_per_m,
-                r.statics.right.k_lin_n_per_m,
-                4,
-            )
-            .unwrap();
-            let sys = System::new(&loaded, &r.statics, basis);
             assert!(!sys.ends[0].is_linear());
-            let amp = PEDESTRIAN_LOAD_N * r.n_equivalent_per_m2 * crowd.width_m * r.modes[j].psi;
-            let forces: Vec<f64> = sign_projection(&sys.basis, j, b.length_m)
-                .into_iter()
-                .map(|v| v * amp)
-                .collect();
-            let omega = 2.0 * PI * r.modes[j].f_hz;
             let fine = integrate_with(&sys, &forces, omega, 40.0, 64).max_acc_m_s2;
             let ours = integrate(&sys, &forces, omega, 40.0).max_acc_m_s2;
             let rk = rk4_peak(&sys, &forces, omega, 40.0);
