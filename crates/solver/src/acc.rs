@@ -4,7 +4,8 @@
 //!
 //! The fast scheme samples a(t) at the start, the three Gauss nodes and the end of each
 //! step, and a step's piece is the quartic through those five samples; the reference
-//! integrator's pieces are the straight lines between its (much shorter) steps. Every
+//! integrator's piece between two of its (much shorter) steps is the cubic through those
+//! points and their neighbours (`PointPieces`). Every
 //! integral of a² over a piece, or over part of one, is exact for the piece (five-point
 //! Gauss–Legendre integrates p² of a quartic exactly).
 //!
@@ -442,8 +443,10 @@ impl PointPieces {
 }
 
 /// The comfort class of a peak vertical acceleration (docs/model.md §6; Sétra 2006, HiVoSS
-/// 2008): `"CL1"` below 0.5 m/s², `"CL2"` to 1.0, `"CL3"` to 2.5, `"CL4"` above; `None`
-/// for NaN (a run that was not integrated).
+/// 2008): `"CL1"` below 0.5 m/s², `"CL2"` from 0.5 below 1.0, `"CL3"` from 1.0 to 2.5
+/// inclusive, `"CL4"` above 2.5 (the guidelines' ranges 0.5–1.0 and 1.0–2.5 share their
+/// ends; a class takes its lower end, and CL4 is "above 2.5"); `None` for NaN (a run that
+/// was not integrated).
 pub fn comfort_class(acc_m_s2: f64) -> Option<&'static str> {
     if acc_m_s2.is_nan() {
         None
@@ -451,7 +454,7 @@ pub fn comfort_class(acc_m_s2: f64) -> Option<&'static str> {
         Some("CL1")
     } else if acc_m_s2 < 1.0 {
         Some("CL2")
-    } else if acc_m_s2 < 2.5 {
+    } else if acc_m_s2 <= 2.5 {
         Some("CL3")
     } else {
         Some("CL4")
@@ -564,7 +567,8 @@ mod tests {
         assert_eq!(comfort_class(0.5), Some("CL2"));
         assert_eq!(comfort_class(0.99), Some("CL2"));
         assert_eq!(comfort_class(1.0), Some("CL3"));
-        assert_eq!(comfort_class(2.5), Some("CL4"));
+        assert_eq!(comfort_class(2.5), Some("CL3"));
+        assert_eq!(comfort_class(2.5000001), Some("CL4"));
         assert_eq!(comfort_class(f64::NAN), None);
     }
 }

@@ -20,7 +20,7 @@ the self-weight, so a QZS support is reported stiffened, without equilibrium or 
 stroke. Each mode of the loaded deck with ψ(f) > 0 gets the equivalent harmonic load \
 P·n′·B·ψ·cos(2πf·t)·sign(φ(x)) for duration_s on the full nonlinear model; the peak |w_tt| \
 over time and the deck points x = 0, L/20, …, L is reported per mode, the largest governs, \
-and its comfort class (CL1 < 0.5, CL2 < 1.0, CL3 < 2.5 m/s², CL4 above) is given.\n\n\
+and its comfort class (CL1 < 0.5, CL2 < 1.0, CL3 ≤ 2.5 m/s², CL4 above) is given.\n\n\
 Example:\n  qzs crowd --set crowd.traffic_class=TC3 --json\n  qzs crowd jobs/default.toml --set support.beta_s=0.9";
 
 /// Arguments of `qzs crowd`: those of `qzs modes`.
