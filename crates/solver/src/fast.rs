@@ -1739,6 +1739,7 @@ pub(crate) fn integrate(
         ring_live: false,
     };
     let limit = 10.0 * sys.length_m;
+    let n_on = plan.n_cross + usize::from(plan.last);
     let mut t = 0.0;
     for step in 0..plan.total() {
         let mut st = Step::new(&sc, &plan, &weights, step, t, &mut buf);
@@ -1770,6 +1771,14 @@ pub(crate) fn integrate(
         });
         track_step(&mut tracker, &st, acc_start, node_samples, sample);
         acc_start = sample.w[2];
+        if st.on && step + 1 == n_on && sc.load.transfer_s <= 0.0 {
+            // A sudden departure (τ = 0): the load leaves at T all at once, so w_tt and
+            // the ends' ü jump there. The step just taken ends on the sample with the
+            // load; the tail starts from the state's sample without it (docs/numerics.md).
+            let (_, off) = sc.eval(&run.z, st.t_next, None, 0.0);
+            tracker.restart_from(off);
+            acc_start = off.w[2];
+        }
         t = st.t_next;
         if let Some(msg) = stroke_exceeded(sys, &sample, t) {
             return (Status::StrokeExceeded, tracker.responses(), Some(msg));

@@ -518,6 +518,12 @@ impl Tracker {
         self.prev = Some(s);
     }
 
+    /// Takes `s` as the last sample instead of the one pushed at its time: where the load
+    /// jumps (a sudden departure), the next interval starts from the sample after the jump.
+    pub fn restart_from(&mut self, s: Sample) {
+        self.prev = Some(s);
+    }
+
     /// The responses accumulated so far.
     pub fn responses(&self) -> Responses {
         let span = self.t_cross_s.min(self.run.t_last).max(f64::MIN_POSITIVE);

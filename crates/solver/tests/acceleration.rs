@@ -108,3 +108,45 @@ fn fast_acceleration_matches_the_reference_on_both_paths() {
         }
     }
 }
+
+/// The study's sudden arrival and departure (transfer_s = 0): the load leaves at T all at
+/// once, and w_tt jumps there by the load's direct term. The fast scheme's tail starts
+/// from the sample after the jump, as the reference does, so its acceleration responses
+/// hold 1e-4 of the reference here too, on both paths (4 modes: with 12, no count of the
+/// ladder brings the ringing within 100·rtol, see above). On soft undamped springs
+/// (50 kN/m) at f_p = 2.35 Hz the largest 1 s window holds the departure: a tail that
+/// started from the value with the load put the MTVV 2.6e-4 off at 32 steps.
+#[test]
+fn a_sudden_departure_matches_the_reference_on_both_paths() {
+    for (name, base) in [
+        ("default", default_qzs()),
+        ("linear-490kN", linear(490.5e3, 19811.0)),
+        ("linear-50kN-undamped", linear(50e3, 0.0)),
+    ] {
+        for lm in [LoadModel::Force, LoadModel::Mass] {
+            let mut m = base.clone();
+            m.pedestrian.load_model = lm;
+            m.pedestrian.transfer = qzs_solver::Transfer::Seconds(0.0);
+            m.solver.modes = 4;
+            let d = Design::new(&m).unwrap();
+            let peds = m.pedestrians_at(&[2.0, 2.35]);
+            let lockstep = d.run_many(&peds);
+            for (p, fast) in peds.iter().zip(lockstep) {
+                let reference = ok(d.run_with(p, Integrator::Reference, 1e-11)).responses;
+                let single = ok(d.run_single_scheme(p)).responses;
+                for (path, f) in [("lockstep", ok(fast).responses), ("per-run", single)] {
+                    let tag = format!("{name} {lm:?} f_p {} {path}", p.fp_hz);
+                    for (what, x, y) in [
+                        ("max_acc", f.max_acc_m_s2, reference.max_acc_m_s2),
+                        ("mtvv", f.mtvv_acc_m_s2, reference.mtvv_acc_m_s2),
+                        ("rms_acc", f.rms_acc_m_s2, reference.rms_acc_m_s2),
+                    ] {
+                        let e = rel(x, y);
+                        eprintln!("{tag}: {what} {x:.6e} vs {y:.6e}: {e:.1e}");
+                        assert!(e < 1e-4, "{tag}: {what} {e:e}");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1044,7 +1044,11 @@ pub(super) fn run_block_with(
     let mut coef: [[V; 3]; 3] = [[ZERO; 3]; 3];
     let mut prev_kind = Kind::Full;
 
-    let total = sd.n_cross + usize::from(sd.has_last) + max_tail;
+    // The loaded steps, and whether the walker arrives and leaves all at once (τ = 0; the
+    // transfer is a model setting, the same for every lane of the design).
+    let n_on = sd.n_cross + usize::from(sd.has_last);
+    let sudden = (0..LANES).all(|k| walker.tau[k] <= 0.0);
+    let total = n_on + max_tail;
     for step in 0..total {
         let (kind, r, kw) = if step < sd.n_cross {
             (Kind::Full, step % mm, full)
@@ -1216,6 +1220,19 @@ pub(super) fn run_block_with(
             m,
         );
         ln.strokes(&ctx.ends, &ends[nxt], &t_next);
+        if on && step + 1 == n_on && sudden {
+            // A sudden departure (τ = 0): the load leaves at T all at once, so w_tt and the
+            // ends' ü jump there. The step just taken ends on the sample with the load;
+            // the tail starts from the state's sample without it (docs/numerics.md).
+            ends[nxt] = ev.sample_from(
+                &dots_end,
+                &springs_end,
+                t_next,
+                None,
+                &ZERO,
+                (&ZERO, &ue.1, &ue.2),
+            );
+        }
         // The predictor's history: the node unknowns, p less its ringing part.
         hist = un_rest;
     }
