@@ -34,9 +34,11 @@ pub fn non_dominated(points: &[Vec<f64>], candidate: &[bool]) -> Vec<bool> {
     let mut order: Vec<usize> = (0..points.len())
         .filter(|&i| candidate[i] && finite(&points[i]))
         .collect();
+    // `partial_cmp`, not `total_cmp`: the one pass needs the order `dominates` compares
+    // by, in which −0.0 and +0.0 are equal (the candidates are finite).
     order.sort_by(|&a, &b| {
         for (x, y) in points[a].iter().zip(&points[b]) {
-            match x.total_cmp(y) {
+            match x.partial_cmp(y).expect("finite objectives") {
                 std::cmp::Ordering::Equal => continue,
                 o => return o,
             }
@@ -155,6 +157,21 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// −0.0 and +0.0 are equal objective values: (0, 1) dominates (−0, 2) although
+    /// `total_cmp` orders −0.0 first.
+    #[test]
+    fn signed_zeros_are_equal_values() {
+        let pts = vec![
+            vec![-0.0, 2.0],
+            vec![0.0, 1.0],
+            vec![0.0, 3.0],
+            vec![-0.0, 1.0],
+        ];
+        let cand = [true; 4];
+        assert_eq!(non_dominated(&pts, &cand), vec![false, true, false, true]);
+        assert_eq!(non_dominated(&pts, &cand), brute_flags(&pts, &cand));
     }
 
     #[test]
