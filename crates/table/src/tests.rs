@@ -413,3 +413,56 @@ fn schemas_document_every_response() {
             .is_ok());
     }
 }
+
+/// docs/output-schema.md names every column of the chunk, runs and designs tables (or the
+/// pattern that stands for it: the axis columns, `worst_<response>`, `fp_at_worst_<stem>_hz`,
+/// `f1_hz` … `f4_hz`, a chunk's `static_<end>_<name>` as `_<name>`), and its version is
+/// [`crate::SCHEMA_VERSION`]: a column added without its row fails here.
+#[test]
+fn the_schema_page_names_every_column() {
+    let page = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/output-schema.md"),
+    )
+    .unwrap();
+    let named = |n: &str| page.contains(&format!("`{n}`"));
+    let version = crate::SCHEMA_VERSION;
+    assert!(
+        page.starts_with(&format!("# Output schema (schema version {version})")),
+        "the page's title names schema version {version}"
+    );
+    assert!(page.contains(&format!("now **{version}**")));
+    assert!(page.contains(&format!("| `schema_version` | `{version}` |")));
+    let layout = Layout::new(&grid(2));
+    let axes: Vec<String> = layout
+        .axis_columns()
+        .iter()
+        .map(|(_, c)| c.to_string())
+        .collect();
+    let mut missing = Vec::new();
+    for schema in [
+        layout.chunk_schema(),
+        layout.runs_schema(),
+        layout.designs_schema(),
+    ] {
+        for f in schema.fields() {
+            let n = f.name().as_str();
+            let covered = named(n)
+                || (axes.iter().any(|a| a == n) && n != "fp_hz")
+                || n.strip_prefix("worst_").is_some_and(&named)
+                || (n.starts_with("fp_at_worst_") && n.ends_with("_hz"))
+                || (["f2_hz", "f3_hz"].contains(&n) && page.contains("`f1_hz` … `f4_hz`"))
+                || ["static_left_", "static_right_"].iter().any(|p| {
+                    n.strip_prefix(p).is_some_and(|rest| {
+                        named(&format!("_{rest}")) || named(&format!("static_<end>_{rest}"))
+                    })
+                });
+            if !covered {
+                missing.push(n.to_string());
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "not in docs/output-schema.md: {missing:?}"
+    );
+}
