@@ -435,7 +435,7 @@ impl crate::nsga2::MultiProblem for MultiBridge {
                 .iter()
                 .map(|(n, _)| value(n)),
         );
-        crate::nsga2::MultiEvaluation {
+        without_undefined_objectives(crate::nsga2::MultiEvaluation {
             objectives: self
                 .inner
                 .config
@@ -447,7 +447,7 @@ impl crate::nsga2::MultiProblem for MultiBridge {
             violation: d.eval.violation,
             status: d.eval.status,
             derived,
-        }
+        })
     }
 
     fn variable_names(&self) -> Vec<String> {
@@ -463,9 +463,49 @@ impl crate::nsga2::MultiProblem for MultiBridge {
     }
 }
 
+/// A design that passes every check but has an objective without a finite value is
+/// infeasible as in the single-objective search (status `diverged`, [`RUN_PENALTY`]), so
+/// that `evaluations.parquet` says what the search did with it ([`MultiEvaluation::cv`]
+/// already ranks it last).
+///
+/// [`MultiEvaluation::cv`]: crate::nsga2::MultiEvaluation::cv
+fn without_undefined_objectives(
+    mut e: crate::nsga2::MultiEvaluation,
+) -> crate::nsga2::MultiEvaluation {
+    if e.feasible && !e.objectives.iter().all(|v| v.is_finite()) {
+        e.feasible = false;
+        e.violation += RUN_PENALTY;
+        e.status = Status::Diverged.name().to_string();
+    }
+    e
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_feasible_design_without_a_finite_objective_is_recorded_infeasible() {
+        let e = |objectives: Vec<f64>, feasible: bool| crate::nsga2::MultiEvaluation {
+            objectives,
+            feasible,
+            violation: if feasible { 0.0 } else { 0.5 },
+            status: if feasible { "ok" } else { "inadmissible" }.into(),
+            derived: vec![],
+        };
+        let undefined = without_undefined_objectives(e(vec![0.01, f64::NAN], true));
+        assert!(!undefined.feasible);
+        assert_eq!(undefined.status, "diverged");
+        assert_eq!(undefined.violation, RUN_PENALTY);
+        assert_eq!(undefined.cv(), RUN_PENALTY);
+        let ok = e(vec![0.01, 0.2], true);
+        assert_eq!(without_undefined_objectives(ok.clone()), ok);
+        // An infeasible design keeps its own status and violation.
+        let inadmissible = without_undefined_objectives(e(vec![0.01, f64::NAN], false));
+        assert!(!inadmissible.feasible);
+        assert_eq!(inadmissible.status, "inadmissible");
+        assert_eq!(inadmissible.violation, 0.5);
+    }
 
     fn job(text: &str) -> Job {
         Job::parse(text, &[]).unwrap()
