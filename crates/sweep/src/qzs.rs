@@ -196,8 +196,33 @@ impl QzsBackend {
         if !self.job.has_crowd() {
             return None;
         }
-        let failed = |density: f64, class: Option<String>| CrowdRow {
-            traffic_class: class,
+        let crowd = match self.job.design_crowd(design_id) {
+            Ok(Some(c)) => c,
+            Ok(None) => return None,
+            Err(_) => return self.failed_crowd_row(design_id, None),
+        };
+        match guarded(|| qzs_solver::crowd::crowd_check(model, &crowd)) {
+            Ok(Ok(r)) => Some(CrowdRow::of(&r)),
+            _ => self.failed_crowd_row(design_id, Some(model)),
+        }
+    }
+
+    /// The `diverged` crowd row of a design whose check could not run (its class and
+    /// density where they are known), `None` when the job has no crowd check.
+    fn failed_crowd_row(&self, design_id: u64, model: Option<&Model>) -> Option<CrowdRow> {
+        if !self.job.has_crowd() {
+            return None;
+        }
+        let crowd = self.job.design_crowd(design_id).ok().flatten();
+        let density = match (&crowd, model) {
+            (Some(c), Some(m)) => c.density_p_per_m2(m.bridge.length_m),
+            _ => f64::NAN,
+        };
+        Some(CrowdRow {
+            traffic_class: crowd
+                .as_ref()
+                .and_then(|c| c.traffic_class())
+                .map(|c| c.name().to_string()),
             density_p_per_m2: density,
             design_status: "diverged".to_string(),
             max_acc_m_s2: f64::NAN,
@@ -207,19 +232,7 @@ impl QzsBackend {
             comfort_class: None,
             k_lin_n_per_m: [f64::NAN; 2],
             z_s_m: [f64::NAN; 2],
-        };
-        let crowd = match self.job.design_crowd(design_id) {
-            Ok(Some(c)) => c,
-            Ok(None) => return None,
-            Err(_) => return Some(failed(f64::NAN, None)),
-        };
-        match guarded(|| qzs_solver::crowd::crowd_check(model, &crowd)) {
-            Ok(Ok(r)) => Some(CrowdRow::of(&r)),
-            _ => Some(failed(
-                crowd.density_p_per_m2(model.bridge.length_m),
-                crowd.traffic_class().map(|c| c.name().to_string()),
-            )),
-        }
+        })
     }
 
     fn all_failed(
@@ -253,7 +266,8 @@ impl QzsBackend {
             axis_values,
             statics: failed_statics(model),
             runs,
-            crowd: None,
+            // The crowd check needs the design too: a `diverged` row, not a missing one.
+            crowd: self.failed_crowd_row(design_id, model),
         }
     }
 
@@ -507,6 +521,7 @@ modes = 2
             "design: no modes".into(),
         );
         assert_eq!(f.statics.status, Status::Diverged);
+        assert_eq!(f.crowd, None, "no [crowd]: no crowd row");
         assert!(f.runs.iter().all(|r| r.result.status == Status::Diverged
             && r.result.error.as_deref() == Some("design: no modes")
             && r.result.speed_m_per_s > 0.0));
@@ -514,5 +529,22 @@ modes = 2
         qzs_table::write_chunk(&p2, &b.layout, &[f], &b.meta).unwrap();
         let s2 = b.summarize_chunk(1, &p2).unwrap();
         assert_eq!((s2.failed, s2.by_status.get("diverged")), (3, Some(&3)));
+    }
+
+    /// A design that cannot be built has a `diverged` crowd row when the job checks crowds,
+    /// not a missing one (the designs table's crowd columns say why they are empty).
+    #[test]
+    fn a_failed_design_has_a_diverged_crowd_row() {
+        let text = format!("{JOB}[crowd]\ntraffic_class = \"TC3\"\n");
+        let b = QzsBackend::new(Job::parse(&text, &[]).unwrap());
+        let model = b.job().design_model(0).unwrap();
+        for m in [Some(&model), None] {
+            let f = b.all_failed(0, vec![], m, "design: no modes".into());
+            let c = f.crowd.expect("a crowd row");
+            assert_eq!(c.design_status, "diverged");
+            assert_eq!(c.traffic_class.as_deref(), Some("TC3"));
+            assert!(c.max_acc_m_s2.is_nan() && c.comfort_class.is_none());
+            assert_eq!(c.density_p_per_m2.is_nan(), m.is_none());
+        }
     }
 }
