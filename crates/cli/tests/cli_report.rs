@@ -283,6 +283,11 @@ fp_hz = { from = 1.8, to = 2.2, count = 2 }
         "--out",
         page.to_str().unwrap(),
     ]));
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("<th>best in</th><th>generation</th><th>index</th>"),
+        "a best design is found again by (generation, index)"
+    );
     // 3 Pareto pairs + the hypervolume.
     check_page(
         &page,
@@ -296,6 +301,32 @@ fp_hz = { from = 1.8, to = 2.2, count = 2 }
         ],
         4,
     );
+}
+
+/// Without `[reduce] pareto` the page's front is over the default objectives that have
+/// values: the crowd column, null without `[crowd]`, is left out, so that the front is
+/// not empty.
+#[test]
+fn the_report_of_a_sweep_without_pareto_or_crowd_has_a_front() {
+    let t = tempfile::tempdir().unwrap();
+    let text = SWEEP.split("[reduce]").next().unwrap();
+    let job = write_job(t.path(), "job.toml", text);
+    let out = t.path().join("o");
+    ok(&run(&["sweep", &job, "--out", out.to_str().unwrap()]));
+    ok(&run(&["report", out.to_str().unwrap()]));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let objectives = "worst_max_defl_m, worst_max_acc_m_s2, worst_max_stroke_m.";
+    let line = html
+        .lines()
+        .find(|l| l.contains(" non-dominated of ") && l.contains(objectives))
+        .unwrap_or_else(|| panic!("a front over {objectives}"));
+    let n: usize = line
+        .split(" non-dominated of ")
+        .next()
+        .and_then(|s| s.rsplit(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("a count in {line}"));
+    assert!(n > 0, "{line}");
 }
 
 #[test]

@@ -23,7 +23,7 @@ generation. The page loads nothing from the network: figures are inline SVG, no 
 It says what it could not show (e.g. no crowd columns, one axis only).\n\n\
 Exit codes: 0 written; 2 DIR is not a sweep or optimize folder; 3 the folder has no final tables \
 yet (run `qzs reduce DIR` or finish the search).\n\n\
-Example:\n  qzs sweep jobs/small.toml --out out/small\n  qzs report out/small            # writes out/small/report.html\n  qzs report out/opt --out opt.html";
+Example:\n  qzs sweep jobs/small-sweep.toml --out out/small\n  qzs report out/small            # writes out/small/report.html\n  qzs report out/opt --out opt.html";
 
 /// Arguments of `qzs report`.
 #[derive(clap::Args)]
@@ -134,8 +134,28 @@ fn numbers(t: &Table, name: &str) -> Option<Vec<f64>> {
 }
 
 /// Adds the design-level columns the report shows but the table lacks: the larger stroke and
-/// support force of the two ends, the comfort class as a number.
+/// support force of the two ends, the comfort class as a number. A crowd check that stopped
+/// (`crowd_design_status` other than `ok`, `stiffened`, `softened`) keeps a partial peak in
+/// `crowd_max_acc_m_s2`; it is not a result, and the page shows it as missing, so that it
+/// is never ranked or drawn as one.
 fn add_derived(t: &mut Table) {
+    let stopped: Option<Vec<bool>> = t.texts("crowd_design_status").ok().map(|st| {
+        st.iter()
+            .map(|s| !matches!(s.as_deref(), Some("ok" | "stiffened" | "softened") | None))
+            .collect()
+    });
+    if let (Some(stopped), Some(k)) = (
+        stopped,
+        t.names.iter().position(|n| n == "crowd_max_acc_m_s2"),
+    ) {
+        if let Column::Number(v) = &mut t.columns[k] {
+            for (x, stop) in v.iter_mut().zip(stopped) {
+                if stop {
+                    *x = f64::NAN;
+                }
+            }
+        }
+    }
     for name in ["worst_max_stroke_m", "worst_max_support_force_n"] {
         if t.has(name) {
             continue;
@@ -214,12 +234,13 @@ fn best_and_front(
     t: &Table,
     objectives: &[String],
     feasible: &[bool],
-    id_col: &str,
+    id_cols: &[&str],
     axes: &[String],
     flags: Option<Vec<bool>>,
 ) -> Vec<(usize, String)> {
     page.h2("Best designs per objective");
-    let mut head = vec!["best in".to_string(), id_col.to_string()];
+    let mut head = vec!["best in".to_string()];
+    head.extend(id_cols.iter().map(|c| c.to_string()));
     head.extend(axes.iter().cloned());
     head.extend(objectives.iter().cloned());
     let mut rows = Vec::new();
@@ -228,7 +249,12 @@ fn best_and_front(
         .iter()
         .map(|o| numbers(t, o).unwrap_or_else(|| vec![f64::NAN; t.rows]))
         .collect();
-    let ids = numbers(t, id_col).unwrap_or_else(|| (0..t.rows).map(|i| i as f64).collect());
+    // The columns that find the row again in its table (an optimize folder's `index`
+    // restarts every generation).
+    let ids: Vec<Vec<f64>> = id_cols
+        .iter()
+        .map(|c| numbers(t, c).unwrap_or_else(|| (0..t.rows).map(|i| i as f64).collect()))
+        .collect();
     for (k, o) in objectives.iter().enumerate() {
         let Some(i) = argmin(&cols[k], feasible) else {
             page.missing
@@ -236,7 +262,8 @@ fn best_and_front(
             continue;
         };
         best.push((i, o.clone()));
-        let mut r = vec![o.clone(), format!("{}", ids[i])];
+        let mut r = vec![o.clone()];
+        r.extend(ids.iter().map(|v| format!("{}", v[i])));
         for a in axes {
             r.push(numbers(t, a).map_or("–".into(), |v| fmt(v[i])));
         }
@@ -389,19 +416,21 @@ fn sweep_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
         .as_ref()
         .map(|j| j.reduce_pareto().to_vec())
         .unwrap_or_default();
-    let objectives: Vec<String> = if reduce.len() >= 2 {
-        reduce
-    } else {
-        DEFAULT_OBJECTIVES
-            .iter()
-            .filter(|o| designs.has(o))
-            .map(|s| s.to_string())
-            .collect()
-    };
     // The crowd columns are always written (schema 4), null where the job has no [crowd].
     let crowd_values = designs
         .numbers("crowd_max_acc_m_s2")
         .is_ok_and(|v| v.iter().any(|x| !x.is_nan()));
+    let objectives: Vec<String> = if reduce.len() >= 2 {
+        reduce
+    } else {
+        // A column of nulls is not an objective: every design would be NaN on it and
+        // none non-dominated.
+        DEFAULT_OBJECTIVES
+            .iter()
+            .filter(|o| designs.has(o) && (**o != "crowd_max_acc_m_s2" || crowd_values))
+            .map(|s| s.to_string())
+            .collect()
+    };
     if !crowd_values {
         page.missing
             .push("crowd results: designs.parquet has no crowd check values (the job has no [crowd] section)".into());
@@ -423,7 +452,7 @@ fn sweep_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
         &designs,
         &objectives,
         &feasible,
-        "design_id",
+        &["design_id"],
         &axes,
         flags,
     );
@@ -590,7 +619,15 @@ fn optimize_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
             .bools(qzs_table::PARETO_COLUMN)
             .ok()
             .map(|v| v.iter().map(|b| *b == Some(true)).collect());
-        best_and_front(page, &evals, &objectives, &feasible, "index", &vars, flags);
+        best_and_front(
+            page,
+            &evals,
+            &objectives,
+            &feasible,
+            &["generation", "index"],
+            &vars,
+            flags,
+        );
         page.h2("Convergence");
         match Table::read(&dir.join("history.parquet")) {
             Ok(h) => {
@@ -642,7 +679,7 @@ fn optimize_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
             &t,
             &[format!("worst_{objective}")],
             &feasible,
-            "index",
+            &["generation", "index"],
             &vars,
             None,
         );
@@ -774,4 +811,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         page.missing.len()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stopped crowd check's partial peak is not ranked: the smallest crowd value
+    /// belongs to a check that stopped, and the best design is the other one.
+    #[test]
+    fn a_stopped_crowd_check_is_not_ranked() {
+        let text = |v: &[&str]| Column::Text(v.iter().map(|s| Some(s.to_string())).collect());
+        let mut t = Table {
+            path: PathBuf::from("designs.parquet"),
+            names: vec![
+                "design_id".into(),
+                "crowd_design_status".into(),
+                "crowd_max_acc_m_s2".into(),
+            ],
+            columns: vec![
+                Column::Number(vec![0.0, 1.0, 2.0]),
+                text(&["stroke_exceeded", "stiffened", "diverged"]),
+                Column::Number(vec![0.01, 0.4, 0.02]),
+            ],
+            rows: 3,
+            metadata: Default::default(),
+            job_axes: None,
+        };
+        add_derived(&mut t);
+        let v = numbers(&t, "crowd_max_acc_m_s2").unwrap();
+        assert!(v[0].is_nan() && v[2].is_nan(), "{v:?}");
+        assert_eq!(v[1], 0.4);
+        assert_eq!(argmin(&v, &[true; 3]), Some(1));
+    }
 }
