@@ -80,7 +80,7 @@ const STATUS_ABOUT: &str = "Completion, failures and ETA of a sweep folder, also
 const REDUCE_ABOUT: &str = "Write runs.parquet and designs.parquet from the committed chunks (a sweep does it itself when its last chunk lands). --partial reduces an incomplete folder, for a look at what is there.\n\nExample:\n  qzs reduce results/default\n  qzs reduce results/default --partial";
 
 /// `qzs optimize --help`.
-const OPTIMIZE_ABOUT: &str = "The study's design search (docs/model.md §7): differential evolution over the [optimize] variables, then bounded Nelder-Mead, minimizing the worst response over the walking band; with [optimize] objectives (2 to 4 responses), NSGA-II and a Pareto set instead (docs/pareto-and-report.md). Checkpointed every generation: the same command continues an interrupted search, and the result does not depend on --threads.\n\nExample:\n  qzs optimize jobs/study-search.toml --out out/search\n  qzs optimize jobs/study-search.toml --set 'optimize.objectives=[\"max_defl_m\", \"max_acc_m_s2\"]' --out out/front --threads 2";
+const OPTIMIZE_ABOUT: &str = "The study's design search (docs/model.md §7): differential evolution over the [optimize] variables, then bounded Nelder-Mead, minimizing the worst response over the walking band; with [optimize] objectives (2 to 4 responses), NSGA-II and a Pareto set instead (docs/pareto-and-report.md). Checkpointed every generation: the same command continues an interrupted search, and the result does not depend on --threads.\n\nExample:\n  qzs optimize jobs/study-search.toml --out out/search\n  qzs optimize jobs/study-front.toml --out out/front --threads 2\n  qzs optimize jobs/study-front.toml --set 'optimize.objectives=[\"worst_max_defl_m\", \"worst_mtvv_acc_m_s2\"]' --out out/front-mtvv";
 
 /// `qzs plot --help`.
 const PLOT_ABOUT: &str = "Charts from the engine's outputs, SVG or PNG by the --out extension (docs/commands.md): response (a response over f_p for the designs of a sweep), frequencies (natural frequencies over a key), history (a time history from `qzs simulate --out`), heatmap (a design value over two grid axes).\n\nExample:\n  qzs plot heatmap results/default/designs.parquet --x support.theta0_deg --y support.beta_s --out heat.svg\n  qzs plot response results/default/runs.parquet --design 0 --design 7 --out response.png\n  qzs plot history th.parquet --out history.png";
@@ -113,5 +113,58 @@ fn main() {
     if let Err(e) = limit_isa_from_env().and_then(|()| cli.command.run()) {
         eprintln!("error: {e:#}");
         std::process::exit(exit::code_of(&e));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// The `Example:` lines of every subcommand's `--help`, split as a shell splits them.
+    fn examples() -> Vec<(String, Vec<String>)> {
+        let mut out = Vec::new();
+        for sub in Cli::command().get_subcommands() {
+            let Some(long) = sub.get_long_about() else {
+                continue;
+            };
+            let text = long.to_string();
+            let Some((_, ex)) = text.split_once("\nExample:\n") else {
+                continue;
+            };
+            for line in ex.lines().map(str::trim).filter(|l| l.starts_with("qzs ")) {
+                let words = shlex::split(line).unwrap_or_else(|| panic!("unquotable: {line}"));
+                out.push((sub.get_name().to_string(), words));
+            }
+        }
+        out
+    }
+
+    /// Every example of every `--help` parses, and the job it names with its `--set`
+    /// values is valid input (the `[optimize]` section too, for `optimize`): an example a
+    /// user copies must not exit 2.
+    #[test]
+    fn every_help_example_is_valid_input() {
+        let examples = examples();
+        assert!(examples.len() >= 15, "{} examples found", examples.len());
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for (name, words) in examples {
+            let line = words.join(" ");
+            Cli::try_parse_from(&words).unwrap_or_else(|e| panic!("{line}: {e}"));
+            let sets: Vec<String> = words
+                .windows(2)
+                .filter(|w| w[0] == "--set")
+                .map(|w| w[1].clone())
+                .collect();
+            let job = match words.iter().find(|w| w.ends_with(".toml")) {
+                Some(path) => qzs_job::Job::from_path(&root.join(path), &sets),
+                None => qzs_job::Job::parse(qzs_job::DEFAULT_JOB_TEXT, &sets),
+            }
+            .unwrap_or_else(|e| panic!("{line}: {e}"));
+            if name == "optimize" {
+                qzs_optimize::config::OptimizeConfig::parse(job.optimize_table())
+                    .unwrap_or_else(|e| panic!("{line}: {e}"));
+            }
+        }
     }
 }
