@@ -246,6 +246,22 @@ pub enum CrowdStatus {
 }
 
 impl CrowdStatus {
+    /// Every status, in the order of the docs.
+    pub const ALL: [CrowdStatus; 7] = [
+        CrowdStatus::Ok,
+        CrowdStatus::Stiffened,
+        CrowdStatus::Softened,
+        CrowdStatus::Unstable,
+        CrowdStatus::NoEquilibrium,
+        CrowdStatus::StrokeExceeded,
+        CrowdStatus::Diverged,
+    ];
+
+    /// The status of an output name ([`CrowdStatus::name`]), if it is one.
+    pub fn from_name(name: &str) -> Option<CrowdStatus> {
+        CrowdStatus::ALL.into_iter().find(|c| c.name() == name)
+    }
+
     /// The status's name in outputs.
     pub fn name(self) -> &'static str {
         match self {
@@ -810,23 +826,25 @@ pub(crate) fn integrate_with(
                     }
                 }
                 for (i, e) in nle.iter().enumerate() {
-                    let u = System::dot(&e.end.phi, &x1[..n]);
+                    let (u, _, r, dr) = rates(e.end, &x1);
                     if e.end.exceeded(u) {
                         outside.get_or_insert(u);
                     }
-                    let (_, _, r, dr) = rates(e.end, &x1);
                     r1[i] = (r, dr);
                 }
             }
             for (i, e) in nle.iter().enumerate() {
                 last[i] = Some(hermite(r0[i], r1[i]));
                 let u = System::dot(&e.end.phi, &x1[..n]);
-                if e.end.exceeded(u) || (!u.is_finite() && outside.is_some()) {
-                    let u = if u.is_finite() {
-                        u
-                    } else {
-                        outside.unwrap_or(u)
-                    };
+                // Past the stroke now, or non-finite after an iterate that left it.
+                let left = if e.end.exceeded(u) {
+                    Some(u)
+                } else if u.is_finite() {
+                    None
+                } else {
+                    outside
+                };
+                if let Some(u) = left {
                     return fail(
                         CrowdStatus::StrokeExceeded,
                         &peak,
@@ -878,6 +896,14 @@ mod tests {
             density: CrowdDensity::Class(c),
             ..Crowd::default()
         }
+    }
+
+    #[test]
+    fn status_names_round_trip() {
+        for c in CrowdStatus::ALL {
+            assert_eq!(CrowdStatus::from_name(c.name()), Some(c));
+        }
+        assert_eq!(CrowdStatus::from_name("tolerance_not_met"), None);
     }
 
     #[test]

@@ -224,7 +224,7 @@ impl QzsBackend {
                 .and_then(|c| c.traffic_class())
                 .map(|c| c.name().to_string()),
             density_p_per_m2: density,
-            design_status: "diverged".to_string(),
+            design_status: qzs_solver::crowd::CrowdStatus::Diverged.name().to_string(),
             max_acc_m_s2: f64::NAN,
             mode: None,
             f_hz: f64::NAN,

@@ -10,6 +10,7 @@ use crate::exit::CliError;
 use qzs_plot::heatmap::{self, HeatRequest};
 use qzs_plot::response::{self, ResponseRequest};
 use qzs_plot::{svg_string, Column, Figure, Group, LineChart, Scatter, Series, Size, Table};
+use qzs_solver::crowd::CrowdStatus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -135,13 +136,17 @@ fn numbers(t: &Table, name: &str) -> Option<Vec<f64>> {
 
 /// Adds the design-level columns the report shows but the table lacks: the larger stroke and
 /// support force of the two ends, the comfort class as a number. A crowd check that stopped
-/// (`crowd_design_status` other than `ok`, `stiffened`, `softened`) keeps a partial peak in
+/// (a `crowd_design_status` that is not [`CrowdStatus::integrated`]) keeps a partial peak in
 /// `crowd_max_acc_m_s2`; it is not a result, and the page shows it as missing, so that it
 /// is never ranked or drawn as one.
 fn add_derived(t: &mut Table) {
     let stopped: Option<Vec<bool>> = t.texts("crowd_design_status").ok().map(|st| {
         st.iter()
-            .map(|s| !matches!(s.as_deref(), Some("ok" | "stiffened" | "softened") | None))
+            .map(|s| {
+                s.as_deref()
+                    .and_then(CrowdStatus::from_name)
+                    .is_some_and(|c| !c.integrated())
+            })
             .collect()
     });
     if let (Some(stopped), Some(k)) = (
