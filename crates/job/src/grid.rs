@@ -114,9 +114,13 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<f64>, JobError> {
             }
             let q = (to - from) / step;
             if q < -1e-9 {
-                return Err(JobError::EmptyAxis {
-                    key: key.to_string(),
-                });
+                return Err(bad_axis(
+                    key,
+                    format!(
+                        "from {from} to {to} in steps of {step} has no values: the step must \
+                         go from `from` towards `to` (a negative step counts down)"
+                    ),
+                ));
             }
             let n = (q + 1e-9).floor() + 1.0;
             if n > MAX_RANGE_VALUES {
@@ -148,9 +152,10 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<f64>, JobError> {
                 }
             };
             if count < 1 {
-                return Err(JobError::EmptyAxis {
-                    key: key.to_string(),
-                });
+                return Err(bad_axis(
+                    key,
+                    format!("count {count}: a range has at least 1 value"),
+                ));
             }
             if count as f64 > MAX_RANGE_VALUES {
                 return Err(bad_axis(
@@ -159,7 +164,17 @@ fn range_values(key: &str, t: &toml::Table) -> Result<Vec<f64>, JobError> {
                 ));
             }
             if count == 1 {
-                return Ok(vec![from]);
+                return if from == to {
+                    Ok(vec![from])
+                } else {
+                    Err(bad_axis(
+                        key,
+                        format!(
+                            "count 1 from {from} to {to}: both ends are included, so a range \
+                             with from ≠ to has a count ≥ 2"
+                        ),
+                    ))
+                };
             }
             let n = count as usize;
             Ok((0..n)
@@ -208,6 +223,22 @@ fn axis_values(key: &str, v: &Value) -> Result<Vec<AxisValue>, JobError> {
             key: key.to_string(),
         });
     }
+    // Each value is one design per point of the other axes: a repeat would compute the
+    // same designs twice under two ids, and leave a plot two designs for one cell.
+    for (j, b) in values.iter().enumerate() {
+        if let Some(i) = values[..j].iter().position(|a| a == b) {
+            return Err(bad_axis(
+                key,
+                format!(
+                    "the value {} is given twice (values {} and {}): each value of an axis \
+                     must differ",
+                    b.to_toml(),
+                    i + 1,
+                    j + 1
+                ),
+            ));
+        }
+    }
     Ok(values)
 }
 
@@ -249,7 +280,16 @@ impl Grid {
         let mut axes = Vec::new();
         let mut fields = Vec::new();
         for (key, v) in t {
-            let field = Field::lookup(key).ok_or_else(|| unknown(key))?;
+            let Some(field) = Field::lookup(key) else {
+                if v.is_table() && crate::keys::known_names().iter().any(|n| n == key) {
+                    return Err(bad_axis(
+                        key,
+                        "a grid axis is named by its quoted dotted key, \"support.theta0_deg\" = […]; \
+                         unquoted, TOML reads support.theta0_deg = […] as a table [support]",
+                    ));
+                }
+                return Err(unknown(key));
+            };
             if !field.is_scalar() {
                 return Err(bad_axis(
                     key,
@@ -479,9 +519,10 @@ mod tests {
             }
         );
         let e = grid(r#""support.beta_s" = { from = 1, to = 0.5, step = 0.1 }"#).unwrap_err();
-        assert!(matches!(e, JobError::EmptyAxis { .. }));
+        assert!(matches!(e, JobError::BadAxis { .. }), "{e}");
+        assert!(e.to_string().contains("no values"), "{e}");
         let e = grid(r#""support.beta_s" = { from = 1, to = 0.5, count = 0 }"#).unwrap_err();
-        assert!(matches!(e, JobError::EmptyAxis { .. }));
+        assert!(matches!(e, JobError::BadAxis { .. }), "{e}");
         let e = grid(r#""support.thta0_deg" = [30]"#).unwrap_err();
         assert!(
             e.to_string().contains("did you mean support.theta0_deg"),

@@ -230,6 +230,18 @@ impl Field {
         }
     }
 
+    /// Whether the key takes any number of a range (what an optimizer can vary): a
+    /// scalar key that is neither an integer key nor a text-only key.
+    pub(crate) fn is_continuous(self) -> bool {
+        use Field::*;
+        self.is_scalar()
+            && !self.is_integer()
+            && !matches!(
+                self,
+                PedLoadModel | CrowdClass | Support(_, SupportField::Kind)
+            )
+    }
+
     /// Whether the key is an integer key (written as an integer in the canonical text).
     pub(crate) fn is_integer(self) -> bool {
         matches!(
@@ -286,6 +298,14 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// The known name nearest to `key`, if near enough to be a likely typo.
 pub(crate) fn suggest(key: &str) -> Option<String> {
     let names = known_names();
+    // A section where a key belongs (`--set support.left=…`, an unquoted grid key that
+    // TOML read as a table): name one of its keys, not the section itself.
+    if let Some(first) = names
+        .iter()
+        .find(|n| n.strip_prefix(key).is_some_and(|r| r.starts_with('.')))
+    {
+        return Some(format!("a key of [{key}], such as {first}"));
+    }
     // A key given without its section (`--set length_m=50`): suggest the full key.
     if let Some(full) = names
         .iter()
@@ -295,11 +315,17 @@ pub(crate) fn suggest(key: &str) -> Option<String> {
     }
     let (best, d) = names
         .iter()
+        .filter(|n| *n != key)
         .map(|n| (n, edit_distance(key, n)))
         .min_by_key(|(_, d)| *d)?;
     let limit = (key.chars().count() / 3).max(2);
     (d <= limit).then(|| best.clone())
 }
+
+/// What `support.bars` takes.
+const BARS_ALLOWED: &str = "an integer ≥ 1 (number of bars)";
+/// What `pedestrian.harmonics` takes.
+const HARMONICS_ALLOWED: &str = "an integer from 0 to 4";
 
 /// What `pedestrian.transfer_s` takes.
 const TRANSFER_ALLOWED: &str =
@@ -407,11 +433,22 @@ fn wrong_type(key: &str, expected: &str, v: &Value) -> JobError {
     }
 }
 
+/// A finite number: NaN and the infinities are refused for every key, also for a key
+/// that the support's kind ignores (it still goes into the job's canonical text).
 fn number(key: &str, v: &Value) -> Result<f64, JobError> {
-    match v {
-        Value::Float(f) => Ok(*f),
-        Value::Integer(i) => Ok(*i as f64),
-        _ => Err(wrong_type(key, "a number", v)),
+    let x = match v {
+        Value::Float(f) => *f,
+        Value::Integer(i) => *i as f64,
+        _ => return Err(wrong_type(key, "a number", v)),
+    };
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(JobError::OutOfRange {
+            key: key.to_string(),
+            value: v.to_string(),
+            allowed: "a finite number".to_string(),
+        })
     }
 }
 
@@ -423,13 +460,22 @@ fn integer(key: &str, v: &Value) -> Result<i64, JobError> {
     }
 }
 
-fn count_u32(key: &str, v: &Value) -> Result<u32, JobError> {
+/// A count that must lie in `range`; `allowed` says so in the error.
+fn count_u32(
+    key: &str,
+    v: &Value,
+    range: std::ops::RangeInclusive<u32>,
+    allowed: &str,
+) -> Result<u32, JobError> {
     let i = integer(key, v)?;
-    u32::try_from(i).map_err(|_| JobError::OutOfRange {
-        key: key.to_string(),
-        value: v.to_string(),
-        allowed: "a non-negative integer".to_string(),
-    })
+    u32::try_from(i)
+        .ok()
+        .filter(|n| range.contains(n))
+        .ok_or_else(|| JobError::OutOfRange {
+            key: key.to_string(),
+            value: v.to_string(),
+            allowed: allowed.to_string(),
+        })
 }
 
 fn text<'a>(key: &str, v: &'a Value) -> Result<&'a str, JobError> {
@@ -500,7 +546,7 @@ pub(crate) fn set_field(
         CrowdDuration => s.crowd.get_or_insert_with(Default::default).duration_s = number(key, v)?,
         PedMass => s.pedestrian.mass_kg = number(key, v)?,
         PedFp => s.pedestrian.fp_hz = number(key, v)?,
-        PedHarmonics => s.pedestrian.harmonics = count_u32(key, v)?,
+        PedHarmonics => s.pedestrian.harmonics = count_u32(key, v, 0..=4, HARMONICS_ALLOWED)?,
         PedPhases => {
             let mut p = number_list(key, v)?;
             if p.len() > 4 {
@@ -560,7 +606,7 @@ pub(crate) fn set_field(
                     }
                     _ => return Err(wrong_type(key, "a number (N/m) or \"analytic\"", v)),
                 },
-                SupportField::Bars => P::Count(count_u32(key, v)?),
+                SupportField::Bars => P::Count(count_u32(key, v, 1..=u32::MAX, BARS_ALLOWED)?),
                 SupportField::Admissible => {
                     let l = number_list(key, v)?;
                     if l.len() != 2 {
@@ -640,7 +686,7 @@ fn check_support(sup: &SupportSettings, key: &str, f: SupportField) -> Result<()
         Bars => Err(JobError::OutOfRange {
             key: key.to_string(),
             value: sup.model.bars.to_string(),
-            allowed: "an integer ≥ 1 (number of bars)".to_string(),
+            allowed: BARS_ALLOWED.to_string(),
         }),
         KV => match sup.model.k_v {
             VerticalStiffness::Analytic => Ok(()),
@@ -770,7 +816,7 @@ pub(crate) fn check_field(s: &Settings, field: Field) -> Result<(), JobError> {
                 Err(JobError::OutOfRange {
                     key,
                     value: p.harmonics.to_string(),
-                    allowed: "an integer from 0 to 4".to_string(),
+                    allowed: HARMONICS_ALLOWED.to_string(),
                 })
             }
         }

@@ -166,6 +166,14 @@ impl From<SolverError> for JobError {
     }
 }
 
+/// Whether a dotted job key takes any number of a range (a variable an optimizer can
+/// move continuously), or `None` for a key the job format does not have. Integer keys
+/// (`support.bars`, `solver.modes`, `pedestrian.harmonics`), text keys and list keys
+/// give `Some(false)`.
+pub fn is_continuous_key(key: &str) -> Option<bool> {
+    Field::lookup(key).map(Field::is_continuous)
+}
+
 /// The dotted key of the sweep's Pareto objectives.
 pub const REDUCE_PARETO_KEY: &str = "reduce.pareto";
 
@@ -399,8 +407,14 @@ impl Job {
         let mut layer = Layer::default();
         for (section, v) in &table {
             match section.as_str() {
-                "bridge" | "pedestrian" | "solver" | "crowd" => {
+                "bridge" | "pedestrian" | "solver" => {
                     apply_section(&mut s, &mut layer, section, expect_table(section, v)?)?
+                }
+                "crowd" => {
+                    // The section's presence turns the check on, with no key given too.
+                    let t = expect_table(section, v)?;
+                    s.crowd.get_or_insert_with(Default::default);
+                    apply_section(&mut s, &mut layer, section, t)?
                 }
                 "support" => {
                     let t = expect_table(section, v)?;
@@ -459,10 +473,10 @@ impl Job {
         }
 
         keys::validate(&s)?;
-        let reduce_pareto = reduce_pareto.unwrap_or_default();
-        if !reduce_pareto.is_empty() {
-            objectives::validate(REDUCE_PARETO_KEY, &reduce_pareto, 1)?;
+        if let Some(names) = &reduce_pareto {
+            objectives::validate(REDUCE_PARETO_KEY, names, 1)?;
         }
+        let reduce_pareto = reduce_pareto.unwrap_or_default();
         // An empty [optimize] is the same job as none.
         let optimize = optimize.filter(|t| !t.is_empty());
         let grid = match &grid_table {

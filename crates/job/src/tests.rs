@@ -707,3 +707,101 @@ fn reduce_pareto_is_checked_and_part_of_the_hash() {
         Err(JobError::UnknownKey { .. })
     ));
 }
+
+#[test]
+fn an_empty_crowd_section_turns_the_check_on_with_the_defaults() {
+    let job = parse("[crowd]\n").unwrap();
+    assert_eq!(job.crowd, Some(qzs_solver::crowd::Crowd::default()));
+    assert!(job.has_crowd());
+    assert_ne!(job.hash(), parse("").unwrap().hash());
+    // The same job as the default one, which names TC2 (the default class).
+    assert_eq!(job.hash(), Job::default_job().hash());
+}
+
+#[test]
+fn ignored_support_keys_must_still_be_finite() {
+    for set in [
+        "support.theta0_deg=nan",
+        "support.lambda_n_s_per_m=inf",
+        "support.beta_s=-inf",
+    ] {
+        let e = err("[support]\nkind = \"rigid\"\n", &[set]);
+        assert!(e.contains("a finite number"), "{set}: {e}");
+    }
+}
+
+#[test]
+fn counts_out_of_range_say_the_range_of_their_key() {
+    let e = err("", &["support.bars=-1"]);
+    assert!(e.contains("support.bars = -1") && e.contains("≥ 1"), "{e}");
+    let e = err("", &["support.bars=0"]);
+    assert!(e.contains("≥ 1"), "{e}");
+    let e = err("", &["pedestrian.harmonics=5000000000"]);
+    assert!(e.contains("0 to 4"), "{e}");
+}
+
+#[test]
+fn a_section_given_where_a_key_belongs_is_not_suggested_as_itself() {
+    let e = err("", &["support.left=1"]);
+    assert!(!e.contains("did you mean support.left?"), "{e}");
+    assert!(
+        e.contains("a key of [support.left], such as support.left."),
+        "{e}"
+    );
+    // An unquoted dotted grid key: TOML reads it as a table named by the section.
+    let e = err("[grid]\nsupport.theta0_deg = [30, 45]\n", &[]);
+    assert!(
+        e.contains("quoted dotted key") && !e.contains("did you mean support?"),
+        "{e}"
+    );
+}
+
+#[test]
+fn grid_ranges_and_lists_that_repeat_or_drop_a_value_are_refused() {
+    for (axis, want) in [
+        ("[30, 30.0]", "given twice"),
+        ("[\"qzs\", \"qzs\"]", "given twice"),
+        ("{ from = 0.8, to = 0.8, count = 3 }", "given twice"),
+        ("{ from = 30, to = 50, count = 1 }", "count ≥ 2"),
+        ("{ from = 60, to = 5, step = 2.5 }", "negative step"),
+        ("{ from = 5, to = 60, count = 0 }", "count 0"),
+    ] {
+        let key = if axis.contains("qzs") {
+            "support.kind"
+        } else {
+            "support.theta0_deg"
+        };
+        let e = err(&format!("[grid]\n\"{key}\" = {axis}\n"), &[]);
+        assert!(e.contains(key) && e.contains(want), "{axis}: {e}");
+    }
+    // One value from = to is one value.
+    let job =
+        parse("[grid]\n\"support.theta0_deg\" = { from = 40, to = 40, count = 1 }\n").unwrap();
+    assert_eq!(job.grid.axes[0].values, vec![AxisValue::Number(40.0)]);
+}
+
+#[test]
+fn an_empty_pareto_list_is_refused() {
+    let e = err("[reduce]\npareto = []\n", &[]);
+    assert!(e.contains("reduce.pareto") && e.contains("1 to"), "{e}");
+    let e = err("", &["reduce.pareto=[]"]);
+    assert!(e.contains("reduce.pareto"), "{e}");
+}
+
+#[test]
+fn only_numeric_range_keys_are_continuous() {
+    assert_eq!(is_continuous_key("support.theta0_deg"), Some(true));
+    assert_eq!(is_continuous_key("support.left.k_v_n_per_m"), Some(true));
+    for k in [
+        "support.bars",
+        "solver.modes",
+        "pedestrian.harmonics",
+        "support.kind",
+        "pedestrian.load_model",
+        "crowd.traffic_class",
+        "pedestrian.phases_rad",
+    ] {
+        assert_eq!(is_continuous_key(k), Some(false), "{k}");
+    }
+    assert_eq!(is_continuous_key("support.nope"), None);
+}

@@ -413,6 +413,20 @@ impl OptimizeConfig {
         }
         if let Some(v) = t.get("objective") {
             match v.as_str() {
+                // `objectives = ["worst_x"]` already chose one: `objective` may only repeat it.
+                Some(s)
+                    if RESPONSES.contains(&s) && !c.objectives.is_empty() && s != c.objective =>
+                {
+                    return Err(invalid(
+                        "objective",
+                        v,
+                        &format!(
+                            "the same response as objectives = {:?} (worst_{}), or no \
+                             `objective` key: the two name the search's objective twice",
+                            c.objectives, c.objective
+                        ),
+                    ))
+                }
                 Some(s) if RESPONSES.contains(&s) => c.objective = s.to_string(),
                 _ => {
                     return Err(invalid(
@@ -531,6 +545,15 @@ impl OptimizeConfig {
                         "a scalar job key by its dotted name, e.g. \"support.theta0_deg\"",
                     ));
                 }
+                if qzs_job::is_continuous_key(k) == Some(false) {
+                    return Err(invalid(
+                        &name,
+                        b,
+                        "a key that takes any number of a range; integer keys (support.bars, \
+                         solver.modes, pedestrian.harmonics), text keys and list keys are \
+                         grid axes of a sweep, not variables",
+                    ));
+                }
                 let [low, high] = pair(&name, b)?;
                 if low >= high {
                     return Err(invalid(&name, b, "[low, high] with low < high"));
@@ -606,6 +629,35 @@ mod tests {
                 }
                 other => panic!("{line}: {other:?}"),
             }
+        }
+    }
+
+    #[test]
+    fn objective_and_a_single_objectives_entry_must_agree() {
+        let c =
+            parse("[optimize]\nobjective = \"max_defl_m\"\nobjectives = [\"worst_max_defl_m\"]\n")
+                .unwrap();
+        assert_eq!(c.objective, "max_defl_m");
+        assert_invalid(&[(
+            "objective = \"max_defl_m\"\nobjectives = [\"worst_max_acc_m_s2\"]",
+            "objective",
+            "the same response as objectives",
+        )]);
+    }
+
+    #[test]
+    fn integer_and_text_keys_are_not_variables() {
+        for k in [
+            "support.bars",
+            "solver.modes",
+            "pedestrian.harmonics",
+            "support.kind",
+        ] {
+            assert_invalid(&[(
+                &format!("[optimize.variables]\n\"{k}\" = [1, 6]"),
+                &format!("variables.\"{k}\""),
+                "integer keys",
+            )]);
         }
     }
 
