@@ -140,6 +140,22 @@ mod tests {
         out
     }
 
+    /// Counts of 0 are refused for every command alike, saying what is allowed.
+    #[test]
+    fn a_count_of_zero_is_refused_by_every_command() {
+        for line in [
+            "qzs sweep --threads 0 --out d",
+            "qzs sweep --chunk-runs 0 --out d",
+            "qzs optimize --threads 0 --out d",
+            "qzs bench --repeat 0",
+        ] {
+            let e = Cli::try_parse_from(line.split(' ')).err().expect(line);
+            assert_eq!(e.exit_code(), 2, "{line}");
+            assert!(e.to_string().contains("a whole number ≥ 1"), "{line}: {e}");
+        }
+        assert!(Cli::try_parse_from("qzs optimize --threads 2 --out d".split(' ')).is_ok());
+    }
+
     /// Every example of every `--help` parses, and the job it names with its `--set`
     /// values is valid input (the `[optimize]` section too, for `optimize`): an example a
     /// user copies must not exit 2.

@@ -67,6 +67,13 @@ fn negative_stiffness_is_bad_input() {
 }
 
 #[test]
+fn a_typo_in_optimize_is_bad_input_for_every_command() {
+    // `[optimize]` is part of the job and its hash: a sweep or simulate must not accept
+    // a misspelt key there and record it silently.
+    assert_bad_input(&["--set", "optimize.populaton=30"], "populaton");
+}
+
+#[test]
 fn theta0_outside_0_90_is_bad_input() {
     assert_bad_input(
         &["--set", "support.theta0_deg=95"],

@@ -35,7 +35,7 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Time the 51-run sweep this many times per step count (the median is reported).
-    #[arg(long, default_value_t = 9)]
+    #[arg(long, default_value_t = 9, value_parser = super::at_least_one::<usize>)]
     repeat: usize,
     /// Relative tolerance of the reference runs.
     #[arg(long, default_value = "1e-11")]
@@ -266,7 +266,7 @@ pub fn run(args: Args) -> Result<()> {
     let model = job.model.clone();
     let peds = model.pedestrians_at(&bench_pacing_hz());
     let design = Design::new(&model).context("building the design")?;
-    let repeat = args.repeat.max(1);
+    let repeat = args.repeat;
     let t_ref = Instant::now();
     let refs: Vec<RunResult> = if args.skip_reference {
         Vec::new()

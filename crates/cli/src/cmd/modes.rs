@@ -22,10 +22,17 @@ pub struct JobArgs {
 impl JobArgs {
     /// Reads and validates the job (bad input: exit 2).
     pub fn load(&self) -> anyhow::Result<Job> {
-        Ok(match &self.job {
+        let job = match &self.job {
             Some(path) => Job::from_path(path, &self.sets)?,
             None => Job::parse(qzs_job::DEFAULT_JOB_TEXT, &self.sets)?,
-        })
+        };
+        // `[optimize]` is part of the job (and of its hash) for every command: a typo in it
+        // is bad input for a sweep too, not a silent change of the job.
+        if let Some(t) = job.optimize_table() {
+            qzs_optimize::config::OptimizeConfig::parse(Some(t))
+                .map_err(|e| crate::exit::CliError::bad_input(format!("[optimize]: {e}")))?;
+        }
+        Ok(job)
     }
 }
 

@@ -33,9 +33,9 @@ use std::time::{Duration, Instant};
 pub struct Args {
     #[command(flatten)]
     target: JobOutArgs,
-    /// Worker threads (0: all cores). The result does not depend on it.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    threads: usize,
+    /// Worker threads (default: all cores). The result does not depend on it.
+    #[arg(long, value_name = "N", value_parser = super::at_least_one::<usize>)]
+    threads: Option<usize>,
     /// Testing aid: optimize an analytic function (sphere, rosenbrock, rastrigin,
     /// constrained-sphere; zdt1, zdt2 with two or more objectives) instead of the
     /// bridge, with the job's search settings.
@@ -224,9 +224,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.target.job.load()?;
     let config = OptimizeConfig::parse(job.optimize_table()).map_err(map_err)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
+        .num_threads(args.threads.unwrap_or(0))
         .build()
-        .map_err(|e| CliError::bad_input(format!("--threads {}: {e}", args.threads)))?;
+        .map_err(|e| CliError::bad_input(format!("--threads {:?}: {e}", args.threads)))?;
     if config.is_multi() {
         return run_multi(&args, &job, &config, &pool);
     }

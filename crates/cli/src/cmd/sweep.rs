@@ -123,7 +123,7 @@ pub const INTERRUPTED: i32 = 130;
 #[derive(clap::Args)]
 pub struct RunOpts {
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::at_least_one::<usize>)]
     threads: Option<usize>,
     /// Compute only shard i of N (1-based; chunk c belongs to shard (c mod N)+1), or `auto`
     /// (SLURM_ARRAY_TASK_ID/COUNT[/MIN], or JOB_COMPLETION_INDEX with QZS_SHARD_TOTAL).
@@ -161,7 +161,7 @@ pub struct Args {
     #[arg(long)]
     force_engine_change: bool,
     /// Target runs per chunk for a new folder (chunks hold whole designs; default 256).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::at_least_one::<u64>)]
     chunk_runs: Option<u64>,
 }
 
