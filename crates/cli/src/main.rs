@@ -110,9 +110,21 @@ fn limit_isa_from_env() -> anyhow::Result<()> {
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = limit_isa_from_env().and_then(|()| cli.command.run()) {
-        eprintln!("error: {e:#}");
-        std::process::exit(exit::code_of(&e));
+    // A panic is a bug: exit code 1 like any other failure (docs/guarantees.md), not
+    // Rust's 101. The panic hook has printed its message and location.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        limit_isa_from_env().and_then(|()| cli.command.run())
+    }));
+    match result {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(exit::code_of(&e));
+        }
+        Err(_) => {
+            eprintln!("error: qzs stopped on an internal error (a bug: please report it)");
+            std::process::exit(1);
+        }
     }
 }
 

@@ -65,7 +65,8 @@ pub trait Backend: Sync {
         designs: Range<u64>,
         path: &Path,
     ) -> Result<ChunkSummary, SweepError>;
-    /// Whether the committed file at `path` is a complete, readable chunk.
+    /// Whether the committed file at `path` is a complete chunk whose content matches its
+    /// checksum (called for every committed chunk of a resumed shard, on the worker pool).
     fn chunk_is_valid(&self, path: &Path) -> bool;
     /// Runs by status of a committed chunk, read from the file itself.
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError>;

@@ -107,6 +107,47 @@ pub fn reduce_marker(dir: &Path) -> PathBuf {
     dir.join("reduce.json")
 }
 
+/// A fingerprint of the committed chunk files as they are now: each one's index, size,
+/// inode and modification time, hashed. A chunk rewritten since (`--retry-failed`,
+/// another shard, a recomputed corrupt file) is a new file under the same name (atomic
+/// rename), so the fingerprint changes.
+fn chunks_fingerprint(dir: &Path, chunk_count: u64) -> String {
+    use sha2::{Digest, Sha256};
+    use std::os::unix::fs::MetadataExt;
+    let mut h = Sha256::new();
+    for c in 0..chunk_count {
+        if let Ok(m) = fs::metadata(chunk_path(dir, c)) {
+            h.update(
+                format!(
+                    "{c} {} {} {}.{}\n",
+                    m.len(),
+                    m.ino(),
+                    m.mtime(),
+                    m.mtime_nsec()
+                )
+                .as_bytes(),
+            );
+        }
+    }
+    format!("{:x}", h.finalize())
+}
+
+/// Whether `DIR/reduce.json` says the final tables are current: written by a complete
+/// reduce of this job (`job_hash`, the manifest's) from the chunk files there are now.
+/// A reduce that ran while chunks were being rewritten, or before `--force-job-change`,
+/// is not current.
+pub fn reduce_is_current(dir: &Path, job_hash: &str, chunk_count: u64) -> bool {
+    let Ok(text) = fs::read_to_string(reduce_marker(dir)) else {
+        return false;
+    };
+    let Ok(m) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return false;
+    };
+    m["complete"] == true
+        && m["job_hash"] == job_hash
+        && m["chunks_fingerprint"] == chunks_fingerprint(dir, chunk_count).as_str()
+}
+
 /// The chunk index in a chunk-folder file name (`chunk-000012.parquet`, `.chunk-000012.parquet.tmp-9`, ...).
 pub fn chunk_index_of_name(name: &str) -> Option<u64> {
     let rest = name.trim_start_matches('.').strip_prefix("chunk-")?;
@@ -225,9 +266,18 @@ fn check_compatible<B: Backend>(
             m.format_version
         )));
     }
-    if !engine_compatible(ENGINE_VERSION, &m.engine_version)
-        || m.schema_version != backend.schema_version()
-    {
+    if m.schema_version != backend.schema_version() {
+        // Not even when forced: this engine cannot read the committed chunks, so it would
+        // delete them as corrupt and recompute everything.
+        return Err(SweepError::refused(format!(
+            "{dir}: its chunks are of table schema {} (engine {}), this engine {ENGINE_VERSION} reads and writes schema {}; \
+             they cannot be continued, also not with --force-engine-change: use a new output folder",
+            m.schema_version,
+            m.engine_version,
+            backend.schema_version()
+        )));
+    }
+    if !engine_compatible(ENGINE_VERSION, &m.engine_version) {
         let what = format!(
             "engine {} (schema {}) made this folder, this is engine {ENGINE_VERSION} (schema {})",
             m.engine_version,
@@ -261,7 +311,7 @@ fn check_compatible<B: Backend>(
             let hint = if shape_same {
                 "use a new output folder, `qzs resume DIR` to continue the stored job, or --force-job-change to continue anyway (recorded in the manifest)"
             } else {
-                "the grid itself changed, so the committed chunks cannot be reused: use a new output folder"
+                "the grid itself changed (its axes, their sizes or their values), so the committed chunks cannot be reused: use a new output folder"
             };
             return Err(SweepError::refused(format!(
                 "{dir} holds a different job: {listed}; {hint}"
@@ -288,6 +338,39 @@ fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
             if holder.is_empty() { "pid unknown".to_string() } else { holder }
         ))),
     }
+}
+
+/// Holds `DIR/locks/split-N.lock` shared for a shard of N, after checking that no process
+/// of another split (a shard of M ≠ N) runs: shards of different splits own overlapping
+/// chunks, so one would recompute (and remove the temporary files of) the other's. Each
+/// process takes its own split's lock before it looks at the others', so of two that start
+/// together at least one sees the other.
+fn take_split_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
+    let locks = dir.join("locks");
+    let own = locks.join(format!("split-{}.lock", shard.total));
+    let lock = FileLock::shared(&own).map_err(|e| SweepError::io(&own, e))?;
+    let rd = fs::read_dir(&locks).map_err(|e| SweepError::io(&locks, e))?;
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(n) = name
+            .strip_prefix("split-")
+            .and_then(|r| r.strip_suffix(".lock"))
+            .and_then(|n| n.parse::<u64>().ok())
+        else {
+            continue;
+        };
+        if n != shard.total
+            && FileLock::is_held(&e.path()).map_err(|err| SweepError::io(e.path(), err))?
+        {
+            return Err(SweepError::refused(format!(
+                "{}: a sweep split into {n} shard(s) is running there; shard {shard} (a split into {}) cannot run beside it, \
+                 as the two splits own overlapping chunks: wait for it to end, or run a shard i/{n}",
+                dir.display(),
+                shard.total
+            )));
+        }
+    }
+    Ok(lock)
 }
 
 /// Takes `DIR/locks/dir.lock`, waiting for its holder: held while the manifest is written
@@ -384,7 +467,7 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     // Phase B: folder, locks, manifest. The locks are held to the end.
     let _locks = sweep.open_folder()?;
     // Phase C: what is left to compute, then compute it.
-    let scan = sweep.resume_scan()?;
+    let scan = sweep.resume_scan(threads)?;
     let (computed, runs_computed) = sweep.compute(&scan, threads)?;
     // Phase D: reduce when every chunk of every shard is there.
     let missing = missing_chunks(&opts.out_dir, plan.chunk_count);
@@ -399,13 +482,13 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
     let dir = opts.out_dir.as_path();
     if missing.is_empty() {
         let _dir_lock = dir_lock(dir)?;
-        if reduce_marker(dir).exists() {
+        if reduce_is_current(dir, &backend.job_hash(), plan.chunk_count) {
             opts.say(
                 Level::Info,
                 &format!("final tables are current: {}", dir.display()),
             );
         } else {
-            let line = reduce_locked(backend, dir, &plan, false)?;
+            let line = reduce_locked(backend, dir, &plan, &backend.job_hash(), false)?;
             opts.say(Level::Info, &line);
             outcome.reduced = true;
         }
@@ -455,6 +538,7 @@ fn chunk_plan<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<ChunkPlan,
 /// The locks a sweep process holds while it runs: its shard's, and the running lock
 /// (shared by every running sweep of the folder).
 struct FolderLocks {
+    _split: FileLock,
     _shard: FileLock,
     _running: FileLock,
 }
@@ -547,6 +631,7 @@ impl<B: Backend> Sweep<'_, B> {
     fn open_folder(&self) -> Result<FolderLocks, SweepError> {
         mkdir(&self.dir.join("chunks"))?;
         mkdir(&self.dir.join("locks"))?;
+        let split = take_split_lock(self.dir, self.shard)?;
         let shard_lock = take_shard_lock(self.dir, self.shard)?;
         // Every running sweep holds this lock shared; holding it exclusively proves no other
         // sweep runs (and temporary files are safe to remove).
@@ -592,6 +677,7 @@ impl<B: Backend> Sweep<'_, B> {
             );
         }
         Ok(FolderLocks {
+            _split: split,
             _shard: shard_lock,
             _running: running,
         })
@@ -599,17 +685,30 @@ impl<B: Backend> Sweep<'_, B> {
 
     /// The resume scan: which of the shard's chunks are committed and valid (and, with
     /// `--retry-failed`, free of failures); corrupt ones are removed to be recomputed.
-    fn resume_scan(&self) -> Result<Scan, SweepError> {
+    fn resume_scan(&self, threads: usize) -> Result<Scan, SweepError> {
         let mut scan = Scan {
             todo: Vec::new(),
             chunks_before: 0,
             runs_before: 0,
         };
         let (mut corrupt, mut retried) = (0u64, 0u64);
+        // The committed chunks are checked in full (their checksum too) on the pool.
+        let existing: Vec<u64> = self
+            .shard
+            .chunks(self.plan.chunk_count)
+            .filter(|&c| chunk_path(self.dir, c).exists())
+            .collect();
+        let valid: std::collections::HashSet<u64> = worker_pool(threads)?.install(|| {
+            existing
+                .par_iter()
+                .copied()
+                .filter(|&c| self.backend.chunk_is_valid(&chunk_path(self.dir, c)))
+                .collect()
+        });
         for c in self.shard.chunks(self.plan.chunk_count) {
             let p = chunk_path(self.dir, c);
-            if p.exists() {
-                if !self.backend.chunk_is_valid(&p) {
+            if existing.binary_search(&c).is_ok() {
+                if !valid.contains(&c) {
                     remove_if_exists(&summary_path(self.dir, c))?;
                     remove_if_exists(&p)?;
                     corrupt += 1;
@@ -660,15 +759,11 @@ impl<B: Backend> Sweep<'_, B> {
             ),
             (self.plan.shard_runs(self.shard), scan.runs_before),
             self.opts.observer.clone(),
-        )?;
+        );
         let counters = reporter.counters();
         let abort = AtomicBool::new(false);
         let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))?;
-        pool.install(|| {
+        worker_pool(threads)?.install(|| {
             scan.todo.par_iter().with_max_len(1).for_each(|&c| {
                 if fsutil::stop_requested() || abort.load(Ordering::SeqCst) {
                     return;
@@ -700,18 +795,26 @@ impl<B: Backend> Sweep<'_, B> {
         let computed = counters.chunks.load(Ordering::SeqCst);
         let runs_computed = counters.runs.load(Ordering::SeqCst);
         if let Some(e) = first_error.into_inner().expect("not poisoned") {
-            let _ = reporter.finish("failed");
+            reporter.finish("failed");
             return Err(e);
         }
         if fsutil::stop_requested() && computed < scan.todo.len() as u64 {
-            reporter.finish("interrupted")?;
+            reporter.finish("interrupted");
             return Err(SweepError::Interrupted {
                 chunks_done: computed,
             });
         }
-        reporter.finish("finished")?;
+        reporter.finish("finished");
         Ok((computed, runs_computed))
     }
+}
+
+/// The pool of `threads` workers that checks and computes the chunks.
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, SweepError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))
 }
 
 /// Reduces while holding the folder lock: into a temporary folder, then renamed into place.
@@ -719,6 +822,7 @@ fn reduce_locked<B: Backend>(
     backend: &B,
     dir: &Path,
     plan: &ChunkPlan,
+    job_hash: &str,
     partial: bool,
 ) -> Result<String, SweepError> {
     let chunks: Vec<PathBuf> = (0..plan.chunk_count)
@@ -731,6 +835,9 @@ fn reduce_locked<B: Backend>(
     }
     mkdir(&tmp)?;
     remove_if_exists(&reduce_marker(dir))?;
+    // Taken before the chunks are read: a chunk rewritten while they are read makes the
+    // marker stale, and the rewriting sweep reduces again.
+    let fingerprint = chunks_fingerprint(dir, plan.chunk_count);
     let line = backend.reduce(&chunks, &tmp, partial)?;
     let rd = fs::read_dir(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
     for e in rd.flatten() {
@@ -745,6 +852,8 @@ fn reduce_locked<B: Backend>(
             "chunks": plan.chunk_count,
             "runs": plan.run_count(),
             "reduced_unix_s": now_unix_s(),
+            "job_hash": job_hash,
+            "chunks_fingerprint": fingerprint,
         });
         let path = reduce_marker(dir);
         atomic::write_atomic(&path, marker.to_string().as_bytes())
@@ -775,7 +884,7 @@ pub fn reduce_dir<B: Backend>(
             missing_by_shard(&missing, &shard_totals_seen(dir))
         )));
     }
-    reduce_locked(backend, dir, &plan, !missing.is_empty())
+    reduce_locked(backend, dir, &plan, &m.job_hash, !missing.is_empty())
 }
 
 /// The shard counts N seen in a folder's progress files (1 if none).

@@ -20,6 +20,8 @@ struct Fake {
     failing: Vec<u64>,
     broken: AtomicBool,
     computed: Mutex<Vec<u64>>,
+    /// The first value of the design axis (its values are `first..first + designs`).
+    first: u64,
 }
 
 impl Fake {
@@ -31,6 +33,7 @@ impl Fake {
             failing: vec![],
             broken: AtomicBool::new(false),
             computed: Mutex::new(vec![]),
+            first: 0,
         }
     }
     fn computed(&self) -> Vec<u64> {
@@ -60,10 +63,14 @@ impl Backend for Fake {
             AxisInfo {
                 key: "d".into(),
                 len: self.designs,
+                values: (self.first..self.first + self.designs)
+                    .map(|d| d.to_string())
+                    .collect(),
             },
             AxisInfo {
                 key: "pedestrian.fp_hz".into(),
                 len: self.fps,
+                values: (0..self.fps).map(|f| f.to_string()).collect(),
             },
         ]
     }
@@ -301,9 +308,87 @@ fn changed_job_refused_or_forced_and_recorded() {
         m.overrides[0].differences,
         vec!["solver.modes: 2 → 3".to_string()]
     );
+    // The forced change was reduced again: the tables are the new job's.
+    assert!(folder_status(&dir).unwrap().reduced);
     // A different grid shape is refused even when forced.
     let e = Fake::new(5, 2);
     assert!(matches!(run_sweep(&e, &o), Err(SweepError::Refused { .. })));
+    // So are other values on an axis of the same size: the chunks hold the old ones.
+    let mut f = Fake::new(4, 2);
+    f.text = f.text.replace("modes = 2", "modes = 4");
+    f.first = 10;
+    let err = run_sweep(&f, &o).unwrap_err();
+    assert!(
+        matches!(err, SweepError::Refused { .. }) && err.to_string().contains("values"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_folder_of_another_table_schema_is_refused_even_when_forced() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(4, 2);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    let path = dir.join("manifest.json");
+    let text = fs::read_to_string(&path).unwrap();
+    fs::write(
+        &path,
+        text.replace("\"schema_version\": 1", "\"schema_version\": 0"),
+    )
+    .unwrap();
+    let mut o = opts(&dir);
+    o.force_engine_change = true;
+    let err = run_sweep(&b, &o).unwrap_err();
+    assert!(
+        matches!(err, SweepError::Refused { .. }) && err.to_string().contains("schema 0"),
+        "{err}"
+    );
+    // Nothing was removed.
+    assert!(chunk_path(&dir, 0).exists());
+}
+
+#[test]
+fn a_chunk_rewritten_after_the_reduce_makes_the_tables_stale() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(10, 4);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    assert!(folder_status(&dir).unwrap().reduced);
+    // Another process rewrites a chunk after the reduce (a --retry-failed beside a
+    // `qzs reduce`, or a second shard): a new file under the same name.
+    let c2 = chunk_path(&dir, 2);
+    let text = fs::read_to_string(&c2).unwrap();
+    qzs_table::atomic::write_replace(&c2, text.replace("8 ok", "8 ok ").as_bytes()).unwrap();
+    let st = folder_status(&dir).unwrap();
+    assert!(st.complete && !st.reduced, "{st:?}");
+    // The next sweep has nothing to compute, and reduces again.
+    let out = run_sweep(&b, &opts(&dir)).unwrap();
+    assert_eq!((out.chunks_computed, out.reduced), (0, true));
+    assert!(fs::read_to_string(dir.join("runs.txt"))
+        .unwrap()
+        .contains("8 ok \n"));
+    assert!(folder_status(&dir).unwrap().reduced);
+}
+
+#[test]
+fn shards_of_another_split_cannot_run_beside_one() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(8, 2);
+    // A shard of a split into 4 is running (holds its split's lock shared).
+    let running = qzs_table::lock::FileLock::shared(&dir.join("locks/split-4.lock")).unwrap();
+    let err = run_sweep(&b, &opts(&dir)).unwrap_err();
+    assert!(
+        matches!(err, SweepError::Refused { .. }) && err.to_string().contains("split into 4"),
+        "{err}"
+    );
+    assert!(b.computed().is_empty());
+    // A shard of the same split runs beside it.
+    let mut o = opts(&dir);
+    o.shard = Shard::new(2, 4).unwrap();
+    run_sweep(&b, &o).unwrap();
+    drop(running);
+    // Once it has ended, another split may continue the folder.
+    let out = run_sweep(&b, &opts(&dir)).unwrap();
+    assert!(out.complete);
 }
 
 #[test]
@@ -387,4 +472,33 @@ fn not_enough_disk_is_bad_input_and_writes_nothing() {
     assert!(matches!(err, SweepError::BadInput { .. }), "{err}");
     assert!(err.to_string().contains("free"), "{err}");
     assert!(!dir.exists());
+}
+
+#[test]
+fn status_lists_the_shards_of_a_split_that_never_ran() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(12, 2);
+    let mut o = opts(&dir);
+    o.shard = Shard::new(1, 3).unwrap();
+    run_sweep(&b, &o).unwrap();
+    let st = folder_status(&dir).unwrap();
+    let shards: Vec<(&str, &str)> = st
+        .shards
+        .iter()
+        .map(|s| (s.shard.as_str(), s.state.as_str()))
+        .collect();
+    assert_eq!(
+        shards,
+        vec![
+            ("1/3", "finished"),
+            ("2/3", "not_started"),
+            ("3/3", "not_started")
+        ]
+    );
+    assert_eq!(st.shards[0].host, qzs_table::lock::host_name());
+    assert!(
+        st.to_text().contains("shard 2/3: chunks 0/1 not started"),
+        "{}",
+        st.to_text()
+    );
 }

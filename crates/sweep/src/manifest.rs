@@ -16,6 +16,10 @@ pub struct AxisInfo {
     pub key: String,
     /// Number of values.
     pub len: u64,
+    /// The values, each as its TOML text (`42.5`, `"qzs"`): a forced job change must keep
+    /// them, since committed chunks hold the old values. Empty in folders made before 0.6.
+    #[serde(default)]
+    pub values: Vec<String>,
 }
 
 /// An explicit override of a refusal, recorded for the record.
@@ -225,6 +229,7 @@ mod tests {
             axes: vec![AxisInfo {
                 key: "support.beta_s".into(),
                 len: 2,
+                values: vec!["0.8".into(), "0.9".into()],
             }],
             design_count: 2,
             run_count: 8,

@@ -24,6 +24,10 @@ pub struct ProgressFile {
     pub shard_total: u64,
     /// Process id of the sweep.
     pub pid: u32,
+    /// The host the sweep runs on (its pid is only checked there). Empty in files of
+    /// engines before 0.6.
+    #[serde(default)]
+    pub host: String,
     /// `running`, `finished`, `interrupted` or `failed`.
     pub state: String,
     /// When this session started, seconds since the Unix epoch.
@@ -85,6 +89,7 @@ struct Fixed {
     runs_before: u64,
     started: Instant,
     started_unix_s: f64,
+    host: String,
 }
 
 /// Seconds until `left` runs are done at `rate` runs per second: 0 when none are left,
@@ -115,6 +120,7 @@ impl Fixed {
             shard_index: self.shard.index,
             shard_total: self.shard.total,
             pid: std::process::id(),
+            host: self.host.clone(),
             state: state.to_string(),
             started_unix_s: self.started_unix_s,
             updated_unix_s: now_unix_s(),
@@ -184,7 +190,7 @@ impl Reporter {
         chunks: (u64, u64),
         runs: (u64, u64),
         observer: Arc<dyn Observer>,
-    ) -> Result<Reporter, SweepError> {
+    ) -> Reporter {
         let ((chunks_total, chunks_before), (runs_total, runs_before)) = (chunks, runs);
         let fixed = Arc::new(Fixed {
             dir: dir.to_path_buf(),
@@ -195,12 +201,17 @@ impl Reporter {
             runs_before,
             started: Instant::now(),
             started_unix_s: now_unix_s(),
+            host: qzs_table::lock::host_name(),
         });
         let counters = Arc::new(Counters {
             runs: AtomicU64::new(0),
             chunks: AtomicU64::new(0),
         });
-        fixed.write(&counters, "running")?;
+        // A progress file that cannot be written is a warning, not a failed sweep: the
+        // chunks are what matters (docs/guarantees.md).
+        if let Err(e) = fixed.write(&counters, "running") {
+            observer.message(Level::Warning, &format!("warning: progress file: {e}"));
+        }
         let done = Arc::new(AtomicBool::new(false));
         let last_error = Arc::new(Mutex::new(None));
         let thread = {
@@ -226,14 +237,14 @@ impl Reporter {
                 }
             })
         };
-        Ok(Reporter {
+        Reporter {
             fixed,
             counters,
             done,
             thread: Some(thread),
             observer,
             last_error,
-        })
+        }
     }
 
     /// The counters the workers increment.
@@ -242,19 +253,20 @@ impl Reporter {
     }
 
     /// Stops the reporter and writes the final state (`finished`, `interrupted`, `failed`).
-    pub fn finish(mut self, state: &str) -> Result<ProgressFile, SweepError> {
+    /// A file that cannot be written is a warning to the observer.
+    pub fn finish(mut self, state: &str) -> ProgressFile {
         self.done.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-        self.fixed.write(&self.counters, state)?;
-        if let Some(e) = self.last_error.lock().expect("not poisoned").take() {
+        let last_error = self.last_error.lock().expect("not poisoned").take();
+        if let Some(e) = self.fixed.write(&self.counters, state).err().or(last_error) {
             self.observer
                 .message(Level::Warning, &format!("warning: progress file: {e}"));
         }
         let last = self.fixed.snapshot(&self.counters, state);
         self.observer.progress(&last);
-        Ok(last)
+        last
     }
 }
 
@@ -307,11 +319,10 @@ mod tests {
             }
         }
         let seen = Arc::new(Recorder::default());
-        let r =
-            Reporter::start(d.path(), Shard::ALL, (10, 2), (1_200_000, 0), seen.clone()).unwrap();
+        let r = Reporter::start(d.path(), Shard::ALL, (10, 2), (1_200_000, 0), seen.clone());
         r.counters().runs.store(12_000, Ordering::SeqCst);
         r.counters().chunks.store(3, Ordering::SeqCst);
-        let p = r.finish("interrupted").unwrap();
+        let p = r.finish("interrupted");
         assert_eq!(
             (p.chunks_done, p.runs_done, p.state.as_str()),
             (5, 12_000, "interrupted")

@@ -321,6 +321,7 @@ impl Backend for QzsBackend {
             .map(|a| AxisInfo {
                 key: a.key.clone(),
                 len: a.values.len() as u64,
+                values: a.values.iter().map(|v| v.to_toml().to_string()).collect(),
             })
             .collect()
     }
@@ -427,7 +428,10 @@ impl Backend for QzsBackend {
     }
 
     fn chunk_is_valid(&self, path: &Path) -> bool {
-        qzs_table::chunk_is_valid(path, &self.layout)
+        // The full check (docs/guarantees.md): footer, metadata, row count, every value
+        // against the grid and the content checksum. A corrupt data page with an intact
+        // footer is found here and recomputed, instead of failing every later reduce.
+        qzs_table::read_chunk(path, &self.layout).is_ok()
     }
 
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError> {
@@ -512,6 +516,28 @@ modes = 2
         assert_eq!(s.runs, 6);
         assert!(b.chunk_is_valid(&p));
         assert_eq!(b.summarize_chunk(0, &p).unwrap(), s);
+        // A corrupt data page behind an intact footer: the resume check reads the data
+        // and its checksum, where the footer check alone would keep the file.
+        let good = std::fs::read(&p).unwrap();
+        let footer_len =
+            u32::from_le_bytes(good[good.len() - 8..good.len() - 4].try_into().unwrap());
+        let data_end = good.len() - 8 - footer_len as usize;
+        // Offsets inside the column chunks (here the first ~60 % before the footer; the
+        // page index behind them is not data).
+        for at in [data_end / 4, data_end / 3, data_end / 2] {
+            let mut bad = good.clone();
+            bad[at] ^= 0x5a;
+            std::fs::write(&p, &bad).unwrap();
+            assert!(
+                qzs_table::chunk_is_valid(&p, &b.layout),
+                "footer intact at {at}"
+            );
+            assert!(
+                !b.chunk_is_valid(&p),
+                "byte {at} of {data_end} corrupted, not found"
+            );
+        }
+        std::fs::write(&p, &good).unwrap();
 
         let model = b.job().design_model(2).unwrap();
         let f = b.all_failed(

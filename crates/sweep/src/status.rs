@@ -27,10 +27,14 @@ pub struct ShardStatus {
     pub chunks_total: u64,
     /// Chunks of this shard committed.
     pub chunks_done: u64,
-    /// `running`, `finished`, `interrupted`, `failed` or `stopped` (a process that died).
+    /// `running`, `finished`, `interrupted`, `failed`, `stopped` (a process that died) or
+    /// `not_started` (a shard of a split seen in the folder that has no progress file: it
+    /// never ran, e.g. cancelled while pending, or was refused before computing).
     pub state: String,
-    /// Process id of the last process on this shard.
+    /// Process id of the last process on this shard (0 for one that never started).
     pub pid: u32,
+    /// The host it ran on (empty if unknown).
+    pub host: String,
     /// Its throughput, runs/s.
     pub runs_per_s: f64,
     /// Seconds since its progress file was written.
@@ -144,10 +148,15 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
     let now = now_unix_s();
     let mut shards = vec![];
     let mut rate = 0.0;
-    for p in read_progress_files(dir) {
+    let this_host = qzs_table::lock::host_name();
+    let progress = read_progress_files(dir);
+    for p in &progress {
         let ago = (now - p.updated_unix_s).max(0.0);
         let mut state = p.state.clone();
-        if state == "running" && (!process_runs(p.pid) || ago > STALE_S) {
+        // The pid is only checked on the host that wrote it (`qzs status` on a login node
+        // watches shards on compute nodes); elsewhere a stale file says it died.
+        let local = p.host.is_empty() || p.host == this_host;
+        if state == "running" && ((local && !process_runs(p.pid)) || ago > STALE_S) {
             state = "stopped".into();
         }
         if state == "running" {
@@ -164,13 +173,43 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
             chunks_done: committed.iter().filter(|&&c| s.owns(c)).count() as u64,
             state,
             pid: p.pid,
+            host: p.host.clone(),
             runs_per_s: p.runs_per_s,
             updated_s_ago: ago,
         });
     }
+    // The shards of each split seen that never wrote a progress file but own missing
+    // chunks: the ones to resubmit are listed too.
+    for total in crate::engine::shard_totals_seen(dir) {
+        for index in 1..=total {
+            let s = Shard { index, total };
+            let seen = progress
+                .iter()
+                .any(|p| (p.shard_index, p.shard_total) == (index, total));
+            let chunks_total = s.chunks(plan.chunk_count).count() as u64;
+            let chunks_done = committed.iter().filter(|&&c| s.owns(c)).count() as u64;
+            if !seen && chunks_done < chunks_total {
+                shards.push(ShardStatus {
+                    shard: s.to_string(),
+                    chunks_total,
+                    chunks_done,
+                    state: "not_started".into(),
+                    pid: 0,
+                    host: String::new(),
+                    runs_per_s: 0.0,
+                    updated_s_ago: 0.0,
+                });
+            }
+        }
+    }
+    shards.sort_by_key(|s| {
+        let (i, n) = s.shard.split_once('/').unwrap_or(("0", "0"));
+        (n.parse::<u64>().unwrap_or(0), i.parse::<u64>().unwrap_or(0))
+    });
     let running = shards.iter().any(|s| s.state == "running");
     let left = plan.run_count().saturating_sub(runs_done);
     let complete = committed.len() as u64 == plan.chunk_count;
+    let reduced = complete && crate::engine::reduce_is_current(dir, &m.job_hash, plan.chunk_count);
     Ok(FolderStatus {
         dir: dir.display().to_string(),
         job_hash: m.job_hash,
@@ -191,7 +230,7 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
         eta_s: crate::progress::eta_s(left, rate),
         running,
         complete,
-        reduced: complete && crate::engine::reduce_marker(dir).exists(),
+        reduced,
         shards,
     })
 }
@@ -238,8 +277,20 @@ impl FolderStatus {
             s += "no sweep running\n";
         }
         for sh in &self.shards {
+            if sh.state == "not_started" {
+                s += &format!(
+                    "shard {}: chunks {}/{} not started (no process has run it: submit it again)\n",
+                    sh.shard, sh.chunks_done, sh.chunks_total
+                );
+                continue;
+            }
+            let host = if sh.host.is_empty() {
+                String::new()
+            } else {
+                format!(" on {}", sh.host)
+            };
             s += &format!(
-                "shard {}: chunks {}/{} {} (pid {}, {:.0} runs/s, updated {} ago)\n",
+                "shard {}: chunks {}/{} {} (pid {}{host}, {:.0} runs/s, updated {} ago)\n",
                 sh.shard,
                 sh.chunks_done,
                 sh.chunks_total,

@@ -86,6 +86,34 @@ impl FileLock {
         Ok((FileLock { file }, alone))
     }
 
+    /// Takes the lock shared, waiting for an exclusive holder. Creates the file (and its
+    /// folder) when missing.
+    pub fn shared(path: &Path) -> io::Result<FileLock> {
+        let lock = FileLock {
+            file: open_lock(path)?,
+        };
+        lock.share()?;
+        Ok(lock)
+    }
+
+    /// Whether another process holds the lock (shared or exclusive), found by taking it
+    /// exclusively for an instant without waiting. A missing file is not held.
+    pub fn is_held(path: &Path) -> io::Result<bool> {
+        let file = match OpenOptions::new().read(true).write(true).open(path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(false),
+            Err(e) => return Err(e),
+        };
+        match file.try_lock() {
+            Ok(()) => {
+                let _ = file.unlock();
+                Ok(false)
+            }
+            Err(fs::TryLockError::WouldBlock) => Ok(true),
+            Err(fs::TryLockError::Error(e)) => Err(e),
+        }
+    }
+
     /// Holds the lock shared (from exclusive, or from none), waiting for an exclusive holder.
     pub fn share(&self) -> io::Result<()> {
         self.file.lock_shared()
@@ -97,6 +125,15 @@ impl Drop for FileLock {
         // Closing the file would release it too.
         let _ = self.file.unlock();
     }
+}
+
+/// This machine's host name (`uname -n`), recorded beside a pid: a pid only means
+/// something on the host that wrote it.
+pub fn host_name() -> String {
+    rustix::system::uname()
+        .nodename()
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// Whether a process with this pid runs on this machine (`kill(pid, 0)`: it exists, whether
