@@ -79,6 +79,8 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 SchedulerParameters=batch_sched_delay=0,sched_min_interval=0
 ReturnToService=2
+# Finished jobs stay visible to scontrol for an hour: the test reads their end states.
+MinJobAge=3600
 MpiDefault=none
 MailProg=/bin/true
 KillWait=5
@@ -146,8 +148,9 @@ stop() {
     export SLURM_CONF=$conf
     if live_pid slurmctld >/dev/null; then
         t0=$SECONDS
-        # Wait for running jobs to end (callers scancel what they want gone).
-        while [[ -n $(squeue -h -o %i 2>/dev/null || true) ]]; do
+        # Wait for running jobs to end (callers scancel what they want gone); an squeue
+        # that fails is not an empty queue.
+        while [[ -n $(squeue -h -o %i 2>/dev/null || echo unknown) ]]; do
             if ((SECONDS - t0 >= ${QZS_SLURM_STOP_WAIT_S:-60})); then
                 log "jobs still queued after ${QZS_SLURM_STOP_WAIT_S:-60} s; cancelling them"
                 scancel --full --signal=KILL "$(squeue -h -o %i | tr '\n' ',' | sed 's/,$//')" 2>/dev/null || true

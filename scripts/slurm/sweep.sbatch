@@ -14,7 +14,8 @@
 # (`submit --indices 2 JOB DIR N`). When the last shard finishes, the sweep
 # itself writes DIR/runs.parquet and DIR/designs.parquet.
 #
-# Environment: QZS, the qzs binary (default: qzs on PATH).
+# Environment: QZS, the qzs binary (default: qzs on PATH); QZS_WAIT_LOCK_S, how long a
+# requeued element waits for its shard's lock (default 600).
 #SBATCH --job-name=qzs-sweep
 #SBATCH --cpus-per-task=4
 #SBATCH --requeue
@@ -46,16 +47,21 @@ if ((task >= n_shards)); then
     exit 2
 fi
 
-if [[ ${SLURM_ARRAY_TASK_COUNT:-} == "$n_shards" ]]; then
-    # The whole array 0..N-1: qzs reads SLURM_ARRAY_TASK_ID, _COUNT and _MIN itself.
-    shard=auto
-else
-    # Only some indices were submitted (a resubmission): Slurm's _COUNT and _MIN then
-    # describe the resubmitted elements only, so name the shard of the whole array.
-    shard="$((task + 1))/$n_shards"
+# Element i is shard i+1 of N, named explicitly: whether the whole array or only some
+# indices were submitted (a resubmission, whose _COUNT and _MIN describe only those), and
+# whatever index the array starts at (a 1-based --array=1-N ends at the check above).
+shard="$((task + 1))/$n_shards"
+
+wait_lock=()
+if ((${SLURM_RESTART_COUNT:-0} > 0)); then
+    # A requeued element: after a node failure its predecessor's lock can outlive the
+    # node for a while (or the old process still runs on a node that stopped answering).
+    # Wait for it rather than fail the element, which Slurm would not requeue again.
+    wait_lock=(--wait-lock "${QZS_WAIT_LOCK_S:-600}")
 fi
 
 echo "sweep.sbatch: job ${SLURM_ARRAY_JOB_ID:-?}_${task} (restart ${SLURM_RESTART_COUNT:-0}) on $(hostname -s):" \
-    "$qzs sweep $job --out $dir --shard $shard --threads ${SLURM_CPUS_PER_TASK:-1} $*" >&2
+    "$qzs sweep $job --out $dir --shard $shard --threads ${SLURM_CPUS_PER_TASK:-1} ${wait_lock[*]} $*" >&2
 # exec: Slurm's signals (scancel, pre-emption, time limit) reach qzs directly.
-exec "$qzs" sweep "$job" --out "$dir" --shard "$shard" --threads "${SLURM_CPUS_PER_TASK:-1}" "$@"
+exec "$qzs" sweep "$job" --out "$dir" --shard "$shard" --threads "${SLURM_CPUS_PER_TASK:-1}" \
+    "${wait_lock[@]}" "$@"

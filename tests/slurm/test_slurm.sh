@@ -121,7 +121,16 @@ running_midway() {
 }
 state_is() { [[ $(field "$1" JobState) == "$2" ]]; }
 gone() { [[ -z $(squeue -h -j "$1" -o %i 2>/dev/null) ]]; }
-queue_empty() { [[ -z $(squeue -h -n "$name" -o %i) ]]; }
+# An squeue that fails (a slurmctld timeout on a busy machine) is not an empty queue:
+# ask again, and fail the test only when it keeps failing.
+queue_empty() {
+    local out tries=0
+    until out=$(squeue -h -n "$name" -o %i); do
+        ((++tries < 10)) || fail "squeue keeps failing"
+        sleep 2
+    done
+    [[ -z $out ]]
+}
 
 say "qzs: $qzs; cluster: $(sinfo -h -N -o '%N %c CPUs %t')"
 
@@ -138,7 +147,16 @@ say "reference done"
 rc=0
 "$submit" --qzs "$qzs" --indices "$tasks" "$job" "$tmp/bad" "$tasks" 2>/dev/null || rc=$?
 ((rc == 2)) || fail "submit --indices $tasks of $tasks tasks: exit $rc, expected 2"
-dry=$("$submit" --dry-run --qzs "$qzs" --cpus 1 "$job" "$tmp/dry" "$tasks" -- "${sweep_opts[@]}")
+# More CPUs per task than any node has would leave the array pending forever: refused,
+# naming what to pass.
+node_cpus=$(sinfo -h -N -o '%c' | sort -n | tail -1)
+rc=0
+msg=$("$submit" --qzs "$qzs" --cpus $((node_cpus + 1)) "$job" "$tmp/bad" "$tasks" 2>&1) || rc=$?
+((rc == 2)) || fail "submit --cpus $((node_cpus + 1)) on $node_cpus-CPU nodes: exit $rc, expected 2"
+[[ $msg == *"pass --cpus $node_cpus or fewer"* ]] || fail "submit --cpus too many: unexpected message: $msg"
+[[ ! -e $tmp/bad ]] || fail "a refused submit created $tmp/bad"
+dry=$("$submit" --dry-run --qzs "$qzs" --cpus 1 --mem 1G "$job" "$tmp/dry" "$tasks" -- "${sweep_opts[@]}")
+[[ $dry == *"--mem=1G --array="* ]] || fail "submit --dry-run --mem 1G: no --mem in the array command: $dry"
 [[ $dry == *"--array=0-$((tasks - 1))"*"--requeue"*"sweep.sbatch $tasks $job"* ]] ||
     fail "submit --dry-run printed an unexpected array command: $dry"
 [[ $dry == *"--dependency=afterok:ARRAY_JOB_ID,singleton"*"reduce.sbatch"* ]] ||
@@ -206,8 +224,8 @@ grep -q -- "--shard 2/$tasks" "$out/slurm-logs/sweep-${array2}_1.out" ||
     fail "the resubmitted element did not run shard 2/$tasks"
 [[ $(grep -c "sweep.sbatch: job ${array}_2 " "$out/slurm-logs/sweep-${array}_2.out") == 2 ]] ||
     fail "the log of ${array}_2 does not show two starts"
-grep -q "sweep.sbatch: job ${array}_2 (restart 1).*--shard auto" "$out/slurm-logs/sweep-${array}_2.out" ||
-    fail "the requeued element did not run with --shard auto"
+grep -q "sweep.sbatch: job ${array}_2 (restart 1).*--shard 3/$tasks .*--wait-lock" "$out/slurm-logs/sweep-${array}_2.out" ||
+    fail "the requeued element did not run shard 3/$tasks waiting for its lock"
 
 # Completeness, and every chunk computed exactly once over all processes.
 status_json=$("$qzs" status "$out" --json)

@@ -35,6 +35,10 @@ pub struct SweepOptions {
     pub force_engine_change: bool,
     /// Target runs per chunk for a new folder (None: [`DEFAULT_CHUNK_RUNS`]; an existing folder keeps its own).
     pub chunk_runs: Option<u64>,
+    /// How long to wait for the shard's lock when another process holds it, before
+    /// refusing (0: refuse at once). For a requeued Slurm element whose predecessor's
+    /// lock outlives a failed node for a while.
+    pub wait_lock: std::time::Duration,
     /// Receives the sweep's messages, progress and committed chunks (the library prints
     /// nothing itself).
     pub observer: Arc<dyn Observer>,
@@ -65,6 +69,7 @@ impl SweepOptions {
             force_job_change: false,
             force_engine_change: false,
             chunk_runs: None,
+            wait_lock: std::time::Duration::ZERO,
             observer: Arc::new(Silent),
         }
     }
@@ -328,15 +333,39 @@ fn check_compatible<B: Backend>(
     Ok(records)
 }
 
-fn take_shard_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
+/// Takes the shard's lock, waiting up to `opts.wait_lock` for another holder to let go.
+fn take_shard_lock(dir: &Path, shard: Shard, opts: &SweepOptions) -> Result<FileLock, SweepError> {
     let p = dir.join("locks").join(format!("{}.lock", shard.tag()));
-    match FileLock::try_exclusive(&p).map_err(|e| SweepError::io(&p, e))? {
-        TryLock::Acquired(l) => Ok(l),
-        TryLock::Busy(holder) => Err(SweepError::refused(format!(
-            "shard {shard} of {} is being computed by another process ({}); two processes cannot write the same shard",
-            dir.display(),
-            if holder.is_empty() { "pid unknown".to_string() } else { holder }
-        ))),
+    let start = std::time::Instant::now();
+    let mut said = false;
+    loop {
+        match FileLock::try_exclusive(&p).map_err(|e| SweepError::io(&p, e))? {
+            TryLock::Acquired(l) => return Ok(l),
+            TryLock::Busy(holder) => {
+                let holder = if holder.is_empty() {
+                    "pid unknown".to_string()
+                } else {
+                    holder
+                };
+                if start.elapsed() >= opts.wait_lock || fsutil::stop_requested() {
+                    return Err(SweepError::refused(format!(
+                        "shard {shard} of {} is being computed by another process ({holder}); two processes cannot write the same shard",
+                        dir.display(),
+                    )));
+                }
+                if !said {
+                    said = true;
+                    opts.say(
+                        Level::Warning,
+                        &format!(
+                            "shard {shard} is locked by another process ({holder}); waiting up to {} s (--wait-lock)",
+                            opts.wait_lock.as_secs()
+                        ),
+                    );
+                }
+                std::thread::sleep(std::time::Duration::from_millis(500));
+            }
+        }
     }
 }
 
@@ -632,7 +661,7 @@ impl<B: Backend> Sweep<'_, B> {
         mkdir(&self.dir.join("chunks"))?;
         mkdir(&self.dir.join("locks"))?;
         let split = take_split_lock(self.dir, self.shard)?;
-        let shard_lock = take_shard_lock(self.dir, self.shard)?;
+        let shard_lock = take_shard_lock(self.dir, self.shard, self.opts)?;
         // Every running sweep holds this lock shared; holding it exclusively proves no other
         // sweep runs (and temporary files are safe to remove).
         let running_path = self.dir.join("locks").join("running.lock");

@@ -502,3 +502,24 @@ fn status_lists_the_shards_of_a_split_that_never_ran() {
         st.to_text()
     );
 }
+
+#[test]
+fn a_shard_waits_for_its_lock_when_asked() {
+    let (_tmp, dir) = out_dir();
+    let lock = dir.join("locks/shard-1-of-1.lock");
+    let held = match qzs_table::lock::FileLock::try_exclusive(&lock).unwrap() {
+        qzs_table::lock::TryLock::Acquired(l) => l,
+        qzs_table::lock::TryLock::Busy(h) => panic!("held by {h}"),
+    };
+    let b = Fake::new(4, 2);
+    // The holder lets go after a moment: a sweep that may wait 30 s gets the lock.
+    let release = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        drop(held);
+    });
+    let mut o = opts(&dir);
+    o.wait_lock = std::time::Duration::from_secs(30);
+    let out = run_sweep(&b, &o).unwrap();
+    assert!(out.complete);
+    release.join().unwrap();
+}

@@ -142,6 +142,11 @@ pub struct RunOpts {
     /// Print the peak resident memory (VmHWM) of the process at exit.
     #[arg(long)]
     report_memory: bool,
+    /// Wait up to this many seconds for the shard's lock if another process holds it,
+    /// instead of refusing at once (scripts/slurm/sweep.sbatch passes it to a requeued
+    /// element, whose predecessor's lock may outlive a failed node for a while).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    wait_lock: u64,
 }
 
 /// Arguments of `qzs sweep`.
@@ -212,6 +217,7 @@ fn options(out: &Path, run: &RunOpts) -> anyhow::Result<SweepOptions> {
     let mut o = SweepOptions::new(out);
     o.threads = run.threads;
     o.retry_failed = run.retry_failed;
+    o.wait_lock = std::time::Duration::from_secs(run.wait_lock);
     if let Some(s) = &run.shard {
         o.shard = Shard::parse_or_auto(s, &|k| std::env::var(k).ok()).map_err(cli_error)?;
     }
