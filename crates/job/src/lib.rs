@@ -301,6 +301,28 @@ fn parse_set_value(arg: &str, raw: &str) -> Result<Value, JobError> {
 }
 
 /// Inserts `v` at the dotted path `path` of a raw table, creating tables on the way.
+/// The parts of a dotted key as TOML reads it, so that `--set` takes the file's quoted
+/// parts too: `optimize.variables."support.theta0_deg"` is three parts.
+fn toml_key_path(arg: &str, key: &str) -> Result<Vec<String>, JobError> {
+    let bad = |message: String| JobError::BadSet {
+        arg: arg.to_string(),
+        message,
+    };
+    let t: Table = format!("{key} = 0").parse().map_err(|e: toml::de::Error| {
+        bad(format!("`{key}` is not a dotted TOML key: {}", e.message()))
+    })?;
+    let mut path = Vec::new();
+    let mut cur = &t;
+    loop {
+        let (k, v) = cur.iter().next().expect("one key was parsed");
+        path.push(k.clone());
+        match v {
+            Value::Table(inner) => cur = inner,
+            _ => return Ok(path),
+        }
+    }
+}
+
 fn insert_path(t: &mut Table, arg: &str, path: &[&str], v: Value) -> Result<(), JobError> {
     let (last, init) = path.split_last().expect("non-empty path");
     let mut cur = t;
@@ -449,11 +471,9 @@ impl Job {
             })?;
             let key = key.trim();
             let v = parse_set_value(arg, raw)?;
-            if let Some(rest) = key.strip_prefix("optimize.") {
-                let path: Vec<&str> = rest.split('.').collect();
-                if path.iter().any(|p| p.is_empty()) {
-                    return Err(unknown(key));
-                }
+            if key.starts_with("optimize.") {
+                let path = toml_key_path(arg, key)?;
+                let path: Vec<&str> = path[1..].iter().map(String::as_str).collect();
                 insert_path(optimize.get_or_insert_with(Table::new), arg, &path, v)?;
                 continue;
             }

@@ -805,3 +805,12 @@ fn only_numeric_range_keys_are_continuous() {
     }
     assert_eq!(is_continuous_key("support.nope"), None);
 }
+
+#[test]
+fn set_takes_quoted_parts_of_optimize_keys_as_the_file_does() {
+    let file = parse("[optimize.variables]\n\"support.theta0_deg\" = [5, 60]\n").unwrap();
+    let set = with_sets("", &["optimize.variables.\"support.theta0_deg\"=[5, 60]"]).unwrap();
+    assert_eq!(file.optimize_table(), set.optimize_table());
+    let e = err("", &["optimize..x=1"]);
+    assert!(e.contains("optimize..x"), "{e}");
+}
