@@ -10,7 +10,6 @@ use crate::problem::{Evaluation, Problem};
 use arrow_array::{ArrayRef, Float64Array, StringArray};
 use qzs_job::{AxisValue, Job};
 use qzs_solver::{Design, Model, RunResult, Status, SupportKind};
-use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Arc;
 use toml::{Table, Value};
@@ -113,17 +112,31 @@ impl BridgeProblem {
         Ok(self.job.model_with(&self.assignment(x))?)
     }
 
-    /// Runs a design at each pacing frequency (blocks of frequencies in parallel, each
-    /// block integrated in lockstep by the solver; results in order).
+    /// Runs a design at each pacing frequency, all in one call of the solver (which picks
+    /// the design's step count from the whole band, as a sweep does for its frequencies,
+    /// so that J is the sweep's worst case bit for bit); results in order.
     pub fn runs(design: &Design, fp_hz: &[f64]) -> Vec<RunResult> {
-        let peds = design.model().pedestrians_at(fp_hz);
-        peds.par_chunks(qzs_solver::LOCKSTEP_LANES)
-            .flat_map_iter(|block| design.run_many(block))
-            .collect()
+        design.run_many(&design.model().pedestrians_at(fp_hz))
     }
 
-    /// Evaluates `x` with the worst case of every response.
+    /// Evaluates `x` with the worst case of every response. A panic in the solver (a bug)
+    /// makes the point a failed one (`diverged`, penalised like a failed run), as in a
+    /// sweep, instead of stopping the search at the same point on every resume.
     pub fn evaluate_detail(&self, x: &[f64]) -> BridgeEvaluation {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.evaluate_unguarded(x)))
+            .unwrap_or_else(|_| BridgeEvaluation {
+                eval: Evaluation {
+                    objective: f64::NAN,
+                    feasible: false,
+                    violation: STATIC_PENALTY * 10.0 + RUN_PENALTY,
+                    status: Status::Diverged.name().into(),
+                    derived: vec![f64::NAN; DERIVED.len()],
+                },
+                worst: qzs_solver::Responses::NAN.named().to_vec(),
+            })
+    }
+
+    fn evaluate_unguarded(&self, x: &[f64]) -> BridgeEvaluation {
         let nan_worst = || qzs_solver::Responses::NAN.named().to_vec();
         let fail = |status: &str, violation: f64, derived: Vec<f64>| BridgeEvaluation {
             eval: Evaluation {

@@ -373,14 +373,36 @@ impl Design {
                     continue;
                 }
                 let mut r = f;
+                if c.status != r.status && level + 1 < top {
+                    // One count stops the run (stroke limit, divergence) and the other does
+                    // not, or they stop it differently: the status itself is not resolved,
+                    // so neither result is reported; go up the ladder.
+                    coarse[i] = Some(r);
+                    still.push(i);
+                    continue;
+                }
                 if c.status != Status::Ok || r.status != Status::Ok {
-                    // Stopped (stroke limit, divergence): the partial responses are not
-                    // bounded; the status says why.
+                    let resolved = c.status == r.status || r.status != Status::Ok;
                     r.accuracy = Some(Accuracy {
                         steps_per_period: m as u32,
                         est_rel_err: f64::NAN,
-                        met: true,
+                        met: resolved,
                     });
+                    if resolved {
+                        // Stopped at both counts alike (or at the finest count of the
+                        // ladder): the partial responses are not bounded; the status says
+                        // why.
+                    } else {
+                        // At the top of the ladder the finest count runs through and the
+                        // one below stops: an `ok` that nothing verifies.
+                        r.error = Some(format!(
+                            "the finest two step counts of the ladder disagree: {} at {} and \
+                             ok at {m} steps per pacing period",
+                            c.status.name(),
+                            STEP_LADDER[level]
+                        ));
+                        r.status = Status::ToleranceNotMet;
+                    }
                     out[i] = Some(r);
                     continue;
                 }

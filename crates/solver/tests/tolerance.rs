@@ -248,3 +248,44 @@ fn harder_designs_and_tighter_tolerances_take_more_steps() {
         assert!(s.windows(2).all(|w| w[0] <= w[1]), "{s:?}");
     }
 }
+
+/// A run whose peak travel lies at its stroke limit stops at some step counts and not at
+/// others. Error control then resolves the status too: an `ok` run always carries a
+/// finite estimate within rtol (or is `tolerance_not_met`), never an `ok` that no pair
+/// of counts has compared because one of them stopped.
+#[test]
+fn a_run_at_its_stroke_limit_is_not_reported_ok_unverified() {
+    let m0 = linear(490.5e3, 19811.0);
+    let d0 = Design::new(&m0).unwrap();
+    let peds = m0.pedestrians_at(&[1.8, 2.0, 2.2]);
+    let free = d0.run_many(&peds);
+    let mut seen_stopped = 0;
+    for (p, r) in peds.iter().zip(&free) {
+        let travel = r.responses.max_stroke_left_m;
+        for k in -20..=20 {
+            let mut m = m0.clone();
+            let limit = travel * (1.0 + k as f64 * 2e-5);
+            m.left.stroke_limit_m = Some(limit);
+            m.right.stroke_limit_m = Some(limit);
+            let d = Design::new(&m).unwrap();
+            let run = &d.run_many(std::slice::from_ref(p))[0];
+            let a = run.accuracy.expect("error control ran");
+            match run.status {
+                Status::Ok => assert!(
+                    a.est_rel_err.is_finite() && a.met,
+                    "fp {} limit {limit}: ok with estimate {} (met {})",
+                    p.fp_hz,
+                    a.est_rel_err,
+                    a.met
+                ),
+                Status::StrokeExceeded => seen_stopped += 1,
+                Status::ToleranceNotMet => assert!(!a.met),
+                s => panic!("fp {} limit {limit}: status {s:?}", p.fp_hz),
+            }
+        }
+    }
+    assert!(
+        seen_stopped > 0,
+        "no limit stopped a run: the scan misses the peak"
+    );
+}
