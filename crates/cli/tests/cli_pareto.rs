@@ -331,3 +331,30 @@ fn a_sweep_with_reduce_pareto_flags_exactly_the_non_dominated_designs() {
     let d = qzs_table::read_frame(&out2.join("designs.parquet")).unwrap();
     assert!(!d.has("pareto"));
 }
+
+#[test]
+fn a_single_objective_search_refuses_a_folder_of_nsga2() {
+    let t = tempfile::tempdir().unwrap();
+    let front = write_job(
+        t.path(),
+        "front.toml",
+        "[optimize]\nobjectives = [\"worst_max_defl_m\", \"worst_max_acc_m_s2\"]\npopulation = 8\ngenerations = 2\n",
+    );
+    let out = t.path().join("out");
+    ok(&zdt(&front, &out, "1", "0").output().unwrap());
+    let state = std::fs::read(out.join("state.json")).unwrap();
+    let single = write_job(
+        t.path(),
+        "single.toml",
+        "[optimize]\npopulation = 8\ngenerations = 2\n",
+    );
+    let o = qzs()
+        .args(["optimize", &single, "--out", out.to_str().unwrap()])
+        .args(["--test-problem", "sphere", "--test-dim", "3"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("search algorithm"), "{err}");
+    assert_eq!(std::fs::read(out.join("state.json")).unwrap(), state);
+}

@@ -357,6 +357,7 @@ impl OptimizeConfig {
                 ));
             }
         }
+        let mut single_from_list: Option<Vec<String>> = None;
         if let Some(v) = t.get("objectives") {
             let names: Option<Vec<String>> = v
                 .as_array()
@@ -403,7 +404,13 @@ impl OptimizeConfig {
                     }
                 }
             }
-            c.objectives = names;
+            if multi {
+                c.objectives = names;
+            } else {
+                // One objective is the single-objective search's `objective`: not stored
+                // twice, so that its checkpoint fingerprint is the same as with `objective`.
+                single_from_list = Some(names);
+            }
         } else if let Some((k, x)) = MULTI_KEYS.iter().find_map(|k| t.get(*k).map(|x| (k, x))) {
             return Err(invalid(
                 k,
@@ -415,7 +422,7 @@ impl OptimizeConfig {
             match v.as_str() {
                 // `objectives = ["worst_x"]` already chose one: `objective` may only repeat it.
                 Some(s)
-                    if RESPONSES.contains(&s) && !c.objectives.is_empty() && s != c.objective =>
+                    if RESPONSES.contains(&s) && single_from_list.is_some() && s != c.objective =>
                 {
                     return Err(invalid(
                         "objective",
@@ -423,7 +430,8 @@ impl OptimizeConfig {
                         &format!(
                             "the same response as objectives = {:?} (worst_{}), or no \
                              `objective` key: the two name the search's objective twice",
-                            c.objectives, c.objective
+                            single_from_list.clone().unwrap_or_default(),
+                            c.objective
                         ),
                     ))
                 }
@@ -638,6 +646,10 @@ mod tests {
             parse("[optimize]\nobjective = \"max_defl_m\"\nobjectives = [\"worst_max_defl_m\"]\n")
                 .unwrap();
         assert_eq!(c.objective, "max_defl_m");
+        // The two spellings are one search, with one checkpoint fingerprint.
+        let by_list = parse("[optimize]\nobjectives = [\"worst_max_acc_m_s2\"]\n").unwrap();
+        let by_key = parse("[optimize]\nobjective = \"max_acc_m_s2\"\n").unwrap();
+        assert_eq!(by_list.fingerprint(), by_key.fingerprint());
         assert_invalid(&[(
             "objective = \"max_defl_m\"\nobjectives = [\"worst_max_acc_m_s2\"]",
             "objective",

@@ -179,11 +179,19 @@ fn load(dir: &Path, spec: &SearchSpec) -> Result<Option<Checkpoint>, OptimizeErr
     let Some((path, text)) = read_state(dir)? else {
         return Ok(None);
     };
-    let c: Checkpoint =
+    // The algorithm and the identity first, from the bare JSON: a folder of another
+    // search (NSGA-II) is refused as a changed search, not reported unreadable.
+    let v: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| unreadable(&path, e.to_string()))?;
-    check_format_version(dir, c.format_version, CHECKPOINT_FORMAT_VERSION)?;
+    let algorithm = v["algorithm"].as_str().unwrap_or("de");
+    if algorithm != "de" {
+        return Err(changed(dir, "search algorithm", algorithm, "de"));
+    }
+    let field = |k: &str| v[k].as_str().unwrap_or("");
     spec.identity
-        .check(dir, &c.problem, &c.job_hash, &c.settings)?;
+        .check(dir, field("problem"), field("job_hash"), field("settings"))?;
+    let c: Checkpoint = serde_json::from_value(v).map_err(|e| unreadable(&path, e.to_string()))?;
+    check_format_version(dir, c.format_version, CHECKPOINT_FORMAT_VERSION)?;
     Ok(Some(c))
 }
 

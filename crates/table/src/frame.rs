@@ -9,7 +9,7 @@ use crate::reduce::DESIGNS_ROW_GROUP_ROWS;
 use crate::TableError;
 use arrow_array::cast::AsArray;
 use arrow_array::types::UInt8Type;
-use arrow_array::{Array, ArrayRef, BooleanArray, RecordBatch};
+use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
 use parquet::file::metadata::KeyValue;
@@ -162,11 +162,28 @@ pub fn write_frame(
 }
 
 /// [`write_frame`] with each column's nullability given: (name, values, nullable).
+///
+/// A float that was not computed is null, never NaN (docs/output-schema.md,
+/// Conventions): every double column is written nullable, its NaN values as nulls
+/// (±inf are kept), so that the tables of every crate keep the convention and files of
+/// one kind always have the same schema.
 pub fn write_columns(
     path: &Path,
     columns: Vec<(String, ArrayRef, bool)>,
     metadata: &[(String, String)],
 ) -> Result<(), TableError> {
+    let columns: Vec<(String, ArrayRef, bool)> = columns
+        .into_iter()
+        .map(
+            |(n, a, nullable)| match a.as_any().downcast_ref::<Float64Array>() {
+                Some(f) => {
+                    let v: Float64Array = f.iter().map(|x| x.filter(|x| !x.is_nan())).collect();
+                    (n, Arc::new(v) as ArrayRef, true)
+                }
+                None => (n, a, nullable),
+            },
+        )
+        .collect();
     let fields: Vec<Field> = columns
         .iter()
         .map(|(n, a, nullable)| Field::new(n.clone(), a.data_type().clone(), *nullable))
