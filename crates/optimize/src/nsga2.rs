@@ -337,10 +337,40 @@ pub fn reference_from(points: &[&[f64]]) -> Option<Vec<f64>> {
     )
 }
 
+/// Contestants for the binary tournaments: the members in random order, one shuffle of
+/// the population after another (as Deb's code and pymoo draw them), so that every member
+/// competes, and none against itself.
+struct Contestants {
+    order: Vec<usize>,
+    next: usize,
+}
+
+impl Contestants {
+    fn new() -> Contestants {
+        Contestants {
+            order: Vec::new(),
+            next: 0,
+        }
+    }
+
+    fn pair(&mut self, state: &mut Nsga2State, n: usize) -> (usize, usize) {
+        let mut take = |state: &mut Nsga2State| {
+            if self.next == self.order.len() {
+                self.order = state.evolution.rng.permutation(n);
+                self.next = 0;
+            }
+            self.next += 1;
+            self.order[self.next - 1]
+        };
+        let a = take(state);
+        let b = take(state);
+        (a, b)
+    }
+}
+
 /// The better of two population members by the crowded tournament (a coin on a tie).
-fn tournament(state: &mut Nsga2State, n: usize) -> usize {
-    let a = state.evolution.rng.below(n);
-    let b = state.evolution.rng.below(n);
+fn tournament(state: &mut Nsga2State, n: usize, contestants: &mut Contestants) -> usize {
+    let (a, b) = contestants.pair(state, n);
     let (ca, cb) = (
         state.evolution.fitness[a].cv(),
         state.evolution.fitness[b].cv(),
@@ -443,10 +473,21 @@ pub fn offspring(
     let pm = settings
         .mutation_probability
         .unwrap_or(1.0 / bounds.len().max(1) as f64);
-    let mut out = Vec::with_capacity(n + 1);
+    let mut out: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
+    // A child equal to a member or to an earlier child is dropped and mated again (as
+    // pymoo's eliminate_duplicates): it would cost an evaluation for nothing, and a copy
+    // of a front member would be a second row of the Pareto set. After `n · 100` matings
+    // that bring nothing new (a population collapsed onto a bound) duplicates are kept.
+    let key = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let mut seen: std::collections::HashSet<Vec<u64>> =
+        state.evolution.population.iter().map(|x| key(x)).collect();
+    let mut contestants = Contestants::new();
+    let mut matings = 0usize;
     while out.len() < n {
-        let a = tournament(state, n);
-        let b = tournament(state, n);
+        matings += 1;
+        let keep_duplicates = matings > 100 * n;
+        let a = tournament(state, n, &mut contestants);
+        let b = tournament(state, n, &mut contestants);
         let (pa, pb) = (
             state.evolution.population[a].clone(),
             state.evolution.population[b].clone(),
@@ -471,7 +512,11 @@ pub fn offspring(
                 &mut state.evolution.rng,
             );
         }
-        out.extend(kids);
+        for k in kids {
+            if seen.insert(key(&k)) || keep_duplicates {
+                out.push(k);
+            }
+        }
     }
     out.truncate(n);
     out
@@ -615,5 +660,57 @@ mod tests {
             st
         };
         assert_eq!(run(), run());
+    }
+
+    #[test]
+    fn offspring_repeat_no_member_and_no_other_child() {
+        // Two variables with few crossovers and mutations: without the elimination about
+        // a third of the children would be copies of their parents.
+        let p = ZdtProblem::new(Zdt::Zdt1, 2);
+        let s = Nsga2Settings {
+            population: 16,
+            generations: 6,
+            crossover_probability: 0.5,
+            mutation_probability: Some(0.2),
+            ..Default::default()
+        };
+        let mut st = Nsga2State::new(&s);
+        generation(&p, &s, &mut st);
+        for _ in 0..5 {
+            let parents: Vec<Vec<u64>> = st
+                .evolution
+                .population
+                .iter()
+                .map(|x| x.iter().map(|v| v.to_bits()).collect())
+                .collect();
+            let mut trial = st.clone();
+            let kids = offspring(&s, &p.bounds(), &mut trial);
+            assert_eq!(kids.len(), s.population);
+            let mut all = parents.clone();
+            for k in &kids {
+                let bits: Vec<u64> = k.iter().map(|v| v.to_bits()).collect();
+                assert!(!all.contains(&bits), "a child repeats {k:?}");
+                all.push(bits);
+            }
+            generation(&p, &s, &mut st);
+        }
+    }
+
+    #[test]
+    fn every_member_enters_the_tournaments_and_never_meets_itself() {
+        let s = Nsga2Settings {
+            population: 10,
+            ..Default::default()
+        };
+        let mut st = Nsga2State::new(&s);
+        let mut c = Contestants::new();
+        let mut count = vec![0; 10];
+        for _ in 0..5 {
+            let (a, b) = c.pair(&mut st, 10);
+            assert_ne!(a, b);
+            count[a] += 1;
+            count[b] += 1;
+        }
+        assert_eq!(count, vec![1; 10], "one shuffle: each member once");
     }
 }
