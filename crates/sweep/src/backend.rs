@@ -67,7 +67,7 @@ pub trait Backend: Sync {
     ) -> Result<ChunkSummary, SweepError>;
     /// Whether the committed file at `path` is a complete chunk whose content matches its
     /// checksum (called for every committed chunk of a resumed shard, on the worker pool).
-    fn chunk_is_valid(&self, path: &Path) -> bool;
+    fn chunk_is_valid(&self, path: &Path, designs: Range<u64>) -> bool;
     /// Runs by status of a committed chunk, read from the file itself.
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError>;
     /// Writes the final tables from `chunks` (ordered by ids) into `out_dir`; returns a one-line summary.

@@ -256,6 +256,30 @@ fn new_manifest<B: Backend>(backend: &B, plan: &ChunkPlan, target: u64) -> Manif
     }
 }
 
+/// Checks that this engine can read a folder's manifest and chunks at all (its manifest
+/// format and table schema): not even a forced continuation or a reduce can get past a
+/// mismatch, since the chunks would be unreadable (a sweep would delete them as corrupt).
+fn check_readable<B: Backend>(backend: &B, m: &Manifest, dir: &Path) -> Result<(), SweepError> {
+    let dir = dir.display();
+    if m.format_version != MANIFEST_FORMAT {
+        return Err(SweepError::refused(format!(
+            "{dir}: manifest format {} is not {MANIFEST_FORMAT}; use a new output folder",
+            m.format_version
+        )));
+    }
+    if m.schema_version != backend.schema_version() {
+        return Err(SweepError::refused(format!(
+            "{dir}: its chunks are of table schema {} (engine {}), this engine {ENGINE_VERSION} reads and writes schema {}; \
+             they cannot be continued or reduced, also not with --force-engine-change: use a new output folder \
+             (or the engine that made it)",
+            m.schema_version,
+            m.engine_version,
+            backend.schema_version()
+        )));
+    }
+    Ok(())
+}
+
 /// Checks that an existing manifest may be continued with this backend;
 /// returns the override records to add (when forced).
 fn check_compatible<B: Backend>(
@@ -265,23 +289,7 @@ fn check_compatible<B: Backend>(
 ) -> Result<Vec<OverrideRecord>, SweepError> {
     let dir = opts.out_dir.display();
     let mut records = vec![];
-    if m.format_version != MANIFEST_FORMAT {
-        return Err(SweepError::refused(format!(
-            "{dir}: manifest format {} is not {MANIFEST_FORMAT}; use a new output folder",
-            m.format_version
-        )));
-    }
-    if m.schema_version != backend.schema_version() {
-        // Not even when forced: this engine cannot read the committed chunks, so it would
-        // delete them as corrupt and recompute everything.
-        return Err(SweepError::refused(format!(
-            "{dir}: its chunks are of table schema {} (engine {}), this engine {ENGINE_VERSION} reads and writes schema {}; \
-             they cannot be continued, also not with --force-engine-change: use a new output folder",
-            m.schema_version,
-            m.engine_version,
-            backend.schema_version()
-        )));
-    }
+    check_readable(backend, m, &opts.out_dir)?;
     if !engine_compatible(ENGINE_VERSION, &m.engine_version) {
         let what = format!(
             "engine {} (schema {}) made this folder, this is engine {ENGINE_VERSION} (schema {})",
@@ -731,7 +739,10 @@ impl<B: Backend> Sweep<'_, B> {
             existing
                 .par_iter()
                 .copied()
-                .filter(|&c| self.backend.chunk_is_valid(&chunk_path(self.dir, c)))
+                .filter(|&c| {
+                    self.backend
+                        .chunk_is_valid(&chunk_path(self.dir, c), self.plan.designs(c))
+                })
                 .collect()
         });
         for c in self.shard.chunks(self.plan.chunk_count) {
@@ -900,6 +911,7 @@ pub fn reduce_dir<B: Backend>(
     partial: bool,
 ) -> Result<String, SweepError> {
     let m = Manifest::require(dir)?;
+    check_readable(backend, &m, dir)?;
     let plan = m.plan();
     mkdir(&dir.join("locks"))?;
     let _dir_lock = dir_lock(dir)?;

@@ -114,7 +114,7 @@ impl Backend for Fake {
         self.computed.lock().unwrap().push(chunk);
         Ok(s)
     }
-    fn chunk_is_valid(&self, path: &Path) -> bool {
+    fn chunk_is_valid(&self, path: &Path, _designs: Range<u64>) -> bool {
         fs::read_to_string(path)
             .map(|t| t.ends_with("end\n"))
             .unwrap_or(false)
@@ -343,8 +343,10 @@ fn a_folder_of_another_table_schema_is_refused_even_when_forced() {
         matches!(err, SweepError::Refused { .. }) && err.to_string().contains("schema 0"),
         "{err}"
     );
-    // Nothing was removed.
+    // Nothing was removed, and `qzs reduce` refuses it alike.
     assert!(chunk_path(&dir, 0).exists());
+    let err = reduce_dir(&b, &dir, false).unwrap_err();
+    assert!(matches!(err, SweepError::Refused { .. }), "{err}");
 }
 
 #[test]

@@ -427,11 +427,13 @@ impl Backend for QzsBackend {
         Ok(Self::summarize(chunk, &outputs))
     }
 
-    fn chunk_is_valid(&self, path: &Path) -> bool {
+    fn chunk_is_valid(&self, path: &Path, designs: Range<u64>) -> bool {
         // The full check (docs/guarantees.md): footer, metadata, row count, every value
         // against the grid and the content checksum. A corrupt data page with an intact
-        // footer is found here and recomputed, instead of failing every later reduce.
-        qzs_table::read_chunk(path, &self.layout).is_ok()
+        // footer is found here and recomputed, instead of failing every later reduce; so is
+        // a whole file of other designs (one copied from a folder cut into other chunks).
+        qzs_table::read_chunk(path, &self.layout)
+            .is_ok_and(|d| d.iter().map(|d| d.design_id).eq(designs))
     }
 
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError> {
@@ -452,6 +454,20 @@ impl Backend for QzsBackend {
         }
         let s = qzs_table::reduce(chunks, out_dir, &self.layout, &meta)
             .map_err(|e| table_err(out_dir, e))?;
+        // A complete reduce holds every design of the grid, each once (the ids increase
+        // strictly): a chunk that holds other designs than its own cannot go unnoticed.
+        let (designs, runs) = (self.design_count(), self.design_count() * self.fp_count());
+        if !partial && (s.designs != designs || s.runs != runs) {
+            return Err(SweepError::Table {
+                path: out_dir.to_path_buf(),
+                message: format!(
+                    "the chunks hold {} designs and {} runs, the grid {designs} and {runs}: a chunk \
+                     file holds other designs than its own (copied from another folder?); remove \
+                     the chunk files that differ and run the sweep again",
+                    s.designs, s.runs
+                ),
+            });
+        }
         // `[reduce] pareto`: flag the non-dominated feasible designs (no column otherwise).
         let objectives = self.job.reduce_pareto();
         let pareto = if objectives.is_empty() {
@@ -514,7 +530,8 @@ modes = 2
         let p = dir.path().join("chunk-000000.parquet");
         let s = b.compute_chunk(0, 0..2, &p).unwrap();
         assert_eq!(s.runs, 6);
-        assert!(b.chunk_is_valid(&p));
+        assert!(b.chunk_is_valid(&p, 0..2));
+        assert!(!b.chunk_is_valid(&p, 2..4), "a chunk of other designs");
         assert_eq!(b.summarize_chunk(0, &p).unwrap(), s);
         // A corrupt data page behind an intact footer: the resume check reads the data
         // and its checksum, where the footer check alone would keep the file.
@@ -533,7 +550,7 @@ modes = 2
                 "footer intact at {at}"
             );
             assert!(
-                !b.chunk_is_valid(&p),
+                !b.chunk_is_valid(&p, 0..2),
                 "byte {at} of {data_end} corrupted, not found"
             );
         }

@@ -305,13 +305,10 @@ pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError
     // Pass 1: objective values and feasibility.
     let mut points: Vec<Vec<f64>> = Vec::new();
     let mut feasible: Vec<bool> = Vec::new();
-    let mut schema: Option<SchemaRef> = None;
-    let mut metadata: Vec<(String, String)> = Vec::new();
-    for_each_batch(path, |s, meta, b| {
-        if schema.is_none() {
-            schema = Some(s.clone());
-            metadata = meta.to_vec();
-        }
+    // From the footer, so that a table without rows (a partial reduce before any chunk)
+    // gets its empty column too.
+    let (schema, mut metadata, _) = open_batches(path)?;
+    for_each_batch(path, |s, _, b| {
         let frame = Frame {
             path: path.to_path_buf(),
             schema: s.clone(),
@@ -354,7 +351,6 @@ pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError
         Ok(())
     })?;
     let flags = non_dominated(&points, &feasible);
-    let schema = schema.ok_or_else(|| missing(path, "design_id"))?;
     let mut fields: Vec<Field> = schema
         .fields()
         .iter()

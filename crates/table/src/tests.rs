@@ -466,3 +466,20 @@ fn the_schema_page_names_every_column() {
         "not in docs/output-schema.md: {missing:?}"
     );
 }
+
+#[test]
+fn a_designs_table_without_rows_gets_its_pareto_column() {
+    // A partial reduce before any chunk was committed: no rows, every column.
+    let dir = tempfile::tempdir().unwrap();
+    let (layout, _) = write_chunks(dir.path(), 1, &[3]);
+    let s = reduce(&[], dir.path(), &layout, &meta()).unwrap();
+    assert_eq!(s.designs, 0);
+    let objectives = vec![
+        "worst_max_defl_m".to_string(),
+        "worst_max_acc_m_s2".to_string(),
+    ];
+    assert_eq!(crate::mark_pareto(&s.designs_path, &objectives).unwrap(), 0);
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&s.designs_path).unwrap())
+        .unwrap();
+    assert!(b.schema().field_with_name("pareto").is_ok());
+}
