@@ -534,6 +534,20 @@ impl Job {
         Job::parse(DEFAULT_JOB_TEXT, &[]).expect("the default job is valid")
     }
 
+    /// The model defaults in force, as TOML text (every file's `model_defaults`
+    /// metadata): the canonical text of a job that sets nothing, without its grid; the
+    /// sections a job adds on purpose (`[crowd]`, `[optimize]`, `[reduce]`) are not
+    /// defaults.
+    pub fn model_defaults_text() -> String {
+        let job = Job::parse("", &[]).expect("the empty job is valid");
+        let mut t: Table = job
+            .canonical_text()
+            .parse()
+            .expect("canonical text is TOML");
+        t.remove("grid");
+        toml::to_string(&t).expect("a TOML table serializes")
+    }
+
     /// Whether the crowd check runs in a sweep of this job: it has `[crowd]` (or sets a
     /// `crowd.*` key) or a `crowd.*` grid axis.
     pub fn has_crowd(&self) -> bool {

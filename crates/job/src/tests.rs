@@ -814,3 +814,17 @@ fn set_takes_quoted_parts_of_optimize_keys_as_the_file_does() {
     let e = err("", &["optimize..x=1"]);
     assert!(e.contains("optimize..x"), "{e}");
 }
+
+#[test]
+fn the_model_defaults_are_the_empty_jobs_model_without_grid_or_crowd() {
+    let text = Job::model_defaults_text();
+    let t: toml::Table = text.parse().unwrap();
+    for s in ["bridge", "pedestrian", "support", "solver"] {
+        assert!(t.contains_key(s), "{s} missing: {text}");
+    }
+    for s in ["grid", "crowd", "optimize", "reduce"] {
+        assert!(!t.contains_key(s), "{s} is not a model default: {text}");
+    }
+    // It is a job: parsed, the same model as the empty job.
+    assert_eq!(parse(&text).unwrap().model, parse("").unwrap().model);
+}

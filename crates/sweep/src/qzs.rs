@@ -104,10 +104,7 @@ impl QzsBackend {
             job_hash: job.hash(),
             engine_version: ENGINE_VERSION.to_string(),
             git_commit: GIT_COMMIT.to_string(),
-            extra: vec![(
-                "model_defaults".to_string(),
-                Job::default_job().canonical_text(),
-            )],
+            extra: vec![("model_defaults".to_string(), Job::model_defaults_text())],
         };
         let fp_values_hz = job.grid.fp_values(job.model.pedestrian.fp_hz);
         QzsBackend {

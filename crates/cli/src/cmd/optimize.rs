@@ -71,6 +71,10 @@ fn metadata(job: &qzs_job::Job, schema_version: u32) -> Vec<(String, String)> {
         ("git_commit".to_string(), qzs_sweep::GIT_COMMIT.to_string()),
         ("schema_version".to_string(), schema_version.to_string()),
         ("command".to_string(), "optimize".to_string()),
+        (
+            "model_defaults".to_string(),
+            qzs_job::Job::model_defaults_text(),
+        ),
     ]
 }
 

@@ -56,6 +56,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             git_commit: qzs_sweep::GIT_COMMIT.to_string(),
             extra: vec![
                 ("command".into(), "simulate".into()),
+                ("model_defaults".into(), qzs_job::Job::model_defaults_text()),
                 ("source_job_text".into(), job.source_text().to_string()),
                 ("fp_hz".into(), pedestrian.fp_hz.to_string()),
                 ("sample_dt_s".into(), args.sample_dt.to_string()),
