@@ -378,3 +378,75 @@ fn report_help_has_a_long_description_with_an_example() {
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(s.contains("Example") && s.contains("--out"), "{s}");
 }
+
+/// A single-objective search (differential evolution + Nelder–Mead): its page shows every
+/// variable (`k_v_n_per_m` among them, which a guess by column order lost), its
+/// convergence and the best design's responses, and misses only a front (one objective)
+/// and the grid's heatmaps.
+#[test]
+fn the_report_of_a_single_objective_search_names_every_variable() {
+    let t = tempfile::tempdir().unwrap();
+    let job = write_job(
+        t.path(),
+        "job.toml",
+        r#"[pedestrian]
+load_model = "force"
+[support]
+kind = "linear"
+[solver]
+modes = 2
+[optimize]
+objective = "max_defl_m"
+population = 5
+generations = 2
+local_max_evaluations = 6
+fp_hz = { from = 1.8, to = 2.2, count = 2 }
+response_fp_hz = { from = 1.5, to = 3.0, count = 4 }
+[optimize.variables]
+"support.k_v_n_per_m" = [2.0e5, 8.0e5]
+"support.lambda_n_s_per_m" = [0.0, 5.0e4]
+"#,
+    );
+    let out = t.path().join("o");
+    ok(&run(&[
+        "optimize",
+        &job,
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]));
+    let page = t.path().join("de.html");
+    ok(&run(&[
+        "report",
+        out.to_str().unwrap(),
+        "--out",
+        page.to_str().unwrap(),
+    ]));
+    let html = std::fs::read_to_string(&page).unwrap();
+    for v in ["k_v_n_per_m", "lambda_n_s_per_m"] {
+        assert!(
+            html.contains(&format!("<th>{v}</th>")),
+            "variable {v} in the best table"
+        );
+    }
+    let missing = html
+        .split("<h2>What this report could not show</h2>")
+        .nth(1)
+        .unwrap_or("");
+    assert_eq!(missing.matches("<li>").count(), 2, "{missing}");
+    assert!(
+        missing.contains("fewer than two objectives") && missing.contains("has no grid"),
+        "only the front of one objective and the grid's heatmaps: {missing}"
+    );
+    check_page(
+        &page,
+        t.path(),
+        &[
+            "Job",
+            "Convergence",
+            "Response against the pacing frequency of the best design",
+        ],
+        3,
+    );
+}

@@ -319,6 +319,7 @@ fn finish_outputs<P: MultiProblem + ?Sized>(
     let mut meta = spec.metadata.clone();
     meta.push(("algorithm".into(), "nsga2".into()));
     meta.push(("objectives".into(), objectives));
+    let meta = crate::output::with_variables(&meta, &cols.vars);
     let mut eval_meta = meta.clone();
     eval_meta.push(("table".into(), "evaluations".into()));
     qzs_table::concat_frames(

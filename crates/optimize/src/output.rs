@@ -92,7 +92,26 @@ pub fn write_records(
         )),
         false,
     ));
-    Ok(qzs_table::write_columns(path, cols, metadata)?)
+    Ok(qzs_table::write_columns(
+        path,
+        cols,
+        &with_variables(metadata, variable_columns),
+    )?)
+}
+
+/// `metadata` with the key `variables`: the variable columns by name (JSON), so that a
+/// reader need not guess them from the column order (a variable may be `k_v_n_per_m`).
+pub fn with_variables(
+    metadata: &[(String, String)],
+    variable_columns: &[String],
+) -> Vec<(String, String)> {
+    let mut m = metadata.to_vec();
+    m.retain(|(k, _)| k != "variables");
+    m.push((
+        "variables".into(),
+        serde_json::to_string(variable_columns).expect("strings serialize"),
+    ));
+    m
 }
 
 #[cfg(test)]

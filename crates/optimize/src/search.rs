@@ -222,14 +222,18 @@ fn restore(c: &Checkpoint) -> DeState {
 }
 
 /// Writes `evaluations.parquet`: the generation files and the local steps, merged.
-fn merge_evaluations(spec: &SearchSpec, generations: usize) -> Result<u64, OptimizeError> {
+fn merge_evaluations(
+    spec: &SearchSpec,
+    generations: usize,
+    var_cols: &[String],
+) -> Result<u64, OptimizeError> {
     let dir = &spec.dir;
     let parts = parts(dir, generations);
     Ok(qzs_table::concat_frames(
         &evaluations_path(dir),
         &parts,
         Vec::new(),
-        &spec.metadata,
+        &output::with_variables(&spec.metadata, var_cols),
     )?)
 }
 
@@ -262,7 +266,7 @@ pub fn run_search<P: Problem + ?Sized>(
     if let Some(c) = &stored {
         if let Some(fb) = &c.search.final_best {
             qzs_table::row_count(&local_path(dir))?;
-            merge_evaluations(spec, gens)?;
+            merge_evaluations(spec, gens, &var_cols)?;
             let best = fb.to();
             let _ = progress(&Progress {
                 phase: Phase::Local,
@@ -369,7 +373,7 @@ pub fn run_search<P: Problem + ?Sized>(
     }
     state.evolution.evaluations += local.len() as u64;
     save(spec, &state, Some(&best))?;
-    merge_evaluations(spec, gens)?;
+    merge_evaluations(spec, gens, &var_cols)?;
     let _ = progress(&report(
         &state,
         Phase::Local,

@@ -18,6 +18,9 @@ pub enum State {
     Unstable,
     /// No static equilibrium (not integrated).
     NoEquilibrium,
+    /// Statically fine, but a run stopped (stroke exceeded, diverged): a response's worst
+    /// case is then only the peak up to the stop, a lower bound, so it is not coloured.
+    RunsStopped,
     /// No design at this point of the grid.
     Missing,
 }
@@ -87,9 +90,13 @@ pub struct HeatRequest {
     pub title: Option<String>,
 }
 
-/// The value of `values` nearest the middle of their range (the lower on a tie).
+/// The value of `values` nearest the middle of their range (the lower on a tie); NaN
+/// when none is finite.
 pub fn middle(values: &[f64]) -> f64 {
     let v = distinct(values);
+    if v.is_empty() {
+        return f64::NAN;
+    }
     let mid = 0.5 * (v[0] + v[v.len() - 1]);
     v.iter().copied().fold(v[0], |best, x| {
         if (x - mid).abs() < (best - mid).abs() {
@@ -195,9 +202,11 @@ pub fn build(
             .filter(|c| !taken.contains(c))
             .find(|c| {
                 let col = designs.numbers(c).expect("axis columns are numeric");
-                groups
-                    .iter()
-                    .any(|g| g.iter().any(|k| !close(col[k.2], col[g[0].2])))
+                // A column without a finite value (β_s of linear supports) fixes nothing.
+                col.iter().any(|x| x.is_finite())
+                    && groups
+                        .iter()
+                        .any(|g| g.iter().any(|k| !close(col[k.2], col[g[0].2])))
             });
         let Some(c) = candidate else {
             return Err(PlotError::InvalidArgument {
@@ -234,6 +243,16 @@ pub fn build(
         admissible: true,
     };
     let mut cells = vec![empty; xs_raw.len() * ys_raw.len()];
+    // A value from the runs (a worst case, its f_p, the comfort class of the worst MTVV)
+    // is only a lower bound for a design with a stopped run.
+    let from_runs = req.value.starts_with("worst_")
+        || req.value.starts_with("fp_at_worst_")
+        || req.value == "comfort_class";
+    let all_ok = if from_runs && designs.has("all_ok") {
+        Some(designs.bools("all_ok")?)
+    } else {
+        None
+    };
     let admissible = if designs.has("admissible") {
         Some(designs.bools("admissible")?)
     } else {
@@ -252,7 +271,10 @@ pub fn build(
             } else {
                 vcol[r] * dv.factor
             },
-            state: state_of(designs, r)?,
+            state: match state_of(designs, r)? {
+                State::Ok if all_ok.is_some_and(|a| a[r] == Some(false)) => State::RunsStopped,
+                s => s,
+            },
             admissible: admissible.is_none_or(|a| a[r].unwrap_or(true)),
         };
     }
@@ -354,8 +376,8 @@ pub fn viridis(t: f64) -> RGBColor {
 /// Steps of the colour bar (each one rectangle).
 pub const COLORBAR_STEPS: usize = 64;
 /// Rectangles drawn besides the cells and the colour bar steps: the
-/// background, the colour bar's frame and the legend's three swatches.
-pub const OTHER_RECTS: usize = 5;
+/// background, the colour bar's frame and the legend's four swatches.
+pub const OTHER_RECTS: usize = 6;
 /// Fill of unstable designs.
 pub const UNSTABLE_GREY: RGBColor = RGBColor(175, 175, 175);
 /// Fill of designs without equilibrium.
@@ -399,6 +421,7 @@ impl Figure for HeatMap {
         let nx = self.xs.len();
         let mut rects = Vec::with_capacity(self.cells.len());
         let mut dots = Vec::new();
+        let mut rings = Vec::new();
         let mut crosses = Vec::new();
         for (k, c) in self.cells.iter().enumerate() {
             let (i, j) = (k % nx, k / nx);
@@ -407,7 +430,7 @@ impl Figure for HeatMap {
                     COMFORT_COLOURS[(c.value as usize).min(COMFORT_COLOURS.len() - 1)]
                 }
                 State::Ok if c.value.is_finite() => viridis((c.value - lo) / span),
-                State::Ok | State::Missing => NO_VALUE,
+                State::Ok | State::Missing | State::RunsStopped => NO_VALUE,
                 State::Unstable => UNSTABLE_GREY,
                 State::NoEquilibrium => NO_EQUILIBRIUM_GREY,
             };
@@ -419,6 +442,7 @@ impl Figure for HeatMap {
             match c.state {
                 State::Unstable => dots.push((centre, BLACK)),
                 State::NoEquilibrium => dots.push((centre, WHITE)),
+                State::RunsStopped => rings.push(centre),
                 _ => {}
             }
             if !c.admissible && c.state != State::Missing {
@@ -432,6 +456,12 @@ impl Figure for HeatMap {
         let r = (cell_px / 7.0).clamp(1.0, 8.0) as i32;
         ctx.draw_series(dots.iter().map(|&(p, col)| Circle::new(p, r, col.filled())))
             .map_err(PlotError::draw)?;
+        ctx.draw_series(
+            rings
+                .iter()
+                .map(|&p| Circle::new(p, r, BLACK.stroke_width((r as u32 / 3).max(1)))),
+        )
+        .map_err(PlotError::draw)?;
         // A white cross on a black halo reads on every colour.
         let w = (r as u32 / 3).max(1);
         for (colour, width) in [(BLACK, w + 2), (WHITE, w)] {
@@ -472,6 +502,7 @@ fn draw_categories<DB: DrawingBackend>(
         (UNSTABLE_GREY, "unstable"),
         (NO_EQUILIBRIUM_GREY, "no equilibrium"),
         (NO_VALUE, "not checked"),
+        (NO_VALUE, RUNS_STOPPED),
     ];
     let swatches = categories
         .iter()
@@ -491,11 +522,22 @@ fn draw_categories<DB: DrawingBackend>(
             BLACK.stroke_width(1),
         ))
         .map_err(PlotError::draw)?;
+        if text == RUNS_STOPPED {
+            side.draw(&Circle::new(
+                (x0 + sw / 2, y + sw / 2),
+                (sw / 4).max(2),
+                BLACK.stroke_width(1),
+            ))
+            .map_err(PlotError::draw)?;
+        }
         swatch_label(side, text, (x0 + sw + f(6.0), y + f(1.0)), &font)?;
         y += f(24.0);
     }
     Ok(())
 }
+
+/// The legend text of a design whose worst case is not drawn because a run stopped.
+const RUNS_STOPPED: &str = "a run stopped";
 
 /// The text of a legend entry, at `at` right of its swatch.
 fn swatch_label<DB: DrawingBackend>(
@@ -576,12 +618,17 @@ fn draw_colorbar<DB: DrawingBackend>(
     let legend = [
         (UNSTABLE_GREY, Some(BLACK), false, "unstable"),
         (NO_EQUILIBRIUM_GREY, Some(WHITE), false, "no equilibrium"),
+        (NO_VALUE, None, false, RUNS_STOPPED),
         (viridis(0.35), None, true, "β_s outside window"),
     ];
     for (fill, dot, cross, text) in legend {
         side.draw(&Rectangle::new([(x0, y), (x0 + sw, y + sw)], fill.filled()))
             .map_err(PlotError::draw)?;
         let c = (x0 + sw / 2, y + sw / 2);
+        if text == RUNS_STOPPED {
+            side.draw(&Circle::new(c, (sw / 4).max(2), BLACK.stroke_width(1)))
+                .map_err(PlotError::draw)?;
+        }
         if let Some(d) = dot {
             side.draw(&Circle::new(c, (sw / 5).max(1), d.filled()))
                 .map_err(PlotError::draw)?;
@@ -619,6 +666,7 @@ mod tests {
 
     #[test]
     fn middle_value() {
+        assert!(middle(&[f64::NAN, f64::NAN]).is_nan());
         assert_eq!(middle(&[1.0, 2.0, 3.0, 4.0, 5.0]), 3.0);
         assert_eq!(middle(&[0.0, 10.0, 20.0, 30.0]), 10.0);
         assert_eq!(middle(&[7.0]), 7.0);

@@ -70,10 +70,17 @@ fn unit_of(name: &str) -> (&'static str, f64) {
     if name.ends_with("beta_s") {
         return ("", 1.0);
     }
+    // The span itself in metres (deflections, strokes and bars in mm).
+    if name == "length_m" {
+        return ("m", 1.0);
+    }
     // Longest suffixes first.
-    let table: [(&str, &str, f64); 11] = [
+    let table: [(&str, &str, f64); 14] = [
         ("_n_s_per_m", "kN·s/m", 1e-3),
         ("_n_per_m", "kN/m", 1e-3),
+        ("_kg_per_m", "kg/m", 1.0),
+        ("_n_m2", "kN·m²", 1e-3),
+        ("_m_per_s2", "m/s²", 1.0),
         ("_m_per_s", "m/s", 1.0),
         ("_m_s2", "m/s²", 1.0),
         ("_hz", "Hz", 1.0),
@@ -127,6 +134,22 @@ mod tests {
         assert_eq!(display("beta_s").label(), "β_s");
         assert_eq!(display("support.theta0_deg").label(), "θ0 (°)");
         assert_eq!(display("something_else").label(), "something_else");
+        // Every axis a sweep can have gets its own unit, not the `_m` of a length.
+        for (name, unit, factor) in [
+            ("mass_per_length_kg_per_m", "kg/m", 1.0),
+            ("bending_stiffness_n_m2", "kN·m²", 1e-3),
+            ("gravity_m_per_s2", "m/s²", 1.0),
+            ("length_m", "m", 1.0),
+            ("bar_length_m", "mm", 1e3),
+            ("speed_m_per_s", "m/s", 1.0),
+            ("mass_kg", "kg", 1.0),
+            ("transfer_s", "s", 1.0),
+            ("bars", "", 1.0),
+            ("damping_ratio", "", 1.0),
+        ] {
+            let d = display(name);
+            assert_eq!((d.unit, d.factor), (unit, factor), "{name}");
+        }
     }
 
     #[test]

@@ -404,8 +404,9 @@ fn heatmap_svg_has_one_rect_per_cell_and_marks() {
     let (w, h, counts) = svg_elements(&path);
     assert_eq!((w, h), (1000, 600));
     assert_eq!(counts["rect"], 12 + COLORBAR_STEPS + OTHER_RECTS);
-    // Dots: one unstable and one no-equilibrium cell plus the two legend swatches.
-    assert_eq!(counts["circle"], 4);
+    // Dots: one unstable and one no-equilibrium cell plus the two legend swatches, and
+    // the ring of the legend's "a run stopped" (no design here has a stopped run).
+    assert_eq!(counts["circle"], 5);
     // White crosses (two lines each): four inadmissible cells plus the legend swatch.
     assert_eq!(count_white_lines(&path), 2 * 5);
     let png = dir.join("heatmap.png");
@@ -540,4 +541,69 @@ fn sizes_are_checked() {
     // The trait is usable directly too.
     fn _is_figure<F: Figure>(_: &F) {}
     _is_figure(&chart);
+}
+
+/// A design whose run stopped has only a partial worst case (a lower bound): its cell is
+/// not coloured by it, it gets a ring and the legend says so; a static value of the same
+/// design is still drawn.
+#[test]
+fn a_design_with_a_stopped_run_is_not_coloured_by_its_partial_peak() {
+    let base = designs_table();
+    let rows = base.numbers("design_id").unwrap().len();
+    // Design 1 (θ0 = 30°, β_s = 0.8, λ = 0) has a run that stopped.
+    let all_ok: Vec<Option<bool>> = (0..rows).map(|i| Some(i != 1)).collect();
+    let mut names: Vec<&str> = base.names.iter().map(|s| s.as_str()).collect();
+    names.push("all_ok");
+    let mut columns: Vec<Column> = base.columns.clone();
+    columns.push(Column::Bool(all_ok));
+    let t = Table::from_columns(
+        Path::new("designs.parquet"),
+        names.into_iter().zip(columns).collect(),
+    );
+    let req = heat_request(vec![("lambda_n_s_per_m".into(), 0.0)]);
+    let (map, _) = heatmap::build(&t, &req).unwrap();
+    let stopped: Vec<_> = map
+        .cells
+        .iter()
+        .filter(|c| c.state == heatmap::State::RunsStopped)
+        .collect();
+    assert_eq!(stopped.len(), 1);
+    let (_keep, dir) = out_dir();
+    let path = dir.join("stopped.svg");
+    save(&map, &path, Size::default()).unwrap();
+    let (_, _, counts) = svg_elements(&path);
+    // The five of the plain map, and the ring of the stopped design.
+    assert_eq!(counts["circle"], 6);
+    assert!(std::fs::read_to_string(&path)
+        .unwrap()
+        .contains("a run stopped"));
+    // A static column of the same design is its own value.
+    let mut r = req.clone();
+    r.value = "theta0_deg".into();
+    r.x = "beta_s".into();
+    r.y = "lambda_n_s_per_m".into();
+    r.fix = vec![("theta0_deg".into(), 30.0)];
+    let (map, _) = heatmap::build(&t, &r).unwrap();
+    assert!(map
+        .cells
+        .iter()
+        .all(|c| c.state != heatmap::State::RunsStopped));
+}
+
+/// An axis column without a finite value (β_s or k_h of linear supports) is not the axis a
+/// map fixes automatically (it fixed nothing, and panicked finding its middle).
+#[test]
+fn an_all_nan_axis_column_is_not_fixed() {
+    let base = designs_table();
+    let rows = base.numbers("design_id").unwrap().len();
+    let mut names: Vec<&str> = base.names.iter().map(|s| s.as_str()).collect();
+    names.push("k_h_n_per_m");
+    let mut columns: Vec<Column> = base.columns.clone();
+    columns.push(n(&vec![f64::NAN; rows]));
+    let t = Table::from_columns(
+        Path::new("designs.parquet"),
+        names.into_iter().zip(columns).collect(),
+    );
+    let (_, auto) = heatmap::build(&t, &heat_request(vec![])).unwrap();
+    assert_eq!(auto, vec![("lambda_n_s_per_m".to_string(), 0.0)]);
 }

@@ -469,14 +469,29 @@ pub fn crowd_check(model: &Model, crowd: &Crowd) -> Result<CrowdResult, SolverEr
             _ => crate::results::Status::StrokeExceeded,
         };
         result.statics = statics;
-        result.error = Some(format!(
-            "under the crowd ({d} pedestrians/m²) the supports are {status}: z_s = {} / {} m, \
-             k_lin = {} / {} N/m",
-            result.statics.left.z_s_m,
-            result.statics.right.z_s_m,
-            result.statics.left.k_lin_n_per_m,
-            result.statics.right.k_lin_n_per_m
-        ));
+        // The design as built is checked first: a support already unstable (or without an
+        // equilibrium) under the deck's own weight is said so, with its unloaded values.
+        let unloaded_bad = match status {
+            CrowdStatus::NoEquilibrium => !left0.equilibrium_found || !right0.equilibrium_found,
+            CrowdStatus::Unstable => !left0.stable || !right0.stable,
+            _ => false,
+        };
+        result.error = Some(if unloaded_bad {
+            format!(
+                "the supports are {status} already under the deck's own weight, before the crowd: \
+                 z_s = {} / {} m, k_lin = {} / {} N/m",
+                left0.z_s_m, right0.z_s_m, left0.k_lin_n_per_m, right0.k_lin_n_per_m
+            )
+        } else {
+            format!(
+                "under the crowd ({d} pedestrians/m²) the supports are {status}: z_s = {} / {} m, \
+                 k_lin = {} / {} N/m",
+                result.statics.left.z_s_m,
+                result.statics.right.z_s_m,
+                result.statics.left.k_lin_n_per_m,
+                result.statics.right.k_lin_n_per_m
+            )
+        });
         return Ok(result);
     }
     let basis = ModalBasis::new(
@@ -929,10 +944,12 @@ mod tests {
     /// docs/model.md §4b's check values, computed by hand from the section's formulas (not
     /// from the code's own intermediate values): on rigid supports mode 1 is a sine of
     /// f1 = (π/L)²·sqrt(EI/m′)/2π, and the steady-state peak at mid-span is
-    /// (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ); the check integrates 200 s, > 10 decay times.
+    /// (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ), reached over the check's duration T from rest as
+    /// 1 − e^(−ξωT) (ξωT = 8.2 to 9.9: a few 1e-4 short of steady state).
     #[test]
-    fn rigid_supports_match_the_closed_form_within_one_percent() {
+    fn rigid_supports_match_the_closed_form_within_a_tenth_of_a_percent() {
         let m = rigid();
+        let (xi, duration) = (m.bridge.damping_ratio, Crowd::default().duration_s);
         // (class, n′ 1/m², m′ kg/m, f1 Hz, ψ, closed-form peak m/s²)
         for (c, n_eq, mass, f1, psi1, peak) in [
             (TrafficClass::Tc1, 0.021164, 521.0, 1.9658, 1.0, 4.526),
@@ -963,7 +980,8 @@ mod tests {
             );
             assert_relative_eq!(r.statics.frequencies_hz[0], f1, max_relative = 5e-5);
             assert_relative_eq!(r.modes[0].psi, psi1, max_relative = 1e-4);
-            assert_relative_eq!(r.max_acc_m_s2, peak, max_relative = 0.01);
+            let build_up = 1.0 - (-xi * 2.0 * std::f64::consts::PI * f1 * duration).exp();
+            assert_relative_eq!(r.max_acc_m_s2, peak * build_up, max_relative = 1e-3);
             assert_relative_eq!(r.at_x_m, 25.0);
         }
     }
@@ -978,7 +996,12 @@ mod tests {
         assert_eq!(r.status, CrowdStatus::Ok);
         assert_eq!(r.mode, Some(2), "{:?}", r.modes);
         assert!(r.modes[1].loaded && !r.modes[0].loaded);
-        assert!(r.max_acc_m_s2 > 0.0);
+        // Independent values (the exact frequency equation of a beam on end springs, its
+        // mode normalised to unit modal mass, the steady state of that one mode): f2 =
+        // 1.6456 Hz, ψ = 0.8791, peak 5.772 m/s² at an end.
+        assert_relative_eq!(r.f_hz, 1.6456, max_relative = 2e-4);
+        assert_relative_eq!(r.modes[1].psi, 0.8791, max_relative = 5e-4);
+        assert_relative_eq!(r.max_acc_m_s2, 5.772, max_relative = 2e-3);
         assert!(
             (r.at_x_m - 25.0).abs() > 5.0,
             "antisymmetric mode peaks at {} m",

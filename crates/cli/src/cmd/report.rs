@@ -53,7 +53,10 @@ const HEATMAPS: [(&str, &str); 4] = [
         "worst_max_stroke_m",
         "worst max. support stroke (larger end)",
     ),
-    ("comfort_class_number", "comfort class (1 = CL1 … 4 = CL4)"),
+    (
+        "comfort_class",
+        "comfort class of the worst MTVV (CL1 … CL4)",
+    ),
 ];
 
 fn esc(s: &str) -> String {
@@ -178,20 +181,6 @@ fn add_derived(t: &mut Table) {
             t.names.push(name.to_string());
             t.columns.push(Column::Number(v));
         }
-    }
-    if let Ok(cls) = t.texts("comfort_class") {
-        let v = cls
-            .iter()
-            .map(|c| match c.as_deref() {
-                Some("CL1") => 1.0,
-                Some("CL2") => 2.0,
-                Some("CL3") => 3.0,
-                Some("CL4") => 4.0,
-                _ => f64::NAN,
-            })
-            .collect();
-        t.names.push("comfort_class_number".into());
-        t.columns.push(Column::Number(v));
     }
 }
 
@@ -386,6 +375,12 @@ fn sweep_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
             if !st.complete {
                 page.missing
                     .push("the sweep is not complete: the tables hold the committed part".into());
+            } else if !st.reduced {
+                page.missing.push(
+                    "the final tables are not current (chunks changed since they were written): \
+                     run `qzs reduce DIR` and report again"
+                        .into(),
+                );
             }
         }
         Err(e) => page.missing.push(format!("the folder status ({e})")),
@@ -607,13 +602,21 @@ fn optimize_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
         }
     }
     page.table(&["".into(), "".into()], &rows);
+    // The variables the search recorded (a variable may be `k_v_n_per_m`, so the
+    // column order cannot tell); folders of engines before 0.6 by that order.
     let vars: Vec<String> = evals
-        .names
-        .iter()
-        .take_while(|n| n.as_str() != "k_v_n_per_m" && n.as_str() != "objective")
-        .filter(|n| *n != "generation" && *n != "index")
-        .cloned()
-        .collect();
+        .metadata
+        .get("variables")
+        .and_then(|t| serde_json::from_str(t).ok())
+        .unwrap_or_else(|| {
+            evals
+                .names
+                .iter()
+                .take_while(|n| n.as_str() != "k_v_n_per_m" && n.as_str() != "objective")
+                .filter(|n| *n != "generation" && *n != "index")
+                .cloned()
+                .collect()
+        });
     if multi {
         let objectives: Vec<String> = evals
             .metadata
@@ -717,11 +720,35 @@ fn optimize_report(dir: &Path, page: &mut Page) -> anyhow::Result<String> {
         match Table::read(&dir.join("best_response.parquet")) {
             Ok(r) => {
                 let fp = numbers(&r, "fp_hz").unwrap_or_default();
+                // A run that stopped has only a partial peak: a gap, not a point.
+                let ok: Vec<bool> = r
+                    .texts("status")
+                    .map(|s| s.iter().map(|s| s.as_deref() == Some("ok")).collect())
+                    .unwrap_or_default();
+                let stopped = ok.iter().filter(|o| !**o).count();
+                if stopped > 0 {
+                    page.p(&format!(
+                        "{stopped} of the {} pacing frequencies stopped (stroke exceeded or \
+                         diverged): gaps in the curves.",
+                        fp.len()
+                    ));
+                }
                 for (resp, title) in [
                     ("max_defl_m", "max. mid-span deflection"),
                     ("max_acc_m_s2", "max. mid-span acceleration"),
                 ] {
-                    let y = numbers(&r, resp).unwrap_or_default();
+                    let y: Vec<f64> = numbers(&r, resp)
+                        .unwrap_or_default()
+                        .into_iter()
+                        .enumerate()
+                        .map(|(i, v)| {
+                            if ok.get(i) == Some(&false) {
+                                f64::NAN
+                            } else {
+                                v
+                            }
+                        })
+                        .collect();
                     let chart = LineChart {
                         title: format!("{title} of the best design against f_p"),
                         x_label: "f_p, Hz".into(),
