@@ -143,6 +143,17 @@ fn non_white_fraction(png_bytes: &[u8]) -> f64 {
     dark as f64 / n as f64
 }
 
+/// Runs `qzs optimize JOB` into DIR/o on two threads, then `qzs report` of it into DIR/NAME;
+/// returns the page's path and text.
+fn optimize_and_report(dir: &Path, job: &str, name: &str) -> (PathBuf, String) {
+    let out = dir.join("o");
+    ok(&run(&["optimize", job, "--out", out.to_str().unwrap(), "--threads", "2"]));
+    let page = dir.join(name);
+    ok(&run(&["report", out.to_str().unwrap(), "--out", page.to_str().unwrap()]));
+    let html = std::fs::read_to_string(&page).unwrap();
+    (page, html)
+}
+
 fn check_page(page: &Path, tmp: &Path, headings: &[&str], min_svg: usize) {
     let html = std::fs::read_to_string(page).unwrap();
     // (The SVG namespace `xmlns="http://www.w3.org/2000/svg"` is a name, not a load.)
@@ -267,23 +278,7 @@ fp_hz = { from = 1.8, to = 2.2, count = 2 }
 "support.lambda_n_s_per_m" = [0.0, 5.0e4]
 "#,
     );
-    let out = t.path().join("o");
-    ok(&run(&[
-        "optimize",
-        &job,
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "2",
-    ]));
-    let page = t.path().join("opt.html");
-    ok(&run(&[
-        "report",
-        out.to_str().unwrap(),
-        "--out",
-        page.to_str().unwrap(),
-    ]));
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (page, html) = optimize_and_report(t.path(), &job, "opt.html");
     assert!(
         html.contains("<th>best in</th><th>generation</th><th>index</th>"),
         "a best design is found again by (generation, index)"
@@ -407,23 +402,7 @@ response_fp_hz = { from = 1.5, to = 3.0, count = 4 }
 "support.lambda_n_s_per_m" = [0.0, 5.0e4]
 "#,
     );
-    let out = t.path().join("o");
-    ok(&run(&[
-        "optimize",
-        &job,
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "2",
-    ]));
-    let page = t.path().join("de.html");
-    ok(&run(&[
-        "report",
-        out.to_str().unwrap(),
-        "--out",
-        page.to_str().unwrap(),
-    ]));
-    let html = std::fs::read_to_string(&page).unwrap();
+    let (page, html) = optimize_and_report(t.path(), &job, "de.html");
     for v in ["k_v_n_per_m", "lambda_n_s_per_m"] {
         assert!(
             html.contains(&format!("<th>{v}</th>")),
