@@ -147,9 +147,21 @@ fn non_white_fraction(png_bytes: &[u8]) -> f64 {
 /// returns the page's path and text.
 fn optimize_and_report(dir: &Path, job: &str, name: &str) -> (PathBuf, String) {
     let out = dir.join("o");
-    ok(&run(&["optimize", job, "--out", out.to_str().unwrap(), "--threads", "2"]));
+    ok(&run(&[
+        "optimize",
+        job,
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]));
     let page = dir.join(name);
-    ok(&run(&["report", out.to_str().unwrap(), "--out", page.to_str().unwrap()]));
+    ok(&run(&[
+        "report",
+        out.to_str().unwrap(),
+        "--out",
+        page.to_str().unwrap(),
+    ]));
     let html = std::fs::read_to_string(&page).unwrap();
     (page, html)
 }
