@@ -380,8 +380,11 @@ fn response_and_heatmap_from_a_sweep() {
         m_s,
     ]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("lambda_n_s_per_m not fixed; using 0"));
-    // 3 × 3 cells, the 64 colour bar steps, background, bar frame, three legend swatches.
-    assert_eq!(svg(&m).rects, 9 + 64 + 5);
+    // 3 × 3 cells, the 64 colour bar steps, background, bar frame, four legend swatches.
+    assert_eq!(
+        svg(&m).rects,
+        9 + qzs_plot::heatmap::COLORBAR_STEPS + qzs_plot::heatmap::OTHER_RECTS
+    );
     let m2 = dir.path().join("m.png");
     ok(&[
         "plot",
