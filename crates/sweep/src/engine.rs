@@ -729,26 +729,23 @@ impl<B: Backend> Sweep<'_, B> {
             runs_before: 0,
         };
         let (mut corrupt, mut retried) = (0u64, 0u64);
-        // The committed chunks are checked in full (their checksum too) on the pool.
-        let existing: Vec<u64> = self
-            .shard
-            .chunks(self.plan.chunk_count)
-            .filter(|&c| chunk_path(self.dir, c).exists())
-            .collect();
-        let valid: std::collections::HashSet<u64> = worker_pool(threads)?.install(|| {
-            existing
+        // Each committed chunk of the shard is checked in full (its checksum too) on the
+        // pool: None for a chunk not there, Some(valid) for one that is.
+        let chunks: Vec<u64> = self.shard.chunks(self.plan.chunk_count).collect();
+        let found: Vec<Option<bool>> = worker_pool(threads)?.install(|| {
+            chunks
                 .par_iter()
-                .copied()
-                .filter(|&c| {
-                    self.backend
-                        .chunk_is_valid(&chunk_path(self.dir, c), self.plan.designs(c))
+                .map(|&c| {
+                    let p = chunk_path(self.dir, c);
+                    p.exists()
+                        .then(|| self.backend.chunk_is_valid(&p, self.plan.designs(c)))
                 })
                 .collect()
         });
-        for c in self.shard.chunks(self.plan.chunk_count) {
+        for (&c, found) in chunks.iter().zip(found) {
             let p = chunk_path(self.dir, c);
-            if existing.binary_search(&c).is_ok() {
-                if !valid.contains(&c) {
+            if let Some(valid) = found {
+                if !valid {
                     remove_if_exists(&summary_path(self.dir, c))?;
                     remove_if_exists(&p)?;
                     corrupt += 1;

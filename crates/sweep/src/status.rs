@@ -167,16 +167,19 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
             index: p.shard_index.clamp(1, total),
             total,
         };
-        shards.push(ShardStatus {
-            shard: s.to_string(),
-            chunks_total: s.chunks(plan.chunk_count).count() as u64,
-            chunks_done: committed.iter().filter(|&&c| s.owns(c)).count() as u64,
-            state,
-            pid: p.pid,
-            host: p.host.clone(),
-            runs_per_s: p.runs_per_s,
-            updated_s_ago: ago,
-        });
+        shards.push((
+            (s.total, s.index),
+            ShardStatus {
+                shard: s.to_string(),
+                chunks_total: s.chunks(plan.chunk_count).count() as u64,
+                chunks_done: committed.iter().filter(|&&c| s.owns(c)).count() as u64,
+                state,
+                pid: p.pid,
+                host: p.host.clone(),
+                runs_per_s: p.runs_per_s,
+                updated_s_ago: ago,
+            },
+        ));
     }
     // The shards of each split seen that never wrote a progress file but own missing
     // chunks: the ones to resubmit are listed too.
@@ -189,23 +192,25 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
             let chunks_total = s.chunks(plan.chunk_count).count() as u64;
             let chunks_done = committed.iter().filter(|&&c| s.owns(c)).count() as u64;
             if !seen && chunks_done < chunks_total {
-                shards.push(ShardStatus {
-                    shard: s.to_string(),
-                    chunks_total,
-                    chunks_done,
-                    state: "not_started".into(),
-                    pid: 0,
-                    host: String::new(),
-                    runs_per_s: 0.0,
-                    updated_s_ago: 0.0,
-                });
+                shards.push((
+                    (total, index),
+                    ShardStatus {
+                        shard: s.to_string(),
+                        chunks_total,
+                        chunks_done,
+                        state: "not_started".into(),
+                        pid: 0,
+                        host: String::new(),
+                        runs_per_s: 0.0,
+                        updated_s_ago: 0.0,
+                    },
+                ));
             }
         }
     }
-    shards.sort_by_key(|s| {
-        let (i, n) = s.shard.split_once('/').unwrap_or(("0", "0"));
-        (n.parse::<u64>().unwrap_or(0), i.parse::<u64>().unwrap_or(0))
-    });
+    // By split, then shard index (stable: a shard's own order of progress files kept).
+    shards.sort_by_key(|(key, _)| *key);
+    let shards: Vec<ShardStatus> = shards.into_iter().map(|(_, s)| s).collect();
     let running = shards.iter().any(|s| s.state == "running");
     let left = plan.run_count().saturating_sub(runs_done);
     let complete = committed.len() as u64 == plan.chunk_count;
