@@ -454,7 +454,12 @@ impl Design {
             }
         };
         if let (Some(fs), Some(sys), Some(sd)) = (&self.fast, &self.system, sd) {
-            for model in [LoadModel::Force, LoadModel::Mass] {
+            // One lockstep batch per load model and per kind of transfer: the kernel
+            // restarts a sudden departure's tail (τ = 0) for a whole block of lanes.
+            let groups = [LoadModel::Force, LoadModel::Mass]
+                .into_iter()
+                .flat_map(|model| [(model, false), (model, true)]);
+            for (model, sudden) in groups {
                 let mut idx = Vec::new();
                 let mut loads = Vec::new();
                 for (i, p) in pedestrians.iter().enumerate() {
@@ -466,6 +471,9 @@ impl Design {
                         self.model.bridge.length_m,
                         self.model.bridge.gravity_m_per_s2,
                     );
+                    if (load.transfer_s <= 0.0) != sudden {
+                        continue;
+                    }
                     if sd.accepts(&load, model, m) {
                         idx.push(i);
                         loads.push(load);

@@ -179,6 +179,34 @@ fn mixed_load_models_and_a_stopped_lane_do_not_disturb_the_others() {
     assert_ne!(batch[0].responses.max_defl_m, batch[1].responses.max_defl_m);
 }
 
+/// Walkers that step on and off at once (τ = 0) and over a step share no block with the
+/// others: the kernel restarts a sudden departure's tail for a whole block, and once ran a
+/// τ = 0 lane of a mixed block with the load still on at T.
+#[test]
+fn sudden_and_gradual_transfers_in_one_batch_give_the_bits_of_single_runs() {
+    let m = default_qzs();
+    let d = Design::new(&m).unwrap();
+    let mut peds = m.pedestrians_at(&FPS);
+    for (i, p) in peds.iter_mut().enumerate() {
+        if i % 3 == 1 {
+            p.transfer = qzs_solver::Transfer::Seconds(0.0);
+        }
+    }
+    for mm in COUNTS {
+        let batch = d.run_at(&peds, mm);
+        for (i, p) in peds.iter().enumerate() {
+            let single = alone(&d, p, mm);
+            assert_eq!(
+                format!("{:?}", batch[i]),
+                format!("{single:?}"),
+                "f_p {} transfer {:?} at {mm} steps",
+                p.fp_hz,
+                p.transfer
+            );
+        }
+    }
+}
+
 #[test]
 fn runs_the_kernel_cannot_take_fall_back_in_place() {
     // 0.5 Hz needs more steps per period than the table's 16; a constant speed and

@@ -1044,10 +1044,14 @@ pub(super) fn run_block_with(
     let mut coef: [[V; 3]; 3] = [[ZERO; 3]; 3];
     let mut prev_kind = Kind::Full;
 
-    // The loaded steps, and whether the walker arrives and leaves all at once (τ = 0; the
-    // transfer is a model setting, the same for every lane of the design).
+    // The loaded steps, and whether the walker arrives and leaves all at once (τ = 0;
+    // `Design::run_at` batches sudden and gradual transfers apart, so every lane agrees).
     let n_on = sd.n_cross + usize::from(sd.has_last);
     let sudden = (0..LANES).all(|k| walker.tau[k] <= 0.0);
+    debug_assert!(
+        (0..LANES).all(|k| (walker.tau[k] <= 0.0) == sudden),
+        "a block mixes sudden and gradual transfers"
+    );
     let total = n_on + max_tail;
     for step in 0..total {
         let (kind, r, kw) = if step < sd.n_cross {
