@@ -1010,13 +1010,19 @@ mod tests {
     }
 
     /// docs/model.md §4b's reference figures: TC2 moves the default design's z_s from 0.338 to
-    /// 0.495 m and k_lin from 0 to about 173 kN/m.
+    /// 0.495 m and k_lin from 0 to about 173 kN/m. Pinned to the values of the force law
+    /// solved independently (plain Python, bisection on §2's law): z_s 0.33779 → 0.49516 m,
+    /// k_lin 172.55 kN/m.
     #[test]
     fn the_default_design_under_tc2_stiffens_as_the_model_says() {
         let r = crowd_check(&default_qzs(), &Crowd::default()).unwrap();
-        assert_relative_eq!(r.unloaded_z_s_m[0], 0.338, epsilon = 1e-3);
-        assert_relative_eq!(r.statics.left.z_s_m, 0.495, epsilon = 1e-3);
-        assert_relative_eq!(r.statics.left.k_lin_n_per_m, 173e3, max_relative = 0.01);
+        eprintln!(
+            "TC2: z_s {} -> {} k_lin {}",
+            r.unloaded_z_s_m[0], r.statics.left.z_s_m, r.statics.left.k_lin_n_per_m
+        );
+        assert_relative_eq!(r.unloaded_z_s_m[0], 0.33779, max_relative = 3e-5);
+        assert_relative_eq!(r.statics.left.z_s_m, 0.49516, max_relative = 3e-5);
+        assert_relative_eq!(r.statics.left.k_lin_n_per_m, 172.55e3, max_relative = 1e-4);
         assert_eq!(r.status, CrowdStatus::Stiffened);
         assert!(r.max_acc_m_s2.is_finite());
         assert_eq!(r.statics.left.beta_s, 1.0);
@@ -1030,15 +1036,13 @@ mod tests {
             "TC3: {} z_s {} k_lin {} peak {} error {:?}",
             r.status, r.statics.left.z_s_m, r.statics.left.k_lin_n_per_m, r.max_acc_m_s2, r.error
         );
-        assert!(matches!(
-            r.status,
-            CrowdStatus::Stiffened | CrowdStatus::NoEquilibrium | CrowdStatus::StrokeExceeded
-        ));
-        if r.status == CrowdStatus::Stiffened {
-            assert!(r.statics.left.k_lin_n_per_m > 173e3);
-        }
+        // The force law solved independently (as for TC2): the supports still carry the
+        // crowd, stiffer, at z_s 0.5468 m with k_lin 340.1 kN/m.
+        assert_eq!(r.status, CrowdStatus::Stiffened);
+        assert_relative_eq!(r.statics.left.z_s_m, 0.5468, max_relative = 1e-4);
+        assert_relative_eq!(r.statics.left.k_lin_n_per_m, 340.1e3, max_relative = 3e-4);
         // A stroke limit of 0.1 m from the unloaded equilibrium: the crowd's weight alone
-        // (0.2 m of travel at TC2) exceeds it.
+        // (0.157 m of travel at TC2) exceeds it.
         let mut m = default_qzs();
         m.left.stroke_limit_m = Some(0.1);
         m.right.stroke_limit_m = Some(0.1);

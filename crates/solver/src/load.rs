@@ -214,6 +214,24 @@ mod tests {
         assert_eq!(envelope(0.0, 0.0, 5.0), 1.0);
     }
 
+    /// Values of e against §4's formula worked by hand: s(1/3) = 1/4, s(1/2) = 1/2, and
+    /// when 2τ > T both factors act at once and e stays below 1 (τ = 2 s, T = 3 s: e(1.5)
+    /// = s(3/4)² = ((1 + √2/2)/2)² = 0.728553…, e(1) = s(1/2)·s(1) = 1/2).
+    #[test]
+    fn envelope_values() {
+        assert_relative_eq!(envelope(0.5 / 3.0, 0.5, 33.3), 0.25, max_relative = 1e-14);
+        assert_relative_eq!(envelope(0.25, 0.5, 33.3), 0.5, max_relative = 1e-14);
+        assert_relative_eq!(envelope(33.3 - 0.25, 0.5, 33.3), 0.5, max_relative = 1e-12);
+        assert_eq!(envelope(10.0, 0.5, 33.3), 1.0);
+        let half = (1.0 + 0.5f64.sqrt()) / 2.0;
+        assert_relative_eq!(envelope(1.5, 2.0, 3.0), half * half, max_relative = 1e-14);
+        assert_relative_eq!(envelope(1.0, 2.0, 3.0), 0.5, max_relative = 1e-14);
+        let peak = (0..=300)
+            .map(|i| envelope(3.0 * i as f64 / 300.0, 2.0, 3.0))
+            .fold(0.0, f64::max);
+        assert_relative_eq!(peak, half * half, max_relative = 1e-14);
+    }
+
     #[test]
     fn transfer_and_phases() {
         let p = Pedestrian {

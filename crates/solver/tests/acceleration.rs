@@ -1,7 +1,7 @@
-//! The acceleration a footbridge is judged by (docs/model.md §4, §6; issue "Acceleration you
-//! can design by"): with the walker stepping on and off over one step, the peak
-//! acceleration converges with the mode count, and the fast scheme's peak and MTVV hold
-//! 1e-4 of a tight reference integration, by the lockstep kernel and the per-run scheme.
+//! The acceleration a footbridge is judged by (docs/model.md §4, §6): with the walker
+//! stepping on and off over one step, the peak acceleration converges with the mode
+//! count, and the fast scheme's peak and MTVV hold 1e-4 of a tight reference integration,
+//! by the lockstep kernel and the per-run scheme.
 
 use qzs_solver::test_models::*;
 use qzs_solver::{Design, Integrator, LoadModel, Model, RunResult, Status};
@@ -50,6 +50,50 @@ fn peak_acceleration_converges_with_the_mode_count() {
                 );
             }
         }
+    }
+}
+
+/// docs/model.md §4's measurement: on the default design under a moving force at 2 Hz,
+/// 4 → 8 → 12 modes gave peaks ×1, ×2.4, ×3.1 with the study's sudden arrival, and
+/// agreement within 0.3 % with the one-step transfer. (Runs at the reference integrator's
+/// 1e-9: the fast scheme cannot hold a sudden arrival's 12-mode ringing, see below.)
+#[test]
+fn the_default_design_grows_with_the_modes_only_under_a_sudden_arrival() {
+    let peaks = |transfer: qzs_solver::Transfer| -> Vec<f64> {
+        [4, 8, 12]
+            .iter()
+            .map(|&modes| {
+                let mut m = default_qzs();
+                m.pedestrian.load_model = LoadModel::Force;
+                m.pedestrian.fp_hz = 2.0;
+                m.pedestrian.transfer = transfer;
+                m.solver.modes = modes;
+                let d = Design::new(&m).unwrap();
+                ok(d.run_with(&m.pedestrian, Integrator::Reference, 1e-9))
+                    .responses
+                    .max_acc_m_s2
+            })
+            .collect()
+    };
+    let sudden = peaks(qzs_solver::Transfer::Seconds(0.0));
+    let (r8, r12) = (sudden[1] / sudden[0], sudden[2] / sudden[0]);
+    eprintln!("sudden: {sudden:?}, ratios {r8:.3} {r12:.3}");
+    assert!(
+        (r8 - 2.4).abs() < 0.1,
+        "8 modes: ×{r8:.3}, §4 measured ×2.4"
+    );
+    assert!(
+        (r12 - 3.1).abs() < 0.1,
+        "12 modes: ×{r12:.3}, §4 measured ×3.1"
+    );
+    let step = peaks(qzs_solver::Transfer::Step);
+    eprintln!("one-step transfer: {step:?}");
+    for (modes, a) in [8, 12].iter().zip(&step[1..]) {
+        assert!(
+            rel(*a, step[0]) < 3e-3,
+            "{modes} modes: {a} vs 4 modes {}",
+            step[0]
+        );
     }
 }
 

@@ -1,4 +1,4 @@
-//! Validation of the solver against known answers (docs/model.md; issue "Solver").
+//! Validation of the solver against known answers (docs/model.md, docs/numerics.md "Validation").
 //! Each test says which physical fact it pins.
 
 use approx::assert_relative_eq;
@@ -119,28 +119,47 @@ fn constant_force_on_simply_supported_beam_matches_series_solution_undamped_and_
 #[test]
 fn quasi_static_limit_gives_static_deflection_line() {
     // A very slow pedestrian with no harmonics, ramped in: the peak is the static
-    // mid-span deflection under the load at mid-span.
+    // mid-span deflection under the load at mid-span (the dynamic part is of order
+    // (v / (L f1))², below 1e-5 here).
     let v = 0.25;
-    for (name, mut m, exact) in [
-        // Simply supported: P L³ / (48 EI), with 20 modes the truncation is below 1e-5.
+    let static_line = |m: &qzs_solver::Model| {
+        let b = &m.bridge;
+        let w = m.pedestrian.mass_kg * b.gravity_m_per_s2;
         (
-            "rigid",
-            constant_force(rigid(), v),
-            724.4835 * 50f64.powi(3) / (48.0 * 5.1e9),
-        ),
-        // Linear springs add the rigid-body sag P/(2k).
-        (
-            "linear",
-            constant_force(linear(490.5e3, 0.0), v),
-            724.4835 * 50f64.powi(3) / (48.0 * 5.1e9) + 724.4835 / (2.0 * 490.5e3),
-        ),
+            w,
+            w * b.length_m.powi(3) / (48.0 * b.bending_stiffness_n_m2),
+        )
+    };
+    // Rigid supports with 12 modes: the modal sum of the static line, P L³/(48 EI) ·
+    // (96/π⁴) Σ_{odd r ≤ 12} 1/r⁴, which the solver must give to 1e-5 (the truncation
+    // itself, 9.4e-5, is not an error of the solver's).
+    let mut m = constant_force(rigid(), v);
+    m.solver.modes = 12;
+    let (_, full) = static_line(&m);
+    let series: f64 = (1..=12)
+        .step_by(2)
+        .map(|r| 1.0 / (r as f64).powi(4))
+        .sum::<f64>();
+    let exact_rigid = full * 96.0 / std::f64::consts::PI.powi(4) * series;
+    // Linear springs add the rigid-body sag P/(2k); 20 modes leave a truncation of about
+    // 2e-5 of the bending part, less of the whole (measured: 6.8e-6 off, bound 2e-5).
+    let mut lin = constant_force(linear(490.5e3, 0.0), v);
+    lin.solver.modes = 20;
+    let (w, full_lin) = static_line(&lin);
+    let exact_linear = full_lin + w / (2.0 * 490.5e3);
+    for (name, mut m, exact, bound) in [
+        ("rigid", m, exact_rigid, 1e-5),
+        ("linear", lin, exact_linear, 2e-5),
     ] {
         m.pedestrian.transfer = qzs_solver::Transfer::Seconds(20.0);
         m.pedestrian.tail_s = 0.0;
         m.bridge.damping_ratio = 0.05;
-        m.solver.modes = 12;
         let r = run(&m, Integrator::Fast, 1e-8);
-        assert_relative_eq!(r.responses.max_defl_m, exact, max_relative = 2e-4);
+        eprintln!(
+            "{name}: relative error {:.2e} (bound {bound:e})",
+            (r.responses.max_defl_m - exact).abs() / exact
+        );
+        assert_relative_eq!(r.responses.max_defl_m, exact, max_relative = bound);
         assert!(
             (r.responses.t_at_max_s - 25.0 / v).abs() < 5.0,
             "{name}: peak at {}",
