@@ -7,7 +7,7 @@
 
 Reads DIR/designs.parquet (after `qzs reduce`), or, while a sweep is still
 running, the committed chunks DIR/chunks/*.parquet (one row per run; the worst
-case over f_p is then computed here). Schema: README.md, "Output tables".
+case over f_p is then computed here). Schema: docs/output-schema.md.
 """
 
 import argparse

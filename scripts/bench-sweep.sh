@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sweep throughput and memory, timed from outside (docs/benchmarks.md):
-#  1. the mixed grid of issue 21 (10 x 10 x 2 designs: theta0 30-50 deg, beta_s 0.8-0.98,
+#  1. the mixed grid of docs/benchmarks.md (10 x 10 x 2 designs: theta0 30-50 deg, beta_s 0.8-0.98,
 #     lambda 0 | 19811 N s/m, at 51 f_p, default load model and tolerance) with --threads 1:
 #     wall-clock runs/s of the whole `qzs sweep` process (target 10000, goal 30000);
 #  2. a fixed grid (20000 runs, moving force) with --threads 1 and --threads 2: runs/s of each and

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Regenerates the README's pictures (docs/img/*.png) with the documented
-# commands (README.md, "Plots"). Run from the repository root:
+# commands (docs/commands.md, "qzs plot"). Run from the repository root:
 #   scripts/make-readme-plots.sh
 set -eu
 cargo build --release -p qzs-cli

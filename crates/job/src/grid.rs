@@ -262,7 +262,7 @@ pub(crate) fn check_axis_value(
 }
 
 impl Grid {
-    /// The study's grid (docs/guarantees.md), used when a job has no `[grid]`:
+    /// The study's grid (docs/job-reference.md, "The grid"), used when a job has no `[grid]`:
     /// θ0 5..60° step 2.5, β_s 0.7..1 (31), λ 0..50 kN·s/m (26), f_p 1.5..3 Hz step 0.03.
     pub fn study_default() -> Grid {
         let text = r#"

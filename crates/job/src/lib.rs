@@ -1,12 +1,12 @@
-//! Job files of qzs: the TOML format version 1 (docs/guarantees.md "The job file,
-//! version 1"), `--set` overrides, validation with clear errors, the sweep
+//! Job files of qzs: the TOML format version 1 (docs/job-reference.md), `--set` overrides, validation with clear errors, the sweep
 //! grid, the optimizer section and the canonical hash.
 //!
 //! A job is resolved in layers: the defaults (docs/model.md), the file, then the
 //! `--set dotted.key=value` overrides in the order given, and, per design,
 //! the grid values. Alternatives (`pedestrian.step_length_m` /
-//! `pedestrian.speed_m_per_s`, `support.beta_s` / `support.k_h_n_per_m`)
-//! replace each other across layers; both in one layer is an error.
+//! `pedestrian.speed_m_per_s`, `support.beta_s` / `support.k_h_n_per_m`,
+//! `crowd.traffic_class` / `crowd.density_p_per_m2`) replace each other across
+//! layers; both in one layer is an error.
 //!
 //! ```
 //! use qzs_job::Job;

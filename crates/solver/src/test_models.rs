@@ -69,7 +69,7 @@ pub fn default_cases() -> Vec<(&'static str, Model)> {
     ]
 }
 
-/// The benchmark's 51 pacing frequencies 1.5, 1.53, … 3.0 Hz (issue "Solver").
+/// The benchmark's 51 pacing frequencies 1.5, 1.53, … 3.0 Hz (docs/benchmarks.md).
 pub fn bench_pacing_hz() -> Vec<f64> {
     (0..51).map(|i| 1.5 + 0.03 * i as f64).collect()
 }

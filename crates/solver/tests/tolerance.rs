@@ -1,6 +1,5 @@
-//! `solver.rtol` is a tolerance (docs/numerics.md, "Error control"; issue "A tolerance
-//! that holds on every design"): error control picks each design's step count, and every
-//! response of every run then holds its bound against the reference integrator at rtol
+//! `solver.rtol` is a tolerance (docs/numerics.md, "Error control"): error control picks
+//! each design's step count, and every response of every run then holds its bound against the reference integrator at rtol
 //! 1e-11: the deflections, bending deflection, strokes, support forces and RMS
 //! deflection within rtol, the accelerations (peak, MTVV, RMS) within 100·rtol, at the
 //! default tolerance and at 1e-4.

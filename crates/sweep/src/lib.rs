@@ -1,6 +1,6 @@
 //! The qzs sweep scheduler: chunks of designs, worker pool, checkpoints,
 //! resume, shards, locks and progress (docs/guarantees.md "Identity and sharding",
-//! "Checkpoint and resume: the guarantees", "Progress"). It prints nothing: messages and
+//! "Checkpoint and resume", "Progress and status"). It prints nothing: messages and
 //! progress go to the [`Observer`] of [`SweepOptions`].
 //!
 //! The scheduler is generic over a [`Backend`], which computes and stores one

@@ -1,8 +1,8 @@
 //! The on-disk contract of qzs: the Parquet schema of chunk files and of the
 //! `runs.parquet` / `designs.parquet` tables, their key-value metadata, and the
-//! streaming reducer from chunks to tables (docs/guarantees.md "Outputs").
+//! streaming reducer from chunks to tables (docs/guarantees.md, "Outputs").
 //!
-//! The schema is documented for analysts in `README.md` ("Output tables"); any change
+//! The schema is documented for analysts in `docs/output-schema.md`; any change
 //! of it bumps [`SCHEMA_VERSION`].
 //!
 //! ```

@@ -43,8 +43,9 @@ pub struct Args {
     /// The peak error the work-precision table's `fastest_within_target` must hold.
     #[arg(long, default_value = "1e-6")]
     target_peak_rel_err: f64,
-    /// Skip the reference runs (for profiling the fast path).
-    #[arg(long, hide = true)]
+    /// Skip the reference runs, for timing or profiling the fast path alone (no accuracy
+    /// figures then).
+    #[arg(long)]
     skip_reference: bool,
     /// Skip the mixed-grid sweep.
     #[arg(long)]
