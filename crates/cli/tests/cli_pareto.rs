@@ -237,6 +237,27 @@ fn bad_objectives_are_bad_input_naming_the_key() {
             "1 to 4",
         ),
         ("[reduce]\npareto = [\"speed\"]\n", "reduce.pareto", "unknown objective"),
+        // The crowd check's peak needs the crowd check.
+        (
+            "[reduce]\npareto = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n",
+            "reduce.pareto",
+            "add a [crowd] section",
+        ),
+        (
+            "[optimize]\nobjectives = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n",
+            "optimize.objectives",
+            "add a [crowd] section",
+        ),
+        (
+            "[optimize]\nobjective = \"crowd_max_acc_m_s2\"\n",
+            "optimize.objective",
+            "add a [crowd] section",
+        ),
+        (
+            "[optimize.constraints]\ncrowd_max_acc_m_s2 = [0.0, 1.0]\n",
+            "optimize.constraints.crowd_max_acc_m_s2",
+            "add a [crowd] section",
+        ),
     ] {
         let job = write_job(t.path(), "bad.toml", text);
         let out = t.path().join("bad");
@@ -357,4 +378,144 @@ fn a_single_objective_search_refuses_a_folder_of_nsga2() {
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("search algorithm"), "{err}");
     assert_eq!(std::fs::read(out.join("state.json")).unwrap(), state);
+}
+
+/// The crowd check's peak as an objective of a sweep's Pareto flags: a design is on the
+/// front only if its crowd check ran to the end, and the flags are exactly the
+/// non-dominated designs of (deflection, crowd acceleration), checked by brute force.
+#[test]
+fn a_sweep_flags_the_front_of_deflection_and_crowd_acceleration() {
+    let t = tempfile::tempdir().unwrap();
+    let job = write_job(
+        t.path(),
+        "job.toml",
+        &format!(
+            "{SWEEP}[crowd]\ntraffic_class = \"TC2\"\n[reduce]\npareto = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n"
+        ),
+    );
+    let out = t.path().join("o");
+    ok(&run(&["sweep", &job, "--out", out.to_str().unwrap()]));
+    let d = qzs_table::read_frame(&out.join("designs.parquet")).unwrap();
+    let defl = column(&d, "worst_max_defl_m");
+    let crowd = column(&d, "crowd_max_acc_m_s2");
+    let cs = d.text("crowd_design_status").unwrap();
+    let st = d.text("design_status").unwrap();
+    let adm = d.bool("admissible").unwrap();
+    let all_ok = d.bool("all_ok").unwrap();
+    let pts: Vec<[f64; 2]> = (0..d.rows()).map(|i| [defl[i], crowd[i]]).collect();
+    let feasible: Vec<bool> = (0..d.rows())
+        .map(|i| {
+            st[i].as_deref() == Some("ok")
+                && adm[i] == Some(true)
+                && all_ok[i] == Some(true)
+                && matches!(cs[i].as_deref(), Some("ok" | "stiffened" | "softened"))
+                && pts[i].iter().all(|v| v.is_finite())
+        })
+        .collect();
+    assert!(feasible.iter().any(|f| *f), "{cs:?}");
+    let flags = d.bool("pareto").unwrap();
+    for i in 0..d.rows() {
+        let want =
+            feasible[i] && !(0..d.rows()).any(|j| feasible[j] && dominates(&pts[j], &pts[i]));
+        assert_eq!(
+            flags[i],
+            Some(want),
+            "design {i}: {:?} crowd {:?}",
+            pts[i],
+            cs[i]
+        );
+    }
+}
+
+const BRIDGE_CROWD: &str = r#"[pedestrian]
+load_model = "force"
+[crowd]
+traffic_class = "TC2"
+[optimize]
+objectives = ["worst_max_defl_m", "crowd_max_acc_m_s2"]
+population = 8
+generations = 3
+seed = 4
+fp_hz = { from = 1.8, to = 2.2, count = 2 }
+[optimize.variables]
+"support.theta0_deg" = [20.0, 55.0]
+"support.beta_s" = [0.7, 1.0]
+"support.lambda_n_s_per_m" = [0.0, 5.0e4]
+"#;
+
+/// NSGA-II on (deflection, crowd acceleration): every evaluation records the crowd check's
+/// peak, and that of a feasible design is `qzs crowd`'s for the same design, bit for bit.
+/// A single-objective search with a crowd window keeps every feasible design inside it.
+#[test]
+fn the_crowd_check_is_an_objective_and_a_constraint_of_the_search() {
+    let t = tempfile::tempdir().unwrap();
+    let job = write_job(t.path(), "job.toml", BRIDGE_CROWD);
+    let out = t.path().join("front");
+    ok(&run(&["optimize", &job, "--out", out.to_str().unwrap()]));
+    let e = qzs_table::read_frame(&out.join("evaluations.parquet")).unwrap();
+    assert!(e.has("crowd_max_acc_m_s2"));
+    let p = qzs_table::read_frame(&out.join("pareto.parquet")).unwrap();
+    assert!(p.rows() >= 1, "a feasible design was found");
+    let peak = column(&p, "crowd_max_acc_m_s2");
+    // 0 where no mode of the loaded deck lies in the bands of ψ (docs/model.md §4b).
+    assert!(peak.iter().all(|v| v.is_finite() && *v >= 0.0), "{peak:?}");
+    // The feasible evaluation with the largest crowd peak, against `qzs crowd`.
+    let crowd_e = column(&e, "crowd_max_acc_m_s2");
+    let feasible_e = e.bool("feasible").unwrap();
+    let i = (0..e.rows())
+        .filter(|&i| feasible_e[i] == Some(true))
+        .max_by(|&a, &b| crowd_e[a].total_cmp(&crowd_e[b]))
+        .expect("a feasible evaluation");
+    assert!(crowd_e[i] > 0.0, "a loaded mode somewhere: {crowd_e:?}");
+    let keys = ["theta0_deg", "beta_s", "lambda_n_s_per_m"];
+    let x: Vec<f64> = keys.iter().map(|k| column(&e, k)[i]).collect();
+    let mut args = vec!["crowd".to_string(), job.clone(), "--json".to_string()];
+    for (k, v) in keys.iter().zip(&x) {
+        args.push("--set".into());
+        args.push(format!("support.{k}={v:?}"));
+    }
+    let o = qzs().args(&args).output().unwrap();
+    ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["crowd_max_acc_m_s2"].as_f64().unwrap().to_bits(),
+        crowd_e[i].to_bits(),
+        "the search's crowd peak of {x:?} is qzs crowd's"
+    );
+
+    // One objective, the deflection, with a window on the crowd check's peak: the window's
+    // upper end is the median of the positive peaks the front search saw, so that it binds.
+    let mut seen: Vec<f64> = crowd_e
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .collect();
+    seen.sort_by(f64::total_cmp);
+    let limit = seen[seen.len() / 2];
+    let single = BRIDGE_CROWD
+        .replace(
+            "objectives = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]",
+            "objective = \"max_defl_m\"\nlocal_method = \"none\"",
+        )
+        .replace(
+            "[optimize.variables]",
+            &format!("[optimize.constraints]\ncrowd_max_acc_m_s2 = [0.0, {limit:?}]\n[optimize.variables]"),
+        );
+    let job = write_job(t.path(), "single.toml", &single);
+    let out = t.path().join("single");
+    ok(&run(&["optimize", &job, "--out", out.to_str().unwrap()]));
+    let e = qzs_table::read_frame(&out.join("evaluations.parquet")).unwrap();
+    let crowd = column(&e, "crowd_max_acc_m_s2");
+    let feasible = e.bool("feasible").unwrap();
+    let status = e.text("status").unwrap();
+    for i in 0..e.rows() {
+        if feasible[i] == Some(true) {
+            assert!(crowd[i] <= limit, "evaluation {i}: {} > {limit}", crowd[i]);
+        }
+    }
+    let cut = (0..e.rows())
+        .filter(|&i| crowd[i] > limit && status[i].as_deref() == Some("inadmissible"))
+        .count();
+    assert!(cut > 0, "the window binds on some evaluation");
+    assert!(feasible.contains(&Some(true)));
 }

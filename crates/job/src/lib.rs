@@ -396,6 +396,12 @@ fn support_table(s: &SupportSettings) -> Table {
     sorted(&t)
 }
 
+/// Whether a sweep of a job with base crowd `crowd` and grid `grid` runs the crowd check:
+/// `[crowd]` (or a `crowd.*` key) or a `crowd.*` grid axis.
+fn runs_crowd_check(crowd: &Option<qzs_solver::crowd::Crowd>, grid: &Grid) -> bool {
+    crowd.is_some() || grid.axes.iter().any(|a| a.key.starts_with("crowd."))
+}
+
 impl Job {
     /// Parses a job from TOML text with `--set key=value` overrides applied on top.
     ///
@@ -517,6 +523,14 @@ impl Job {
         let model = s.to_model();
         qzs_solver::validate(&model)?;
         let crowd = s.to_crowd();
+        if !runs_crowd_check(&crowd, &grid)
+            && reduce_pareto.iter().any(|n| objectives::needs_crowd(n))
+        {
+            return Err(objectives::crowd_needed(
+                REDUCE_PARETO_KEY,
+                &format!("{reduce_pareto:?}"),
+            ));
+        }
         Ok(Job {
             model,
             grid,
@@ -551,7 +565,7 @@ impl Job {
     /// Whether the crowd check runs in a sweep of this job: it has `[crowd]` (or sets a
     /// `crowd.*` key) or a `crowd.*` grid axis.
     pub fn has_crowd(&self) -> bool {
-        self.crowd.is_some() || self.grid.axes.iter().any(|a| a.key.starts_with("crowd."))
+        runs_crowd_check(&self.crowd, &self.grid)
     }
 
     /// The job's crowd, or without `[crowd]` the default one (TC2) on the job's deck width.

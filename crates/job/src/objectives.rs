@@ -5,7 +5,8 @@
 //! The name of an objective is a column of `designs.parquet` (or one built
 //! from such columns, e.g. the larger stroke of the two ends); this table is
 //! the one place that maps a name to its value, so adding an objective is one
-//! line of [`OBJECTIVES`].
+//! line of [`OBJECTIVES`]. One comes from the crowd check instead of the
+//! walker's runs ([`CROWD_MAX_ACC`], [`needs_crowd`]).
 
 /// How an objective's value is obtained from the design-level columns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,8 +17,13 @@ pub enum Source {
     MaxOf(&'static [&'static str]),
 }
 
+/// The crowd check's peak acceleration (docs/model.md §4b), the value a footbridge's
+/// comfort class is approved on: an objective (and an optimizer constraint) of a job with
+/// `[crowd]` only.
+pub const CROWD_MAX_ACC: &str = "crowd_max_acc_m_s2";
+
 /// Every objective name with its source, in the order of error messages.
-pub const OBJECTIVES: [(&str, Source); 12] = [
+pub const OBJECTIVES: [(&str, Source); 13] = [
     ("worst_max_defl_m", Source::Column("worst_max_defl_m")),
     ("worst_max_flex_m", Source::Column("worst_max_flex_m")),
     ("worst_max_acc_m_s2", Source::Column("worst_max_acc_m_s2")),
@@ -51,7 +57,27 @@ pub const OBJECTIVES: [(&str, Source); 12] = [
         "worst_max_support_force_right_n",
         Source::Column("worst_max_support_force_right_n"),
     ),
+    (CROWD_MAX_ACC, Source::Column(CROWD_MAX_ACC)),
 ];
+
+/// Whether objective `name` is the crowd check's: the job needs `[crowd]`, and a design
+/// whose check did not run to the end (no equilibrium, unstable, stroke exceeded or
+/// diverged under the crowd) has no value for it.
+pub fn needs_crowd(name: &str) -> bool {
+    name == CROWD_MAX_ACC
+}
+
+/// What a job that names the crowd objective as `key` without a crowd check is told.
+pub fn crowd_needed(key: &str, value: &str) -> crate::JobError {
+    crate::JobError::Invalid {
+        key: key.to_string(),
+        value: value.to_string(),
+        allowed: format!(
+            "{CROWD_MAX_ACC} is the crowd check's peak: add a [crowd] section (e.g. \
+             traffic_class = \"TC2\", docs/model.md §4b), or name the walker's responses only"
+        ),
+    }
+}
 
 /// Most objectives a list may name.
 pub const MAX_OBJECTIVES: usize = 4;
@@ -145,6 +171,8 @@ mod tests {
         assert!(value("worst_max_acc_m_s2", get).is_nan());
         assert!(value("worst_max_support_force_n", get).is_nan());
         assert_eq!(columns("worst_max_stroke_m").len(), 2);
+        assert!(needs_crowd(CROWD_MAX_ACC) && !needs_crowd("worst_max_acc_m_s2"));
+        assert_eq!(columns(CROWD_MAX_ACC), vec![CROWD_MAX_ACC]);
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
         assert!(validate("k", &s(&["worst_max_defl_m", "worst_max_acc_m_s2"]), 2).is_ok());
         for bad in [

@@ -3,12 +3,14 @@
 //! response windows, and every unstable / non-equilibrium / stroke-exceeded /
 //! diverged design infeasible.
 
+use crate::config::CROWD_MAX_ACC;
 use crate::config::{Constraint, OptimizeConfig};
 use crate::de::Record;
 use crate::error::OptimizeError;
 use crate::problem::{Evaluation, Problem};
 use arrow_array::{ArrayRef, Float64Array, StringArray};
 use qzs_job::{AxisValue, Job};
+use qzs_solver::crowd::CrowdStatus;
 use qzs_solver::{Design, Model, RunResult, Status, SupportKind};
 use std::path::Path;
 use std::sync::Arc;
@@ -36,6 +38,9 @@ pub struct BridgeEvaluation {
     pub eval: Evaluation,
     /// Worst-case value of every response over the band (NaN where not computed), in [`qzs_solver::Responses::named`] order.
     pub worst: Vec<(&'static str, f64)>,
+    /// The crowd check's peak acceleration, m/s², when the search uses it (NaN otherwise,
+    /// or when the check did not run to the end).
+    pub crowd_max_acc_m_s2: f64,
 }
 
 fn window_violation(v: f64, c: &Constraint) -> f64 {
@@ -84,7 +89,51 @@ impl BridgeProblem {
                 .join(", "),
             allowed: format!("variables that can be set together: {e}"),
         })?;
+        if let Some(key) = p.config.crowd_key() {
+            if p.job.crowd_with(&all)?.is_none() {
+                let q = qzs_job::objectives::crowd_needed(&key, CROWD_MAX_ACC);
+                return Err(match q {
+                    qzs_job::JobError::Invalid {
+                        key,
+                        value,
+                        allowed,
+                    } => OptimizeError::Invalid {
+                        key,
+                        value,
+                        allowed,
+                    },
+                    e => OptimizeError::Job(e),
+                });
+            }
+        }
         Ok(p)
+    }
+
+    /// Whether the search runs the crowd check on every design (an objective or a
+    /// constraint names [`CROWD_MAX_ACC`]).
+    pub fn uses_crowd(&self) -> bool {
+        self.config.crowd_key().is_some()
+    }
+
+    /// The crowd check of a point `x`'s model (docs/model.md §4b): its peak acceleration,
+    /// or NaN with the check's status when it did not run to the end (or failed, or
+    /// panicked: `diverged`).
+    fn crowd_peak(&self, x: &[f64], model: &Model) -> (f64, CrowdStatus) {
+        let crowd = match self.job.crowd_with(&self.assignment(x)) {
+            Ok(Some(c)) => c,
+            _ => return (f64::NAN, CrowdStatus::Diverged),
+        };
+        match qzs_solver::crowd::crowd_check(model, &crowd) {
+            Ok(r) if r.status.integrated() => (r.max_acc_m_s2, r.status),
+            Ok(r) => (f64::NAN, r.status),
+            Err(_) => (f64::NAN, CrowdStatus::Diverged),
+        }
+    }
+
+    /// The derived columns of the single-objective search: [`DERIVED`], and the crowd
+    /// check's peak when the search uses it.
+    fn derived_len(&self) -> usize {
+        DERIVED.len() + usize::from(self.uses_crowd())
     }
 
     /// The job.
@@ -130,9 +179,10 @@ impl BridgeProblem {
                     feasible: false,
                     violation: STATIC_PENALTY * 10.0 + RUN_PENALTY,
                     status: Status::Diverged.name().into(),
-                    derived: vec![f64::NAN; DERIVED.len()],
+                    derived: vec![f64::NAN; self.derived_len()],
                 },
                 worst: qzs_solver::Responses::NAN.named().to_vec(),
+                crowd_max_acc_m_s2: f64::NAN,
             })
     }
 
@@ -147,8 +197,9 @@ impl BridgeProblem {
                 derived,
             },
             worst: nan_worst(),
+            crowd_max_acc_m_s2: f64::NAN,
         };
-        let nan4 = vec![f64::NAN; DERIVED.len()];
+        let nan4 = vec![f64::NAN; self.derived_len()];
         let Ok(model) = self.model(x) else {
             return fail("invalid", STATIC_PENALTY * 10.0, nan4);
         };
@@ -162,6 +213,7 @@ impl BridgeProblem {
             st.left.beta_s,
             f64::NAN,
         ];
+        derived.resize(self.derived_len(), f64::NAN);
         let mut violation = 0.0;
         for c in self
             .config
@@ -196,35 +248,52 @@ impl BridgeProblem {
             }
         }
         derived[3] = worst_fp;
-        let objective = worst
-            .iter()
-            .find(|(n, _)| *n == self.config.objective)
-            .map(|(_, v)| *v)
-            .unwrap_or(f64::NAN);
+        // The crowd check, when an objective or a constraint needs it (after the runs, so
+        // that a design whose walker runs fail is judged by them first).
+        let (crowd_peak, crowd_status) = if self.uses_crowd() {
+            let (peak, status) = self.crowd_peak(x, &model);
+            derived[DERIVED.len()] = peak;
+            (peak, Some(status))
+        } else {
+            (f64::NAN, None)
+        };
+        let value_of = |name: &str| {
+            if name == CROWD_MAX_ACC {
+                crowd_peak
+            } else {
+                worst
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, v)| *v)
+                    .unwrap_or(f64::NAN)
+            }
+        };
+        let objective = value_of(&self.config.objective);
         for c in self
             .config
             .constraints
             .iter()
             .filter(|c| c.name != "beta_s")
         {
-            let v = worst
-                .iter()
-                .find(|(n, _)| *n == c.name)
-                .map(|(_, v)| *v)
-                .unwrap_or(f64::NAN);
-            violation += window_violation(v, c);
+            violation += window_violation(value_of(&c.name), c);
         }
-        let (feasible, status) = match failed {
-            Some(s) => {
+        let crowd_failed = crowd_status.filter(|s| !s.integrated());
+        let (feasible, status) = match (failed, crowd_failed) {
+            (Some(s), _) => {
                 violation += RUN_PENALTY;
                 (false, s.name().to_string())
             }
-            None if !objective.is_finite() => {
+            // The supports fail under the crowd they are approved for.
+            (None, Some(s)) => {
+                violation += RUN_PENALTY;
+                (false, format!("crowd_{}", s.name()))
+            }
+            (None, None) if !objective.is_finite() => {
                 violation += RUN_PENALTY;
                 (false, Status::Diverged.name().to_string())
             }
-            None if violation > 0.0 => (false, "inadmissible".to_string()),
-            None => (true, "ok".to_string()),
+            (None, None) if violation > 0.0 => (false, "inadmissible".to_string()),
+            (None, None) => (true, "ok".to_string()),
         };
         BridgeEvaluation {
             eval: Evaluation {
@@ -235,6 +304,7 @@ impl BridgeProblem {
                 derived,
             },
             worst,
+            crowd_max_acc_m_s2: crowd_peak,
         }
     }
 
@@ -290,7 +360,8 @@ impl BridgeProblem {
 
     /// A job file for the design `best`: the job's canonical text without
     /// `[grid]` and `[optimize]`, the variables set to their best values, and
-    /// `pedestrian.fp_hz` at the worst-case pacing frequency. Runnable with `qzs simulate`.
+    /// `pedestrian.fp_hz` at the worst-case pacing frequency. Runnable with `qzs simulate`
+    /// (and with `qzs crowd` for the crowd check's objective).
     pub fn best_job_text(&self, best: &Record) -> String {
         let mut root: Table = self
             .job
@@ -322,8 +393,13 @@ impl BridgeProblem {
         } else {
             format!("DE generation {}, member {}", best.generation, best.index)
         };
+        let what = if obj == CROWD_MAX_ACC {
+            "the crowd check's peak: qzs crowd reproduces it".to_string()
+        } else {
+            format!("worst case over the band, at pedestrian.fp_hz = {fp} Hz")
+        };
         let mut head = format!(
-            "# Best design of `qzs optimize` ({origin}).\n# {obj} = {} (worst case over the band, at pedestrian.fp_hz = {fp} Hz); feasible = {}, status = {}.\n",
+            "# Best design of `qzs optimize` ({origin}).\n# {obj} = {} ({what}); feasible = {}, status = {}.\n",
             best.eval.objective, best.eval.feasible, best.eval.status
         );
         for (k, v) in self.config.variables.iter().zip(&best.x) {
@@ -398,12 +474,18 @@ impl Problem for BridgeProblem {
     }
 
     fn derived_names(&self) -> Vec<String> {
-        DERIVED.iter().map(|s| s.to_string()).collect()
+        let crowd = self.uses_crowd().then_some(CROWD_MAX_ACC);
+        DERIVED
+            .iter()
+            .copied()
+            .chain(crowd)
+            .map(String::from)
+            .collect()
     }
 }
 
 /// Derived columns of a multi-objective bridge evaluation, before every design-level response
-/// of [`qzs_job::objectives::OBJECTIVES`].
+/// of [`qzs_job::objectives::OBJECTIVES`] (the crowd check's only when the search uses it).
 pub const MULTI_DERIVED: [&str; 3] = ["k_v_n_per_m", "k_h_n_per_m", "beta_s"];
 
 /// The bridge design problem on the design-level objectives of `[optimize] objectives`
@@ -414,10 +496,25 @@ pub struct MultiBridge {
     pub inner: BridgeProblem,
 }
 
-/// The value of a design-level column (`worst_<response>`) from the worst cases of a run band.
-fn design_value(worst: &[(&str, f64)], column: &str) -> Option<f64> {
+/// The value of a design-level column of an evaluation: `worst_<response>` from the worst
+/// cases of its run band, `crowd_max_acc_m_s2` from its crowd check.
+fn design_value(d: &BridgeEvaluation, column: &str) -> Option<f64> {
+    if column == CROWD_MAX_ACC {
+        return Some(d.crowd_max_acc_m_s2);
+    }
     let r = column.strip_prefix("worst_")?;
-    worst.iter().find(|(n, _)| *n == r).map(|(_, v)| *v)
+    d.worst.iter().find(|(n, _)| *n == r).map(|(_, v)| *v)
+}
+
+impl MultiBridge {
+    /// The design-level objectives reported for every evaluation: all of
+    /// [`qzs_job::objectives::OBJECTIVES`], the crowd check's only when the search runs it.
+    fn reported(&self) -> impl Iterator<Item = &'static str> + '_ {
+        qzs_job::objectives::OBJECTIVES
+            .iter()
+            .map(|(n, _)| *n)
+            .filter(|n| self.inner.uses_crowd() || !qzs_job::objectives::needs_crowd(n))
+    }
 }
 
 impl crate::nsga2::MultiProblem for MultiBridge {
@@ -435,7 +532,7 @@ impl crate::nsga2::MultiProblem for MultiBridge {
 
     fn evaluate(&self, x: &[f64]) -> crate::nsga2::MultiEvaluation {
         let d = self.inner.evaluate_detail(x);
-        let value = |n: &str| qzs_job::objectives::value(n, |c| design_value(&d.worst, c));
+        let value = |n: &str| qzs_job::objectives::value(n, |c| design_value(&d, c));
         let mut derived: Vec<f64> = d
             .eval
             .derived
@@ -443,11 +540,7 @@ impl crate::nsga2::MultiProblem for MultiBridge {
             .take(MULTI_DERIVED.len())
             .copied()
             .collect();
-        derived.extend(
-            qzs_job::objectives::OBJECTIVES
-                .iter()
-                .map(|(n, _)| value(n)),
-        );
+        derived.extend(self.reported().map(value));
         without_undefined_objectives(crate::nsga2::MultiEvaluation {
             objectives: self
                 .inner
@@ -470,8 +563,9 @@ impl crate::nsga2::MultiProblem for MultiBridge {
     fn derived_names(&self) -> Vec<String> {
         MULTI_DERIVED
             .iter()
-            .chain(qzs_job::objectives::OBJECTIVES.iter().map(|(n, _)| n))
-            .map(|s| s.to_string())
+            .copied()
+            .chain(self.reported())
+            .map(String::from)
             .collect()
     }
 }

@@ -63,6 +63,16 @@ pub const RESPONSES: [&str; 10] = {
     out
 };
 
+/// The crowd check's peak acceleration ([`qzs_job::objectives::CROWD_MAX_ACC`]): an
+/// objective or a constraint beside the walker's responses, for a job with `[crowd]`.
+pub use qzs_job::objectives::CROWD_MAX_ACC;
+
+/// Whether `name` can be the single objective or a constraint window: a response (its
+/// worst case over the band) or the crowd check's peak.
+fn is_objective(name: &str) -> bool {
+    RESPONSES.contains(&name) || name == CROWD_MAX_ACC
+}
+
 /// One design variable: a scalar job key by its dotted name, and its bounds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Variable {
@@ -84,7 +94,8 @@ impl Variable {
 /// A window `[low, high]` on a derived quantity or a worst-case response.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Constraint {
-    /// `beta_s` or a response name (its worst case over the band).
+    /// `beta_s`, `crowd_max_acc_m_s2` (the crowd check's peak) or a response name (its
+    /// worst case over the band).
     pub name: String,
     /// Lower limit.
     pub low: f64,
@@ -395,11 +406,12 @@ impl OptimizeConfig {
                     {
                         c.objective = col.trim_start_matches("worst_").to_string();
                     }
+                    _ if names[0] == CROWD_MAX_ACC => c.objective = CROWD_MAX_ACC.to_string(),
                     _ => {
                         return Err(invalid(
                             "objectives",
                             v,
-                            "a single objective must be the worst case of one response (worst_<response>); give two or more for NSGA-II",
+                            "a single objective must be the worst case of one response (worst_<response>) or crowd_max_acc_m_s2; give two or more for NSGA-II",
                         ))
                     }
                 }
@@ -421,9 +433,7 @@ impl OptimizeConfig {
         if let Some(v) = t.get("objective") {
             match v.as_str() {
                 // `objectives = ["worst_x"]` already chose one: `objective` may only repeat it.
-                Some(s)
-                    if RESPONSES.contains(&s) && single_from_list.is_some() && s != c.objective =>
-                {
+                Some(s) if is_objective(s) && single_from_list.is_some() && s != c.objective => {
                     return Err(invalid(
                         "objective",
                         v,
@@ -435,12 +445,12 @@ impl OptimizeConfig {
                         ),
                     ))
                 }
-                Some(s) if RESPONSES.contains(&s) => c.objective = s.to_string(),
+                Some(s) if is_objective(s) => c.objective = s.to_string(),
                 _ => {
                     return Err(invalid(
                         "objective",
                         v,
-                        &format!("one of {}", RESPONSES.join(", ")),
+                        &format!("one of {}, {CROWD_MAX_ACC}", RESPONSES.join(", ")),
                     ))
                 }
             }
@@ -580,11 +590,11 @@ impl OptimizeConfig {
             c.constraints.clear();
             for (k, b) in cons {
                 let name = format!("constraints.{k}");
-                if k != "beta_s" && !RESPONSES.contains(&k.as_str()) {
+                if k != "beta_s" && !is_objective(k) {
                     return Err(invalid(
                         &name,
                         b,
-                        &format!("beta_s or one of {}", RESPONSES.join(", ")),
+                        &format!("beta_s, {CROWD_MAX_ACC} or one of {}", RESPONSES.join(", ")),
                     ));
                 }
                 let [low, high] = pair(&name, b)?;
@@ -608,6 +618,22 @@ impl OptimizeConfig {
     /// Whether this is a multi-objective (NSGA-II) search.
     pub fn is_multi(&self) -> bool {
         self.nsga.is_some()
+    }
+
+    /// The first key that names the crowd check's peak (the objective, an entry of the
+    /// objectives or a constraint), if any: the search then runs the crowd check on every
+    /// design, and the job needs `[crowd]`.
+    pub fn crowd_key(&self) -> Option<String> {
+        if self.objectives.iter().any(|o| o == CROWD_MAX_ACC) {
+            Some("objectives".into())
+        } else if !self.is_multi() && self.objective == CROWD_MAX_ACC {
+            Some("objective".into())
+        } else {
+            self.constraints
+                .iter()
+                .find(|c| c.name == CROWD_MAX_ACC)
+                .map(|c| format!("constraints.{}", c.name))
+        }
     }
 
     /// A stable fingerprint of the settings (stored in the checkpoint).

@@ -299,7 +299,8 @@ pub const PARETO_COLUMN: &str = "pareto";
 /// column, row and metadata entry kept, plus `pareto_objectives`): true for the designs that no
 /// other feasible design dominates in `objectives` (names of [`qzs_job::objectives`]), false
 /// for every other. Feasible: `design_status` ok, `admissible`, `all_ok` and every objective
-/// finite. Returns the number of flagged designs. Streams the file twice (memory: the
+/// finite; with the crowd objective, also a crowd check that ran to the end
+/// (`crowd_design_status` ok, stiffened or softened). Returns the number of flagged designs. Streams the file twice (memory: the
 /// objective values and one batch).
 pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError> {
     // Pass 1: objective values and feasibility.
@@ -334,6 +335,23 @@ pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError
         let all_ok = frame
             .bool("all_ok")
             .ok_or_else(|| missing(path, "all_ok"))?;
+        let crowd_status = if objectives
+            .iter()
+            .any(|o| qzs_job::objectives::needs_crowd(o))
+        {
+            Some(
+                frame
+                    .text("crowd_design_status")
+                    .ok_or_else(|| missing(path, "crowd_design_status"))?,
+            )
+        } else {
+            None
+        };
+        let crowd_integrated = |s: &Option<String>| {
+            qzs_solver::crowd::CrowdStatus::ALL
+                .iter()
+                .any(|c| c.integrated() && s.as_deref() == Some(c.name()))
+        };
         for i in 0..b.num_rows() {
             let get = |c: &str| cols.iter().find(|(n, _)| n == c).map(|(_, v)| v[i]);
             points.push(
@@ -345,7 +363,10 @@ pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError
             feasible.push(
                 status[i].as_deref() == Some("ok")
                     && admissible[i] == Some(true)
-                    && all_ok[i] == Some(true),
+                    && all_ok[i] == Some(true)
+                    && crowd_status
+                        .as_ref()
+                        .is_none_or(|c| crowd_integrated(&c[i])),
             );
         }
         Ok(())
