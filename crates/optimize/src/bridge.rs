@@ -464,10 +464,7 @@ impl Problem for BridgeProblem {
             .iter()
             .zip(&short)
             .map(|(v, s)| {
-                // The derived k_v, k_h, β_s are the left support's: a right support's
-                // variable of the same name would hide them under its own values.
-                let hides_left = v.key.starts_with("support.right.") && DERIVED.contains(s);
-                if hides_left || short.iter().filter(|t| *t == s).count() > 1 {
+                if short.iter().filter(|t| *t == s).count() > 1 {
                     v.key.replace('.', "_")
                 } else {
                     s.to_string()
@@ -658,16 +655,6 @@ mod tests {
                 "lambda_n_s_per_m"
             ]
         );
-        // The right support's k_h keeps its full name: the derived `k_h_n_per_m` column
-        // is the left support's, a different value.
-        let j = job("[optimize.variables]\n\"support.right.k_h_n_per_m\" = [1e5, 2e6]\n\"support.left.theta0_deg\" = [20, 60]\n");
-        let c = OptimizeConfig::parse(j.optimize_table()).unwrap();
-        let p = BridgeProblem::new(j, c).unwrap();
-        assert_eq!(
-            p.variable_names(),
-            ["support_right_k_h_n_per_m", "theta0_deg"]
-        );
-        assert!(p.derived_names().contains(&"k_h_n_per_m".to_string()));
     }
 
     #[test]
