@@ -258,6 +258,18 @@ fn bad_objectives_are_bad_input_naming_the_key() {
             "optimize.constraints.crowd_max_acc_m_s2",
             "add a [crowd] section",
         ),
+        // One crowd per front: a crowd axis would rank load cases against each other.
+        (
+            "[crowd]\n[grid]\n\"crowd.traffic_class\" = [\"TC1\", \"TC2\"]\n[reduce]\npareto = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n",
+            "reduce.pareto",
+            "rank load cases",
+        ),
+        // The crowd is the load case, not a design variable.
+        (
+            "[crowd]\n[optimize]\nobjectives = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n[optimize.variables]\n\"crowd.density_p_per_m2\" = [0.1, 0.5]\n",
+            "optimize.variables.\"crowd.density_p_per_m2\"",
+            "load case",
+        ),
     ] {
         let job = write_job(t.path(), "bad.toml", text);
         let out = t.path().join("bad");
@@ -389,8 +401,10 @@ fn a_sweep_flags_the_front_of_deflection_and_crowd_acceleration() {
     let job = write_job(
         t.path(),
         "job.toml",
+        // A stroke limit the walker stays inside on some designs where the crowd's
+        // weight goes beyond it: their crowd check stops, and they must not be ranked.
         &format!(
-            "{SWEEP}[crowd]\ntraffic_class = \"TC2\"\n[reduce]\npareto = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n"
+            "{SWEEP}[support]\nstroke_limit_m = {CROWD_STROKE_LIMIT_M:?}\n[crowd]\ntraffic_class = \"TC2\"\n[reduce]\npareto = [\"worst_max_defl_m\", \"crowd_max_acc_m_s2\"]\n"
         ),
     );
     let out = t.path().join("o");
@@ -413,6 +427,18 @@ fn a_sweep_flags_the_front_of_deflection_and_crowd_acceleration() {
         })
         .collect();
     assert!(feasible.iter().any(|f| *f), "{cs:?}");
+    let stopped_by_crowd = (0..d.rows())
+        .filter(|&i| {
+            st[i].as_deref() == Some("ok")
+                && adm[i] == Some(true)
+                && all_ok[i] == Some(true)
+                && cs[i].as_deref() == Some("stroke_exceeded")
+        })
+        .count();
+    assert!(
+        stopped_by_crowd > 0,
+        "a design fine for the walker whose crowd check stopped: {cs:?}"
+    );
     let flags = d.bool("pareto").unwrap();
     for i in 0..d.rows() {
         let want =
@@ -426,6 +452,10 @@ fn a_sweep_flags_the_front_of_deflection_and_crowd_acceleration() {
         );
     }
 }
+
+/// A stroke limit (m from the unloaded equilibrium) the walker's runs stay inside on some
+/// designs of [`SWEEP`] while the TC2 crowd's weight goes beyond it.
+const CROWD_STROKE_LIMIT_M: f64 = 0.1;
 
 const BRIDGE_CROWD: &str = r#"[pedestrian]
 load_model = "force"
@@ -517,5 +547,29 @@ fn the_crowd_check_is_an_objective_and_a_constraint_of_the_search() {
         .filter(|&i| crowd[i] > limit && status[i].as_deref() == Some("inadmissible"))
         .count();
     assert!(cut > 0, "the window binds on some evaluation");
+
+    // Supports the crowd's weight drives past their stroke limit: such a design is
+    // infeasible (`crowd_stroke_exceeded`) and has no crowd value, never on the front.
+    let limited = BRIDGE_CROWD.replace(
+        "[crowd]",
+        &format!("[support]\nstroke_limit_m = {CROWD_STROKE_LIMIT_M:?}\n[crowd]"),
+    );
+    let job = write_job(t.path(), "limited.toml", &limited);
+    let out = t.path().join("limited");
+    ok(&run(&["optimize", &job, "--out", out.to_str().unwrap()]));
+    let e = qzs_table::read_frame(&out.join("evaluations.parquet")).unwrap();
+    let crowd = column(&e, "crowd_max_acc_m_s2");
+    let feasible = e.bool("feasible").unwrap();
+    let status = e.text("status").unwrap();
+    let stopped: Vec<usize> = (0..e.rows())
+        .filter(|&i| status[i].as_deref() == Some("crowd_stroke_exceeded"))
+        .collect();
+    assert!(!stopped.is_empty(), "{status:?}");
+    for &i in &stopped {
+        assert_eq!(feasible[i], Some(false));
+        assert!(crowd[i].is_nan(), "evaluation {i}: {}", crowd[i]);
+    }
+    let pareto = e.bool("pareto").unwrap();
+    assert!(stopped.iter().all(|&i| pareto[i] == Some(false)));
     assert!(feasible.contains(&Some(true)));
 }

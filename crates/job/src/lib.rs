@@ -396,12 +396,6 @@ fn support_table(s: &SupportSettings) -> Table {
     sorted(&t)
 }
 
-/// Whether a sweep of a job with base crowd `crowd` and grid `grid` runs the crowd check:
-/// `[crowd]` (or a `crowd.*` key) or a `crowd.*` grid axis.
-fn runs_crowd_check(crowd: &Option<qzs_solver::crowd::Crowd>, grid: &Grid) -> bool {
-    crowd.is_some() || grid.axes.iter().any(|a| a.key.starts_with("crowd."))
-}
-
 impl Job {
     /// Parses a job from TOML text with `--set key=value` overrides applied on top.
     ///
@@ -523,13 +517,24 @@ impl Job {
         let model = s.to_model();
         qzs_solver::validate(&model)?;
         let crowd = s.to_crowd();
-        if !runs_crowd_check(&crowd, &grid)
-            && reduce_pareto.iter().any(|n| objectives::needs_crowd(n))
-        {
-            return Err(objectives::crowd_needed(
-                REDUCE_PARETO_KEY,
-                &format!("{reduce_pareto:?}"),
-            ));
+        if reduce_pareto.iter().any(|n| objectives::needs_crowd(n)) {
+            let value = format!("{reduce_pareto:?}");
+            if crowd.is_none() {
+                return Err(objectives::crowd_needed(REDUCE_PARETO_KEY, &value));
+            }
+            if let Some(a) = grid.axes.iter().find(|a| a.key.starts_with("crowd.")) {
+                return Err(JobError::Invalid {
+                    key: REDUCE_PARETO_KEY.into(),
+                    value,
+                    allowed: format!(
+                        "objectives under one crowd: with the grid axis {:?} the front would \
+                         rank load cases against each other; sweep each crowd in its own job, \
+                         or drop {}",
+                        a.key,
+                        objectives::CROWD_MAX_ACC
+                    ),
+                });
+            }
         }
         Ok(Job {
             model,
@@ -565,7 +570,7 @@ impl Job {
     /// Whether the crowd check runs in a sweep of this job: it has `[crowd]` (or sets a
     /// `crowd.*` key) or a `crowd.*` grid axis.
     pub fn has_crowd(&self) -> bool {
-        runs_crowd_check(&self.crowd, &self.grid)
+        self.crowd.is_some() || self.grid.axes.iter().any(|a| a.key.starts_with("crowd."))
     }
 
     /// The job's crowd, or without `[crowd]` the default one (TC2) on the job's deck width.

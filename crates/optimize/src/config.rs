@@ -563,6 +563,14 @@ impl OptimizeConfig {
                         "a scalar job key by its dotted name, e.g. \"support.theta0_deg\"",
                     ));
                 }
+                if k.starts_with("crowd.") {
+                    return Err(invalid(
+                        &name,
+                        b,
+                        "a design key; the crowd is the load case the design is checked \
+                         under ([crowd]), not a design variable",
+                    ));
+                }
                 if qzs_job::is_continuous_key(k) == Some(false) {
                     return Err(invalid(
                         &name,

@@ -483,3 +483,48 @@ fn a_designs_table_without_rows_gets_its_pareto_column() {
         .unwrap();
     assert!(b.schema().field_with_name("pareto").is_ok());
 }
+
+/// With the crowd objective, a design whose crowd check stopped (its peak only a value up
+/// to the stop) is never flagged, even where its numbers would dominate; without the crowd
+/// objective the crowd status plays no part.
+#[test]
+fn a_stopped_crowd_check_keeps_a_design_off_the_front() {
+    use arrow_array::{ArrayRef, BooleanArray};
+    use std::sync::Arc;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("designs.parquet");
+    let text = |v: &[&str]| Arc::new(StringArray::from(v.to_vec())) as ArrayRef;
+    let num = |v: &[f64]| Arc::new(Float64Array::from(v.to_vec())) as ArrayRef;
+    let yes = || Arc::new(BooleanArray::from(vec![true; 3])) as ArrayRef;
+    crate::write_columns(
+        &path,
+        vec![
+            ("design_status".into(), text(&["ok", "ok", "ok"]), false),
+            ("admissible".into(), yes(), false),
+            ("all_ok".into(), yes(), false),
+            (
+                "crowd_design_status".into(),
+                text(&["stroke_exceeded", "stiffened", "ok"]),
+                false,
+            ),
+            // Design 0 would dominate both others on (deflection, crowd peak).
+            ("worst_max_defl_m".into(), num(&[0.01, 0.02, 0.03]), true),
+            ("crowd_max_acc_m_s2".into(), num(&[0.1, 0.5, 0.4]), true),
+        ],
+        &[],
+    )
+    .unwrap();
+    let flags = |objectives: &[&str]| {
+        let o: Vec<String> = objectives.iter().map(|s| s.to_string()).collect();
+        crate::mark_pareto(&path, &o).unwrap();
+        crate::read_frame(&path).unwrap().bool("pareto").unwrap()
+    };
+    assert_eq!(
+        flags(&["worst_max_defl_m", "crowd_max_acc_m_s2"]),
+        [Some(false), Some(true), Some(true)]
+    );
+    assert_eq!(
+        flags(&["worst_max_defl_m"]),
+        [Some(true), Some(false), Some(false)]
+    );
+}
