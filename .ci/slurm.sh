@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # CI: a real single-node Slurm cluster, and the end-to-end test of scripts/slurm/.
-# Called by .ci/run after `cargo build --release -p qzs-cli` (needs target/release/qzs,
-# or the binary named by $QZS).
+# Called by scripts/test with CI=true, in the background once the test build made
+# target/release/qzs (or the binary named by $QZS).
 #
 #   bash .ci/slurm.sh
 #
