@@ -2,22 +2,11 @@
 //! refusal of a changed job, bad input, and the outputs of a small bridge search.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-fn qzs() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_qzs"))
-}
-
-fn run(args: &[&str]) -> Output {
-    qzs().args(args).output().expect("qzs runs")
-}
-
-fn write_job(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
+mod common;
+use common::{ok, qzs, run, write_job};
 
 const TEST_JOB: &str =
     "[optimize]\npopulation = 12\ngenerations = 30\nseed = 11\nlocal_max_evaluations = 80\n";
@@ -34,16 +23,6 @@ fn test_search(job: &str, out: &Path, threads: &str, extra: &[&str]) -> Output {
     a.extend_from_slice(&["--test-problem", "rosenbrock", "--test-dim", "3"]);
     a.extend_from_slice(extra);
     run(&a)
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout {}\nstderr {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 #[test]

@@ -4,31 +4,10 @@
 //! are skipped with a message, except under `CI=true`, where they fail.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn qzs() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_qzs"))
-}
-
-fn run(args: &[&str]) -> Output {
-    qzs().args(args).output().expect("qzs runs")
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout {}\nstderr {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn write_job(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
+mod common;
+use common::{ok, run, write_job};
 
 /// The Chromium binary: `QZS_CHROMIUM`, else `chromium` or `chromium-browser` on PATH.
 fn chromium() -> Option<PathBuf> {
