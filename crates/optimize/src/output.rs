@@ -8,7 +8,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// Version of the layout of `evaluations.parquet` (bumped on any change of its columns).
-pub const EVALUATIONS_SCHEMA_VERSION: u32 = 2;
+pub const EVALUATIONS_SCHEMA_VERSION: u32 = 3;
 
 /// Column names of the evaluation table for these variable and derived names:
 /// derived names equal to a variable's column are left out (same value).
