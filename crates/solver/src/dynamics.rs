@@ -163,12 +163,19 @@ impl System {
 /// Per-run workspace for evaluating the right-hand side.
 #[derive(Debug, Clone)]
 pub(crate) struct Rhs<'a> {
-    pub sys: &'a System,
-    pub load: &'a PedestrianLoad,
-    pub model: LoadModel,
+    sys: &'a System,
+    load: &'a PedestrianLoad,
+    model: LoadModel,
     phi_p: Vec<f64>,
     dphi_p: Vec<f64>,
     ddphi_p: Vec<f64>,
+    /// The time the walker's terms below were computed for (NaN: none yet). A
+    /// Dormand–Prince step evaluates its last two stages at the same time, so the
+    /// second one reuses them: the same values, bit for bit.
+    walker_t: f64,
+    /// G(t), N, and the walker's mass on the deck, kg, at `walker_t`.
+    walker_force_n: f64,
+    walker_mass_kg: f64,
 }
 
 /// What the right-hand side computes besides q̈.
@@ -189,7 +196,33 @@ impl<'a> Rhs<'a> {
             phi_p: vec![0.0; n],
             dphi_p: vec![0.0; n],
             ddphi_p: vec![0.0; n],
+            walker_t: f64::NAN,
+            walker_force_n: 0.0,
+            walker_mass_kg: 0.0,
         }
+    }
+
+    /// The mode shapes (and for the convective model their slopes and curvatures) at
+    /// the walker's position, G(t) and the mass on the deck, for `t` on the bridge.
+    fn walker_terms(&mut self, t: f64) {
+        if t == self.walker_t {
+            return;
+        }
+        let sys = self.sys;
+        let x = self.load.position_m(t).min(sys.length_m);
+        if self.model == LoadModel::MassConvective {
+            sys.basis.shapes_and_derivatives_at(
+                x,
+                &mut self.phi_p,
+                &mut self.dphi_p,
+                &mut self.ddphi_p,
+            );
+        } else {
+            sys.basis.shapes_at(x, &mut self.phi_p);
+        }
+        self.walker_force_n = self.load.force_n(t);
+        self.walker_mass_kg = self.load.mass_on_deck_kg(t);
+        self.walker_t = t;
     }
 
     /// q̈ = M⁻¹·(forces) for state (q, q̇) at time t, written to `acc`.
@@ -214,23 +247,13 @@ impl<'a> Rhs<'a> {
         }
         let mut info = RhsInfo::default();
         if self.load.on_bridge(t) {
-            let x = self.load.position_m(t).min(sys.length_m);
-            if self.model == LoadModel::MassConvective {
-                sys.basis.shapes_and_derivatives_at(
-                    x,
-                    &mut self.phi_p,
-                    &mut self.dphi_p,
-                    &mut self.ddphi_p,
-                );
-            } else {
-                sys.basis.shapes_at(x, &mut self.phi_p);
-            }
-            let g = self.load.force_n(t);
+            self.walker_terms(t);
+            let g = self.walker_force_n;
             info.load_n = g;
             for r in 0..n {
                 acc[r] += self.phi_p[r] * g;
             }
-            let mp = self.load.mass_on_deck_kg(t);
+            let mp = self.walker_mass_kg;
             match self.model {
                 LoadModel::Force => {}
                 LoadModel::Mass | LoadModel::MassConvective => {
