@@ -67,15 +67,20 @@ pub fn needs_crowd(name: &str) -> bool {
     name == CROWD_MAX_ACC
 }
 
-/// What a job that names the crowd objective as `key` without a crowd check is told.
+/// What a job that names the crowd objective without a crowd check is told is allowed.
+pub fn crowd_needed_allowed() -> String {
+    format!(
+        "{CROWD_MAX_ACC} is the crowd check's peak: add a [crowd] section (e.g. \
+         traffic_class = \"TC2\", docs/model.md §4b), or name the walker's responses only"
+    )
+}
+
+/// The error of a job that names the crowd objective as `key` without a crowd check.
 pub fn crowd_needed(key: &str, value: &str) -> crate::JobError {
     crate::JobError::Invalid {
         key: key.to_string(),
         value: value.to_string(),
-        allowed: format!(
-            "{CROWD_MAX_ACC} is the crowd check's peak: add a [crowd] section (e.g. \
-             traffic_class = \"TC2\", docs/model.md §4b), or name the walker's responses only"
-        ),
+        allowed: crowd_needed_allowed(),
     }
 }
 

@@ -91,18 +91,10 @@ impl BridgeProblem {
         })?;
         if let Some(key) = p.config.crowd_key() {
             if p.job.crowd_with(&all)?.is_none() {
-                let q = qzs_job::objectives::crowd_needed(&key, CROWD_MAX_ACC);
-                return Err(match q {
-                    qzs_job::JobError::Invalid {
-                        key,
-                        value,
-                        allowed,
-                    } => OptimizeError::Invalid {
-                        key,
-                        value,
-                        allowed,
-                    },
-                    e => OptimizeError::Job(e),
+                return Err(OptimizeError::Invalid {
+                    key,
+                    value: CROWD_MAX_ACC.into(),
+                    allowed: qzs_job::objectives::crowd_needed_allowed(),
                 });
             }
         }

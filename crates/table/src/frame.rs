@@ -348,9 +348,9 @@ pub fn mark_pareto(path: &Path, objectives: &[String]) -> Result<u64, TableError
             None
         };
         let crowd_integrated = |s: &Option<String>| {
-            qzs_solver::crowd::CrowdStatus::ALL
-                .iter()
-                .any(|c| c.integrated() && s.as_deref() == Some(c.name()))
+            s.as_deref()
+                .and_then(qzs_solver::crowd::CrowdStatus::from_name)
+                .is_some_and(|c| c.integrated())
         };
         for i in 0..b.num_rows() {
             let get = |c: &str| cols.iter().find(|(n, _)| n == c).map(|(_, v)| v[i]);
