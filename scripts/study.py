@@ -78,9 +78,9 @@ FULL = {
     "search_set": [],
 }
 QUICK = {
-    "walk": "{ from = 1.5, to = 3.0, step = 0.3 }",
+    "walk": "{ from = 1.5, to = 3.0, step = 0.75 }",
     "wide": "{ from = 1.5, to = 12.0, step = 1.5 }",
-    "walk_desc": "1.5–3.0 Hz, step 0.3 Hz (6 values; --quick)",
+    "walk_desc": "1.5–3.0 Hz, step 0.75 Hz (3 values; --quick)",
     "wide_desc": "1.5–12 Hz, step 1.5 Hz (8 values; --quick)",
     "search_set": [
         "optimize.population=6",

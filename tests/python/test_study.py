@@ -110,7 +110,7 @@ def test_page_judges_the_study_conclusions_with_numbers(page):
 
 
 def test_quick_worst_cases_do_not_exceed_the_committed_full_page(page):
-    """The quick frequency sets are subsets of the full ones (1.5–3.0 Hz step 0.3 of step
+    """The quick frequency sets are subsets of the full ones (1.5–3.0 Hz step 0.75 of step
     0.03; 1.5–12 Hz step 1.5 of step 0.05), so each case's worst deflection on the quick
     page can only be at most the one on the committed docs/study-comparison.md (same model,
     same engine): a larger value means the sweep, the reduction or the committed page is wrong.

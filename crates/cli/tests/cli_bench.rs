@@ -3,6 +3,7 @@
 
 use serde_json::Value;
 use std::process::{Command, Output};
+use std::sync::OnceLock;
 
 fn qzs(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_qzs"))
@@ -23,6 +24,13 @@ fn bench_json(extra: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).expect("one JSON object")
 }
 
+/// `qzs bench` at its defaults (one sweep, no grid), run once for the tests that read it:
+/// each run integrates the reference at 51 pacing frequencies.
+fn default_bench() -> &'static Value {
+    static REPORT: OnceLock<Value> = OnceLock::new();
+    REPORT.get_or_init(|| bench_json(&[]))
+}
+
 fn num(j: &Value, key: &str) -> f64 {
     j[key]
         .as_f64()
@@ -41,39 +49,39 @@ fn numbers(j: &Value, key: &str) -> Vec<f64> {
 
 #[test]
 fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
-    let j = bench_json(&[]);
+    let j = default_bench();
     assert_eq!(j["support"], "qzs");
     assert_eq!(j["load_model"], "mass");
-    assert_eq!(num(&j, "runs"), 51.0);
-    assert_eq!(num(&j, "rtol"), 1e-6);
+    assert_eq!(num(j, "runs"), 51.0);
+    assert_eq!(num(j, "rtol"), 1e-6);
     // Error control's count (one of the ladder) and estimate, and the true error against
     // the reference within what the tolerance allows, on every response of every run.
-    let m = num(&j, "steps_per_period");
+    let m = num(j, "steps_per_period");
     assert!(qzs_solver::STEP_LADDER.contains(&(m as usize)), "{m}");
-    assert!(num(&j, "est_rel_err") <= 1e-6, "{j}");
-    let ratio = num(&j, "true_to_allowed_error");
+    assert!(num(j, "est_rel_err") <= 1e-6, "{j}");
+    let ratio = num(j, "true_to_allowed_error");
     assert!(ratio > 0.0 && ratio <= 1.0, "{ratio}");
     assert!(["avx512", "avx2", "baseline"].contains(&j["isa"].as_str().unwrap_or("")));
-    assert!(num(&j, "runs_per_s_per_core") > 0.0);
-    assert!(num(&j, "us_per_run") > 0.0);
+    assert!(num(j, "runs_per_s_per_core") > 0.0);
+    assert!(num(j, "us_per_run") > 0.0);
     assert!(
-        (num(&j, "runs_per_s_per_core") * num(&j, "us_per_run") - 1e6).abs() < 1.0,
+        (num(j, "runs_per_s_per_core") * num(j, "us_per_run") - 1e6).abs() < 1.0,
         "runs/s and µs per run disagree: {j}"
     );
     // One timed sweep per step count here: its median, fastest and mean are the same.
-    assert_eq!(num(&j, "sweeps"), 1.0);
+    assert_eq!(num(j, "sweeps"), 1.0);
     for key in ["best_runs_per_s_per_core", "mean_runs_per_s_per_core"] {
-        assert_eq!(num(&j, key), num(&j, "runs_per_s_per_core"), "{key}: {j}");
+        assert_eq!(num(j, key), num(j, "runs_per_s_per_core"), "{key}: {j}");
     }
-    let err = num(&j, "peak_rel_err");
+    let err = num(j, "peak_rel_err");
     assert!(err > 0.0 && err <= 1e-6, "peak_rel_err {err}");
-    let at = num(&j, "peak_rel_err_at_fp_hz");
+    let at = num(j, "peak_rel_err_at_fp_hz");
     assert!((1.5..=3.0).contains(&at), "worst f_p {at}");
     // Per pacing frequency: the 51 of the issue, and the errors whose worst is the above.
-    let fps = numbers(&j, "pacing_hz");
+    let fps = numbers(j, "pacing_hz");
     assert_eq!(fps.len(), 51);
     assert!((fps[0] - 1.5).abs() < 1e-12 && (fps[50] - 3.0).abs() < 1e-12);
-    let by_fp = numbers(&j, "peak_rel_err_by_fp");
+    let by_fp = numbers(j, "peak_rel_err_by_fp");
     assert_eq!(by_fp.len(), 51);
     assert!(by_fp.iter().all(|&e| (0.0..=err).contains(&e)), "{by_fp:?}");
     let i = by_fp
@@ -82,13 +90,13 @@ fn the_report_names_the_design_its_steps_and_its_error_against_the_reference() {
         .expect("the worst is one of them");
     assert_eq!(fps[i], at);
     // The default design sinks ~56 mm under the walker on its zero-stiffness supports.
-    let w = num(&j, "worst_case_max_defl_m");
+    let w = num(j, "worst_case_max_defl_m");
     assert!((0.05..0.06).contains(&w), "worst-case max_defl_m {w}");
 }
 
 #[test]
 fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
-    let j = bench_json(&[]);
+    let j = default_bench();
     let table = j["work_precision"]
         .as_array()
         .expect("work_precision is an array");
@@ -105,7 +113,7 @@ fn the_work_precision_table_names_the_fastest_step_count_within_the_target() {
     // Errors grow as the steps coarsen, from 16 to 6 steps.
     let errs: Vec<f64> = table[2..7].iter().map(|p| num(p, "peak_rel_err")).collect();
     assert!(errs.windows(2).all(|w| w[0] < w[1]), "{errs:?}");
-    assert_eq!(num(&j, "target_peak_rel_err"), 1e-6);
+    assert_eq!(num(j, "target_peak_rel_err"), 1e-6);
     let best = &j["fastest_within_target"];
     assert!(num(best, "peak_rel_err") <= 1e-6, "{best}");
     let best_rate = num(best, "runs_per_s_per_core");
@@ -155,7 +163,7 @@ fn the_timings_are_the_median_fastest_and_mean_of_the_sweeps() {
 
 #[test]
 fn a_looser_tolerance_takes_no_more_steps_and_holds_it() {
-    let default = num(&bench_json(&[]), "steps_per_period");
+    let default = num(default_bench(), "steps_per_period");
     for rtol in ["1e-5", "1e-4"] {
         let j = bench_json(&["--set", &format!("solver.rtol={rtol}")]);
         assert!(num(&j, "steps_per_period") <= default, "rtol {rtol}: {j}");
