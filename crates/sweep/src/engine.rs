@@ -627,6 +627,26 @@ impl<B: Backend> Sweep<'_, B> {
                 self.plan.run_count() as f64 * bpr
             };
         let free = fsutil::free_bytes(&nearest_existing(self.dir))?;
+        self.opts.say(Level::Info, &format!(
+            "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {}: {} runs, {} to compute on {threads} thread(s)",
+            self.plan.design_count, self.plan.fp_count, self.plan.run_count(), self.plan.chunk_count, self.plan.designs_per_chunk, self.shard, shard_runs, missing_runs
+        ));
+        let disk = format!(
+            "{} on disk (chunks{}), {} free",
+            mib(need),
+            if reduced { "" } else { " + final tables" },
+            mib(free as f64)
+        );
+        // Refused before the time estimate: that runs a design, seconds on a slow machine.
+        if need > free as f64 {
+            self.opts.say(Level::Info, &format!("estimate: {disk}"));
+            return Err(SweepError::bad_input(format!(
+                "the sweep needs about {} on disk but {} has only {} free; free space, choose another --out, or shard the grid",
+                mib(need),
+                nearest_existing(self.dir).display(),
+                mib(free as f64)
+            )));
+        }
         let first_todo = self
             .shard
             .chunks(self.plan.chunk_count)
@@ -638,28 +658,13 @@ impl<B: Backend> Sweep<'_, B> {
         let eta = rate.map(|r| {
             missing_runs as f64 / (r * threads.min(self.plan.chunk_count.max(1) as usize) as f64)
         });
-        self.opts.say(Level::Info, &format!(
-            "sweep: {} designs x {} f_p = {} runs in {} chunks of {} design(s); shard {}: {} runs, {} to compute on {threads} thread(s)",
-            self.plan.design_count, self.plan.fp_count, self.plan.run_count(), self.plan.chunk_count, self.plan.designs_per_chunk, self.shard, shard_runs, missing_runs
-        ));
         self.opts.say(
             Level::Info,
             &format!(
-                "estimate: {} on disk (chunks{}), {} free; time ~{}",
-                mib(need),
-                if reduced { "" } else { " + final tables" },
-                mib(free as f64),
+                "estimate: {disk}; time ~{}",
                 eta.map(format_duration).unwrap_or_else(|| "unknown".into())
             ),
         );
-        if need > free as f64 {
-            return Err(SweepError::bad_input(format!(
-                "the sweep needs about {} on disk but {} has only {} free; free space, choose another --out, or shard the grid",
-                mib(need),
-                nearest_existing(self.dir).display(),
-                mib(free as f64)
-            )));
-        }
         Ok(())
     }
 

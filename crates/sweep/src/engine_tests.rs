@@ -20,6 +20,8 @@ struct Fake {
     failing: Vec<u64>,
     broken: AtomicBool,
     computed: Mutex<Vec<u64>>,
+    /// The designs the time estimate ran.
+    calibrated: Mutex<Vec<u64>>,
     /// The first value of the design axis (its values are `first..first + designs`).
     first: u64,
 }
@@ -33,6 +35,7 @@ impl Fake {
             failing: vec![],
             broken: AtomicBool::new(false),
             computed: Mutex::new(vec![]),
+            calibrated: Mutex::new(vec![]),
             first: 0,
         }
     }
@@ -83,7 +86,8 @@ impl Backend for Fake {
     fn validate(&self) -> Result<(), SweepError> {
         Ok(())
     }
-    fn calibrate_runs_per_s(&self, _design_id: u64) -> Option<f64> {
+    fn calibrate_runs_per_s(&self, design_id: u64) -> Option<f64> {
+        self.calibrated.lock().unwrap().push(design_id);
         None
     }
     fn bytes_per_run(&self) -> f64 {
@@ -474,6 +478,16 @@ fn not_enough_disk_is_bad_input_and_writes_nothing() {
     assert!(matches!(err, SweepError::BadInput { .. }), "{err}");
     assert!(err.to_string().contains("free"), "{err}");
     assert!(!dir.exists());
+    // Refused before the time estimate, which runs a design (seconds on a slow machine).
+    assert!(b.calibrated.lock().unwrap().is_empty());
+}
+
+#[test]
+fn the_time_estimate_runs_the_first_design_to_compute() {
+    let (_tmp, dir) = out_dir();
+    let b = Fake::new(6, 2);
+    run_sweep(&b, &opts(&dir)).unwrap();
+    assert_eq!(*b.calibrated.lock().unwrap(), vec![0]);
 }
 
 #[test]
