@@ -647,6 +647,11 @@ impl<B: Backend> Sweep<'_, B> {
                 mib(free as f64)
             )));
         }
+        // The time estimate runs the first design to compute: only for an observer that
+        // shows it (a quiet sweep of one design would otherwise compute it twice).
+        if !self.opts.observer.shows(Level::Info) {
+            return Ok(());
+        }
         let first_todo = self
             .shard
             .chunks(self.plan.chunk_count)

@@ -482,12 +482,36 @@ fn not_enough_disk_is_bad_input_and_writes_nothing() {
     assert!(b.calibrated.lock().unwrap().is_empty());
 }
 
+/// Shows every message and keeps them.
+#[derive(Default)]
+struct Messages(Mutex<Vec<String>>);
+
+impl crate::progress::Observer for Messages {
+    fn message(&self, _level: crate::progress::Level, text: &str) {
+        self.0.lock().unwrap().push(text.to_string());
+    }
+}
+
 #[test]
-fn the_time_estimate_runs_the_first_design_to_compute() {
+fn the_time_estimate_runs_the_first_design_to_compute_only_when_shown() {
     let (_tmp, dir) = out_dir();
     let b = Fake::new(6, 2);
-    run_sweep(&b, &opts(&dir)).unwrap();
+    let shown = std::sync::Arc::new(Messages::default());
+    let mut o = opts(&dir);
+    o.observer = shown.clone();
+    run_sweep(&b, &o).unwrap();
     assert_eq!(*b.calibrated.lock().unwrap(), vec![0]);
+    let said = shown.0.lock().unwrap().join("\n");
+    assert!(
+        said.contains("estimate: ") && said.contains("; time ~"),
+        "{said}"
+    );
+    // Nothing shows it (the library's default observer, `--progress quiet`): no design is
+    // computed for it.
+    let (_tmp2, dir2) = out_dir();
+    let b = Fake::new(6, 2);
+    run_sweep(&b, &opts(&dir2)).unwrap();
+    assert!(b.calibrated.lock().unwrap().is_empty());
 }
 
 #[test]

@@ -158,6 +158,12 @@ pub enum Level {
 pub trait Observer: Send + Sync {
     /// A message (one line, no trailing newline).
     fn message(&self, _level: Level, _text: &str) {}
+    /// Whether messages of `level` are shown. The sweep skips work done only for a message
+    /// that nobody reads: the time estimate runs a whole design first, which for a sweep of
+    /// a few designs is a large part of its time.
+    fn shows(&self, _level: Level) -> bool {
+        true
+    }
     /// The shard's progress: about every 100 ms while chunks are computed, and once with the
     /// final state (`finished`, `interrupted` or `failed`) when they stop.
     fn progress(&self, _p: &ProgressFile) {}
@@ -169,7 +175,11 @@ pub trait Observer: Send + Sync {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Silent;
 
-impl Observer for Silent {}
+impl Observer for Silent {
+    fn shows(&self, _level: Level) -> bool {
+        false
+    }
+}
 
 /// Reports progress from a background thread until [`Reporter::finish`].
 pub struct Reporter {

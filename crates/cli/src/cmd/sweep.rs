@@ -56,8 +56,12 @@ impl Stderr {
 }
 
 impl Observer for Stderr {
+    fn shows(&self, level: Level) -> bool {
+        !(self.show == Show::Quiet && level == Level::Info)
+    }
+
     fn message(&self, level: Level, text: &str) {
-        if self.show == Show::Quiet && level == Level::Info {
+        if !self.shows(level) {
             return;
         }
         match self.bar.lock().expect("not poisoned").as_ref() {
