@@ -231,6 +231,10 @@ impl AccTrack {
         let end = piece.end();
         if end <= self.t_cross_s * (1.0 + 1e-12) {
             self.cum_cross = self.cum;
+        } else if t0 < self.t_cross_s {
+            // The piece that holds the end of the crossing counts up to it (the
+            // integrators end a step there, so this is for other feeds).
+            self.cum_cross = piece.cum0 + piece.int_sq((self.t_cross_s - t0) / h);
         }
         self.t_last = end;
         self.pieces.push_back(piece);
@@ -544,6 +548,51 @@ mod tests {
             .map(|i| window(i as f64 / n as f64))
             .fold(0.0f64, f64::max);
         assert_relative_eq!(tr.mtvv(), best.sqrt(), max_relative = 2e-6);
+    }
+
+    /// The RMS covers the crossing only, up to a t_cross inside a step; the peak and the
+    /// MTVV cover the whole record, tail included (docs/model.md §6): a calm crossing
+    /// (0.1 m/s² at 2 Hz until 5.01 s) and a loud tail (0.3 m/s² at 3 Hz to 8 s).
+    #[test]
+    fn the_rms_ends_at_the_crossing_and_the_peak_and_mtvv_take_the_tail() {
+        let (t_cross, t_end, h): (f64, f64, f64) = (5.01, 8.0, 1.0 / 64.0);
+        let a = |t: f64| {
+            if t <= 5.0 {
+                0.1 * (2.0 * PI * 2.0 * t).sin()
+            } else {
+                0.3 * (2.0 * PI * 3.0 * (t - 5.0)).sin()
+            }
+        };
+        let mut tr = AccTrack::new(t_cross);
+        for s in 0..(t_end / h).round() as usize {
+            let t0 = s as f64 * h;
+            tr.push_step(t0, h, &STEP_FRACTIONS.map(|f| a(t0 + f * h)));
+        }
+        // ∫ a² over [0, 5] is ten whole periods of the first sine; over (5, 5.01] the
+        // second one, A²/2·(t − sin(2ωt)/(2ω)).
+        let w = 2.0 * PI * 3.0;
+        let tail = 0.09 / 2.0 * (0.01 - (2.0 * w * 0.01).sin() / (2.0 * w));
+        let rms = ((0.01 / 2.0 * 5.0 + tail) / t_cross).sqrt();
+        assert_relative_eq!(tr.rms_acc(), rms, max_relative = 1e-6);
+        assert_relative_eq!(tr.max_acc(), 0.3, max_relative = 1e-6);
+        // A 1 s window inside the tail holds three whole periods of the loud sine.
+        assert_relative_eq!(tr.mtvv(), 0.3 / 2f64.sqrt(), max_relative = 1e-6);
+    }
+
+    /// A record shorter than the 1 s window: a = 0 before t = 0, so the MTVV is
+    /// √(∫ a² / 1 s), below the RMS over the crossing (docs/model.md, "The MTVV window").
+    #[test]
+    fn a_record_shorter_than_the_window_is_padded_with_rest() {
+        let (t_end, h): (f64, f64) = (0.5, 1.0 / 64.0);
+        let a = |t: f64| 0.2 * (2.0 * PI * 4.0 * t).sin();
+        let mut tr = AccTrack::new(t_end);
+        for s in 0..(t_end / h).round() as usize {
+            let t0 = s as f64 * h;
+            tr.push_step(t0, h, &STEP_FRACTIONS.map(|f| a(t0 + f * h)));
+        }
+        // Two whole periods: ∫ a² = 0.04/2 · 0.5 s.
+        assert_relative_eq!(tr.rms_acc(), 0.2 / 2f64.sqrt(), max_relative = 1e-6);
+        assert_relative_eq!(tr.mtvv(), (0.01f64 / 1.0).sqrt(), max_relative = 1e-6);
     }
 
     #[test]

@@ -34,6 +34,9 @@ pub(crate) struct Recorder<'a> {
     stop: Option<(Status, String)>,
     hist: Option<(f64, History)>,
     last: Option<[f64; 8]>,
+    /// The (t, a) of up to two points before `last`, oldest first, for the history's
+    /// acceleration (none at the start and after a restart of its interpolation).
+    before_last: Vec<(f64, f64)>,
     runaway_m: f64,
     /// The mid-span acceleration's points, turned into pieces for the tracker.
     acc_pieces: PointPieces,
@@ -48,6 +51,7 @@ impl<'a> Recorder<'a> {
             stop: None,
             hist: history_dt.map(|dt| (dt, History::default())),
             last: None,
+            before_last: Vec::new(),
             runaway_m: 10.0 * sys.length_m,
             acc_pieces: PointPieces::default(),
         }
@@ -135,12 +139,19 @@ impl<'a> Recorder<'a> {
                                 + (-2.0 * t3 + 3.0 * t2) * b
                                 + (t3 - t2) * span * db
                         };
-                        let lin = |a: f64, b: f64| a + th * (b - a);
+                        // The acceleration has no derivative at the points: the cubic
+                        // through this interval's ends and the two points before (fewer
+                        // at the start of a stream). A line alone put the history's peak
+                        // acceleration 2.8e-4 below the response on the default run.
+                        let mut nodes = self.before_last.clone();
+                        nodes.push((prev[0], prev[3]));
+                        nodes.push((cur[0], cur[3]));
+                        let acc = lagrange(&nodes, ts);
                         let row = [
                             ts,
                             herm(prev[1], prev[2], cur[1], cur[2]),
                             0.0,
-                            lin(prev[3], cur[3]),
+                            acc,
                             herm(prev[4], prev[5], cur[4], cur[5]),
                             0.0,
                             herm(prev[6], prev[7], cur[6], cur[7]),
@@ -157,6 +168,17 @@ impl<'a> Recorder<'a> {
                 }
             }
         }
+        if self.hist.is_some() {
+            match self.last {
+                Some(l) if l[0] < cur[0] => {
+                    if self.before_last.len() == 2 {
+                        self.before_last.remove(0);
+                    }
+                    self.before_last.push((l[0], l[3]));
+                }
+                _ => self.before_last.clear(),
+            }
+        }
         self.last = Some(cur);
     }
 
@@ -165,6 +187,11 @@ impl<'a> Recorder<'a> {
     pub fn restart_acc(&mut self, t: f64, acc: &[f64]) {
         let a = System::dot(&self.sys.phi_mid, acc);
         self.acc_pieces.push(t, a, &mut self.tracker.acc);
+        // The history's next interval starts from the right limit too.
+        if let Some(last) = self.last.as_mut().filter(|l| l[0] == t) {
+            last[3] = a;
+            self.before_last.clear();
+        }
     }
 
     /// The stop status, if a limit was crossed.
@@ -193,6 +220,21 @@ impl<'a> Recorder<'a> {
             self.hist.map(|h| h.1),
         )
     }
+}
+
+/// The polynomial through `nodes` (distinct times) at `t`, in Lagrange form.
+fn lagrange(nodes: &[(f64, f64)], t: f64) -> f64 {
+    let mut sum = 0.0;
+    for (i, &(ti, ai)) in nodes.iter().enumerate() {
+        let mut l = 1.0;
+        for (j, &(tj, _)) in nodes.iter().enumerate() {
+            if j != i {
+                l *= (t - tj) / (ti - tj);
+            }
+        }
+        sum += ai * l;
+    }
+    sum
 }
 
 fn push_hist(h: &mut History, row: &[f64; 8], x: f64, load_n: f64) {

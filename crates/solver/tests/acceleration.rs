@@ -142,9 +142,11 @@ fn fast_acceleration_matches_the_reference_on_both_paths() {
                         let tag = format!("{name} {lm:?} {modes} modes f_p {} {path}", p.fp_hz);
                         let e_acc = rel(f.max_acc_m_s2, reference.max_acc_m_s2);
                         let e_mtvv = rel(f.mtvv_acc_m_s2, reference.mtvv_acc_m_s2);
+                        let e_rms = rel(f.rms_acc_m_s2, reference.rms_acc_m_s2);
                         let e_defl = rel(f.max_defl_m, reference.max_defl_m);
                         assert!(e_acc < 1e-4, "{tag}: max_acc {e_acc:e}");
                         assert!(e_mtvv < 1e-4, "{tag}: mtvv {e_mtvv:e}");
+                        assert!(e_rms < 1e-4, "{tag}: rms_acc {e_rms:e}");
                         assert!(e_defl < 1e-6, "{tag}: max_defl {e_defl:e}");
                     }
                 }
@@ -192,5 +194,36 @@ fn a_sudden_departure_matches_the_reference_on_both_paths() {
                 }
             }
         }
+    }
+}
+
+/// `simulate --out`'s history (the reference integrator, sampled every 0.1 ms) holds the
+/// acceleration its responses were computed from: its largest |a| and its RMS over the
+/// crossing within 1e-5 of the reference run's responses (the history's acceleration was
+/// a line between the integrator's points until 2026-12-25: 2.8e-4 below the peak).
+#[test]
+fn the_history_holds_the_acceleration_of_the_responses() {
+    for (name, m) in cases() {
+        let d = Design::new(&m).unwrap();
+        let p = &m.pedestrians_at(&[2.0])[0];
+        let reference = ok(d.run_with(p, Integrator::Reference, 1e-9)).responses;
+        let (_, h) = d.run_with_history(p, 1e-4);
+        let peak = h.acc_mid_m_s2.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let t_cross = m.bridge.length_m / p.speed_m_per_s();
+        let (mut sq, mut span) = (0.0, 0.0);
+        for (w, t) in h.acc_mid_m_s2.windows(2).zip(h.t_s.windows(2)) {
+            if t[1] <= t_cross {
+                sq += 0.5 * (w[0] * w[0] + w[1] * w[1]) * (t[1] - t[0]);
+                span = t[1];
+            }
+        }
+        let rms = (sq / span).sqrt();
+        let (e_peak, e_rms) = (
+            rel(peak, reference.max_acc_m_s2),
+            rel(rms, reference.rms_acc_m_s2),
+        );
+        eprintln!("{name}: history peak {e_peak:.1e}, rms {e_rms:.1e} off the responses");
+        assert!(e_peak < 1e-5, "{name}: history peak {e_peak:e}");
+        assert!(e_rms < 1e-5, "{name}: history rms {e_rms:e}");
     }
 }
