@@ -231,9 +231,10 @@ impl AccTrack {
         let end = piece.end();
         if end <= self.t_cross_s * (1.0 + 1e-12) {
             self.cum_cross = self.cum;
-        } else if t0 < self.t_cross_s {
-            // The piece that holds the end of the crossing counts up to it (the
-            // integrators end a step there, so this is for other feeds).
+        } else if t0 < self.t_cross_s * (1.0 - 1e-12) {
+            // The piece that holds the end of the crossing counts up to it. The
+            // integrators end a piece at t_cross (to rounding: the same tolerance as
+            // above, so that their results keep their bits); this is for other feeds.
             self.cum_cross = piece.cum0 + piece.int_sq((self.t_cross_s - t0) / h);
         }
         self.t_last = end;
