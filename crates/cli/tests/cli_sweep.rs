@@ -393,6 +393,56 @@ fn truncated_chunk_is_recomputed() {
     assert_same_tables(&reference, &out);
 }
 
+/// A copied folder's final tables stay current (the fingerprint is of the chunks' content,
+/// not of their inodes); a chunk of another job copied in is refused by `reduce`, and
+/// recomputed by `resume`; a manifest deleted under another job's chunks does not make
+/// them this job's.
+#[test]
+fn a_chunk_of_another_job_is_never_taken_for_this_ones() {
+    let d = tempfile::tempdir().unwrap();
+    let job = write_job(d.path(), "small.toml", SMALL);
+    let other = write_job(
+        d.path(),
+        "other.toml",
+        &SMALL.replace("[solver]", "[solver]\nrtol = 1e-5"),
+    );
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    ok(&sweep(&job, &a, &["--chunk-runs", "4"], &[]));
+    ok(&sweep(&other, &b, &["--chunk-runs", "4"], &[]));
+    let copy = d.path().join("copy");
+    let cp = Command::new("cp").arg("-a").arg(&a).arg(&copy).status();
+    assert!(cp.unwrap().success());
+    assert_eq!(status_json(&copy)["reduced"], true, "a copy reads as stale");
+
+    fs::copy(
+        b.join("chunks/chunk-000002.parquet"),
+        copy.join("chunks/chunk-000002.parquet"),
+    )
+    .unwrap();
+    let o = qzs().arg("reduce").arg(&copy).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another job") && stderr(&o).contains("chunk-000002.parquet"),
+        "{}",
+        stderr(&o)
+    );
+    let trace = d.path().join("trace.txt");
+    let o = qzs()
+        .args(["resume", "--progress", "quiet"])
+        .arg(&copy)
+        .env("QZS_TRACE_CHUNKS", &trace)
+        .output()
+        .unwrap();
+    ok(&o);
+    assert!(stderr(&o).contains("of another job"), "{}", stderr(&o));
+    assert_eq!(fs::read_to_string(&trace).unwrap(), "computed 2\n");
+    assert_same_tables(&a, &copy);
+
+    // Without its manifest, a's folder swept with the other job: every chunk recomputed.
+    fs::remove_file(a.join("manifest.json")).unwrap();
+    ok(&sweep(&other, &a, &["--chunk-runs", "4"], &[]));
+    assert_same_tables(&b, &a);
+}
 #[test]
 fn same_shard_twice_refused_and_stale_lock_does_not_block() {
     let d = tempfile::tempdir().unwrap();

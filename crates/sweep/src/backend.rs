@@ -68,6 +68,12 @@ pub trait Backend: Sync {
     /// Whether the committed file at `path` is a complete chunk whose content matches its
     /// checksum (called for every committed chunk of a resumed shard, on the worker pool).
     fn chunk_is_valid(&self, path: &Path, designs: Range<u64>) -> bool;
+    /// The job hash recorded in the committed chunk at `path` (None when the backend
+    /// records none, or the file has none): a chunk of another job than the folder's is
+    /// recomputed on resume and refused by reduce.
+    fn chunk_job_hash(&self, _path: &Path) -> Option<String> {
+        None
+    }
     /// Runs by status of a committed chunk, read from the file itself.
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError>;
     /// Writes the final tables from `chunks` (ordered by ids) into `out_dir`; returns a one-line summary.

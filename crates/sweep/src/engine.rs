@@ -112,27 +112,34 @@ pub fn reduce_marker(dir: &Path) -> PathBuf {
     dir.join("reduce.json")
 }
 
-/// A fingerprint of the committed chunk files as they are now: each one's index, size,
-/// inode and modification time, hashed. A chunk rewritten since (`--retry-failed`,
-/// another shard, a recomputed corrupt file) is a new file under the same name (atomic
-/// rename), so the fingerprint changes.
+/// How much of each chunk file's end the fingerprint reads: a chunk's Parquet footer, with
+/// the checksum of its content in the metadata, is a few KiB.
+const FINGERPRINT_TAIL_BYTES: u64 = 64 * 1024;
+
+/// A fingerprint of the committed chunk files' content as it is now: each one's index,
+/// size and the SHA-256 of its last 64 KiB (the footer, which records the checksum of
+/// the chunk's content), hashed. A chunk rewritten with other content (`--retry-failed`,
+/// another shard, a recomputed corrupt file) changes it; a copy of the folder (`cp -a`,
+/// rsync from a cluster) or a `touch` does not (until 2026-12-25 it hashed inodes and
+/// modification times, so a copied folder's tables read as stale).
 fn chunks_fingerprint(dir: &Path, chunk_count: u64) -> String {
     use sha2::{Digest, Sha256};
-    use std::os::unix::fs::MetadataExt;
+    use std::io::{Read, Seek, SeekFrom};
     let mut h = Sha256::new();
+    let mut tail = Vec::new();
     for c in 0..chunk_count {
-        if let Ok(m) = fs::metadata(chunk_path(dir, c)) {
-            h.update(
-                format!(
-                    "{c} {} {} {}.{}\n",
-                    m.len(),
-                    m.ino(),
-                    m.mtime(),
-                    m.mtime_nsec()
-                )
-                .as_bytes(),
-            );
+        let Ok(mut f) = fs::File::open(chunk_path(dir, c)) else {
+            continue;
+        };
+        let Ok(len) = f.metadata().map(|m| m.len()) else {
+            continue;
+        };
+        tail.clear();
+        let from = len.saturating_sub(FINGERPRINT_TAIL_BYTES);
+        if f.seek(SeekFrom::Start(from)).is_err() || f.read_to_end(&mut tail).is_err() {
+            continue;
         }
+        h.update(format!("{c} {len} {:x}\n", Sha256::digest(&tail)).as_bytes());
     }
     format!("{:x}", h.finalize())
 }
@@ -741,24 +748,38 @@ impl<B: Backend> Sweep<'_, B> {
         let (mut corrupt, mut retried) = (0u64, 0u64);
         // Each committed chunk of the shard is checked in full (its checksum too) on the
         // pool: None for a chunk not there, Some(valid) for one that is.
+        // A chunk of another job (copied in from another folder's) is not this job's result
+        // however well it reads: it is recomputed as well.
+        let accepted = accepted_job_hashes(&Manifest::require(self.dir)?);
         let chunks: Vec<u64> = self.shard.chunks(self.plan.chunk_count).collect();
-        let found: Vec<Option<bool>> = worker_pool(threads)?.install(|| {
+        let found: Vec<Option<Validity>> = worker_pool(threads)?.install(|| {
             chunks
                 .par_iter()
                 .map(|&c| {
                     let p = chunk_path(self.dir, c);
-                    p.exists()
-                        .then(|| self.backend.chunk_is_valid(&p, self.plan.designs(c)))
+                    p.exists().then(|| {
+                        if !self.backend.chunk_is_valid(&p, self.plan.designs(c)) {
+                            Validity::Corrupt
+                        } else if !job_hash_accepted(self.backend, &p, &accepted) {
+                            Validity::OtherJob
+                        } else {
+                            Validity::Valid
+                        }
+                    })
                 })
                 .collect()
         });
+        let mut foreign = 0u64;
         for (&c, found) in chunks.iter().zip(found) {
             let p = chunk_path(self.dir, c);
-            if let Some(valid) = found {
-                if !valid {
+            if let Some(validity) = found {
+                if validity != Validity::Valid {
                     remove_if_exists(&summary_path(self.dir, c))?;
                     remove_if_exists(&p)?;
-                    corrupt += 1;
+                    match validity {
+                        Validity::OtherJob => foreign += 1,
+                        _ => corrupt += 1,
+                    }
                     scan.todo.push(c);
                     continue;
                 }
@@ -778,6 +799,15 @@ impl<B: Backend> Sweep<'_, B> {
                 Level::Warning,
                 &format!(
                     "{corrupt} corrupt or truncated chunk file(s) removed; they will be recomputed"
+                ),
+            );
+        }
+        if foreign > 0 {
+            self.opts.say(
+                Level::Warning,
+                &format!(
+                    "{foreign} chunk file(s) of another job (not job_hash {}) removed; they will be recomputed",
+                    short_hash(&accepted[0])
                 ),
             );
         }
@@ -864,6 +894,44 @@ fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, SweepError> {
         .map_err(|e| SweepError::bad_input(format!("--threads {threads}: {e}")))
 }
 
+/// What the resume scan found in a committed chunk file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Validity {
+    Valid,
+    /// Truncated, corrupt, or of other designs.
+    Corrupt,
+    /// A sound chunk of another job.
+    OtherJob,
+}
+
+/// The job hashes whose chunks a folder holds legitimately: its job's, and those it was
+/// continued from with `--force-job-change` or `--force-engine-change` (the manifest's
+/// overrides). The folder's own comes first.
+fn accepted_job_hashes(m: &Manifest) -> Vec<String> {
+    let mut hashes = vec![m.job_hash.clone()];
+    for o in &m.overrides {
+        for h in [&o.old_job_hash, &o.new_job_hash] {
+            if !hashes.contains(h) {
+                hashes.push(h.clone());
+            }
+        }
+    }
+    hashes
+}
+
+/// Whether the chunk at `path` records one of the `accepted` job hashes (or none the
+/// backend knows of).
+fn job_hash_accepted<B: Backend>(backend: &B, path: &Path, accepted: &[String]) -> bool {
+    backend
+        .chunk_job_hash(path)
+        .is_none_or(|h| accepted.contains(&h))
+}
+
+/// The first 12 hex digits of a job hash, as in messages.
+fn short_hash(h: &str) -> &str {
+    &h[..h.len().min(12)]
+}
+
 /// Reduces while holding the folder lock: into a temporary folder, then renamed into place.
 fn reduce_locked<B: Backend>(
     backend: &B,
@@ -876,6 +944,22 @@ fn reduce_locked<B: Backend>(
         .map(|c| chunk_path(dir, c))
         .filter(|p| p.exists())
         .collect();
+    let accepted = accepted_job_hashes(&Manifest::require(dir)?);
+    let foreign: Vec<&PathBuf> = chunks
+        .iter()
+        .filter(|p| !job_hash_accepted(backend, p, &accepted))
+        .collect();
+    if let Some(first) = foreign.first() {
+        return Err(SweepError::refused(format!(
+            "{}: {} chunk file(s) were computed by another job than the folder's (job_hash {}), \
+             first {}: run `qzs resume {}` to recompute them",
+            dir.display(),
+            foreign.len(),
+            short_hash(&accepted[0]),
+            first.display(),
+            dir.display()
+        )));
+    }
     let tmp = dir.join(format!(".reduce.tmp-{}", std::process::id()));
     if tmp.exists() {
         fs::remove_dir_all(&tmp).map_err(|e| SweepError::io(&tmp, e))?;

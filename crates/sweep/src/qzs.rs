@@ -433,6 +433,10 @@ impl Backend for QzsBackend {
             .is_ok_and(|d| d.iter().map(|d| d.design_id).eq(designs))
     }
 
+    fn chunk_job_hash(&self, path: &Path) -> Option<String> {
+        qzs_table::chunk_metadata(path, "job_hash").ok()
+    }
+
     fn summarize_chunk(&self, chunk: u64, path: &Path) -> Result<ChunkSummary, SweepError> {
         let designs = qzs_table::read_chunk(path, &self.layout).map_err(|e| table_err(path, e))?;
         Ok(Self::summarize(chunk, &designs))

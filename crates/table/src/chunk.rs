@@ -396,6 +396,13 @@ fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>, TableError
     ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| TableError::parquet(path, e))
 }
 
+/// The value of the key-value metadata `key` of the Parquet file at `path` (its footer
+/// only), e.g. a chunk's `job_hash`.
+pub fn chunk_metadata(path: &Path, key: &str) -> Result<String, TableError> {
+    let b = open(path)?;
+    expect_key(path, &kv_map(b.metadata()), key, None)
+}
+
 /// Cheap validity check for resume: the Parquet footer parses, the metadata and columns match
 /// the layout, and the row count recorded at write time equals the footer's. No data is decoded;
 /// use [`read_chunk`] for full validation.

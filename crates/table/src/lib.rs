@@ -30,7 +30,7 @@ pub mod pareto;
 mod reduce;
 mod rows;
 
-pub use chunk::{chunk_is_valid, read_chunk, write_chunk};
+pub use chunk::{chunk_is_valid, chunk_metadata, read_chunk, write_chunk};
 pub use error::TableError;
 pub use frame::{
     concat_frames, mark_pareto, read_frame, row_count, write_columns, write_frame, Frame,
