@@ -231,6 +231,33 @@ def test_chunks_are_queryable_with_duckdb(sweep):
     assert same == designs * fps
 
 
+def test_an_axis_value_is_found_by_equality(tmp_path):
+    """`WHERE beta_s = 0.9` finds every design swept at β_s = 0.9 (the folded column holds
+    the value given, not k_h/k_h,QZSS recomputed: at θ0 = 42.5° that was 0.8999999999999999)."""
+    if not QZS.exists():
+        _need(f"the qzs binary ({QZS})", "build it with `cargo build --release -p qzs-cli` or set QZS")
+    betas = [0.7, 0.8, 0.85, 0.9, 0.95, 1.0]
+    job = tmp_path / "job.toml"
+    job.write_text(
+        f"""
+[pedestrian]
+load_model = "force"
+[grid]
+"support.theta0_deg" = [30.0, 42.5, 60.0]
+"support.beta_s" = {betas}
+"pedestrian.fp_hz" = [2.0]
+"""
+    )
+    out = tmp_path / "out"
+    run = subprocess.run([str(QZS), "sweep", str(job), "--out", str(out), "--progress", "quiet"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    for table in ["designs", "runs"]:
+        for b in betas:
+            (n,) = duckdb.sql(f"select count(*) from '{out}/{table}.parquet' where beta_s = {b}").fetchall()[0]
+            assert n == 3, f"{table}: {n} of 3 rows at beta_s = {b}"
+
+
 def test_chunks_are_queryable_while_the_sweep_runs(tmp_path):
     """An analyst can query the committed chunks of a sweep that is still going."""
     import signal

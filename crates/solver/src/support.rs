@@ -298,7 +298,12 @@ fn qzs_statics(support: &Support, static_load_n: f64) -> SupportStatics {
         bar_length_m: support.bar_length_m,
         theta0_rad: support.theta0_rad,
     };
-    let beta_s = k_h / k_hq;
+    // A β_s given is the β_s in force, to the bit (k_h/k_h,QZSS would give back
+    // 0.8999999999999999 for 0.9 at some θ0, and `WHERE beta_s = 0.9` would miss it).
+    let beta_s = match support.k_h {
+        HorizontalStiffness::BetaS(b) => b,
+        _ => k_h / k_hq,
+    };
     let [lo, hi] = support.admissible_beta_s;
     let admissible = beta_s >= lo && beta_s <= hi;
     let (_, z_max) = law.z_range_m();
@@ -549,7 +554,7 @@ mod tests {
                     k_v_star(S, 0.5, t) * (1.0 - beta),
                     max_relative = 1e-6
                 );
-                assert_relative_eq!(st.beta_s, beta, max_relative = 1e-12);
+                assert_eq!(st.beta_s, beta, "the β_s given, to the bit");
                 assert!(!st.negative_stiffness_in_stroke);
             }
         }
