@@ -466,9 +466,18 @@ pub(crate) fn designs_batch(
             floats[i].push(opt(x));
         }
         freqs.push(f.clone());
+        // A class needs a run integrated to the end: a design whose every run stopped
+        // (diverged, or at a stroke limit) has only partial peaks, not a comfort class.
+        let integrated = d
+            .runs
+            .iter()
+            .any(|r| matches!(r.result.status, Status::Ok | Status::ToleranceNotMet));
         for (i, (w, fp)) in worst_case(d).into_iter().enumerate() {
             if WORST[i].0 == "max_acc_m_s2" {
-                comfort.push(w.and_then(qzs_solver::acc::comfort_class));
+                comfort.push(
+                    w.filter(|_| integrated)
+                        .and_then(qzs_solver::acc::comfort_class),
+                );
             }
             worst[2 * i].push(w);
             worst[2 * i + 1].push(fp);

@@ -528,3 +528,47 @@ fn a_stopped_crowd_check_keeps_a_design_off_the_front() {
         [Some(true), Some(false), Some(false)]
     );
 }
+
+/// A comfort class needs a run integrated to the end: design 9 with every run diverged
+/// (its partial peaks kept, as the worst case keeps them) gets none, design 8 beside it
+/// with one run at its stroke limit keeps its class, and design 5 (unstable, no run) none.
+#[test]
+fn a_design_whose_runs_all_stopped_has_no_comfort_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = grid(3);
+    let layout = Layout::new(&g);
+    let mut ds = designs(&g, 4..10);
+    for r in &mut ds[5].runs {
+        r.result.status = qzs_solver::Status::Diverged;
+    }
+    ds[4].runs[0].result.status = qzs_solver::Status::StrokeExceeded;
+    let path = dir.path().join("chunk-000000.parquet");
+    write_chunk(&path, &layout, &ds, &meta()).unwrap();
+    let s = reduce(&[path], dir.path(), &layout, &meta()).unwrap();
+    let (des, _) = read_all(&s.designs_path);
+    let class: Vec<Option<String>> = des
+        .iter()
+        .flat_map(|b| {
+            let a = b
+                .column_by_name("comfort_class")
+                .unwrap()
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .unwrap();
+            (0..a.len())
+                .map(|i| (!a.is_null(i)).then(|| a.value(i).to_string()))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let worst = f64s(&des, "worst_max_acc_m_s2");
+    assert_eq!(u64s(&des, "design_id"), (4..10).collect::<Vec<_>>());
+    assert!(
+        worst[5].is_some(),
+        "the partial peaks stay in the worst case"
+    );
+    assert_eq!(class[5], None, "design 9, every run diverged: {class:?}");
+    assert_eq!(class[1], None, "design 5, unstable: {class:?}");
+    for i in [0, 2, 3, 4] {
+        assert!(class[i].is_some(), "design {}: {class:?}", i + 4);
+    }
+}
