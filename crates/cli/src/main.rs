@@ -108,7 +108,30 @@ fn limit_isa_from_env() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Exit code when the reader of stdout went away (`qzs modes | head -1`): 128 + SIGPIPE, as
+/// a shell reports a process the signal stopped.
+const CLOSED_PIPE: i32 = 141;
+
+/// Stops quietly with [`CLOSED_PIPE`] when printing to a closed pipe panics (Rust ignores
+/// SIGPIPE, so `println!` panics instead); every other panic goes to the default hook.
+fn quiet_on_closed_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let p = info.payload();
+        let msg = p
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| p.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(CLOSED_PIPE);
+        }
+        default_hook(info);
+    }));
+}
+
 fn main() {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     // A panic is a bug: exit code 1 like any other failure (docs/guarantees.md), not
     // Rust's 101. The panic hook has printed its message and location.
@@ -136,7 +159,13 @@ mod tests {
     /// The `Example:` lines of every subcommand's `--help`, split as a shell splits them.
     fn examples() -> Vec<(String, Vec<String>)> {
         let mut out = Vec::new();
-        for sub in Cli::command().get_subcommands() {
+        let cli = Cli::command();
+        // The subcommands, and those of `plot`.
+        let subs: Vec<&clap::Command> = cli
+            .get_subcommands()
+            .flat_map(|s| std::iter::once(s).chain(s.get_subcommands()))
+            .collect();
+        for sub in subs {
             let Some(long) = sub.get_long_about() else {
                 continue;
             };
@@ -166,6 +195,15 @@ mod tests {
             assert!(e.to_string().contains("a whole number ≥ 1"), "{line}: {e}");
         }
         assert!(Cli::try_parse_from("qzs optimize --threads 2 --out d".split(' ')).is_ok());
+        for line in [
+            "qzs sweep --threads 1000000 --out d",
+            "qzs resume d --threads 1025",
+            "qzs optimize --threads 5000 --out d",
+        ] {
+            let e = Cli::try_parse_from(line.split(' ')).err().expect(line);
+            assert_eq!(e.exit_code(), 2, "{line}");
+            assert!(e.to_string().contains("at most 1024"), "{line}: {e}");
+        }
     }
 
     /// Every example of every `--help` parses, and the job it names with its `--set`
@@ -174,7 +212,13 @@ mod tests {
     #[test]
     fn every_help_example_is_valid_input() {
         let examples = examples();
-        assert!(examples.len() >= 15, "{} examples found", examples.len());
+        assert!(examples.len() >= 23, "{} examples found", examples.len());
+        for kind in ["response", "frequencies", "history", "heatmap"] {
+            assert!(
+                examples.iter().any(|(n, _)| n == kind),
+                "`qzs plot {kind} --help` has no example"
+            );
+        }
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         for (name, words) in examples {
             let line = words.join(" ");

@@ -469,6 +469,12 @@ fn crowd_json_has_the_fields_of_issue_22() {
         assert!(j.get(k).is_some(), "missing {k}: {j}");
     }
     assert_eq!(j["traffic_class"], "TC2");
+    // Rigid supports: the check value of docs/model.md §4b, (2/(m′L))·(P·n′·B·ψ·2L/π)/(2ξ)
+    // = 5.6896 m/s² (m′ = 535 kg/m loaded, n′ = 0.027322, ψ = 1 at f1 = 1.94 Hz,
+    // ξ = 0.004; the 200 s build-up leaves 6e-5 of it), CL4.
+    let a = j["crowd_max_acc_m_s2"].as_f64().expect("a peak");
+    assert!((a / 5.6896 - 1.0).abs() < 1e-3, "{a}");
+    assert_eq!(j["comfort_class"], "CL4");
     assert_eq!(j["crowd_mode"], 1);
     assert_eq!(j["crowd_design_status"], "ok");
     assert_eq!(j["crowd_at_x_m"], 25.0);
@@ -479,11 +485,14 @@ fn crowd_json_has_the_fields_of_issue_22() {
     assert_eq!(m["mode"], 1);
     // The default design under TC3: its loaded statics, honestly.
     let j = json(&["crowd", "--set", "crowd.traffic_class=TC3", "--json"]);
-    let s = j["crowd_design_status"].as_str().unwrap();
+    // (the solver's test pins z_s 0.5468 m and k_lin 340.1 kN/m, from the force law
+    // solved independently: the supports carry the crowd, stiffer).
+    assert_eq!(j["crowd_design_status"], "stiffened", "{j}");
     assert!(
-        ["stiffened", "no_equilibrium", "stroke_exceeded"].contains(&s),
-        "{s}"
+        j["crowd_max_acc_m_s2"].as_f64().is_some_and(|a| a > 0.0),
+        "{j}"
     );
+    assert!(j["comfort_class"].is_string(), "{j}");
     // The table has units.
     let out = qzs(&["crowd"]);
     assert!(out.status.success());
@@ -493,4 +502,52 @@ fn crowd_json_has_the_fields_of_issue_22() {
     }
     let help = qzs(&["crowd", "--help"]);
     assert!(String::from_utf8_lossy(&help.stdout).contains("Example"));
+}
+
+/// An output folder that is a file is bad input naming `--out`, for the sweep and the
+/// optimizer alike, and the file is left as it was.
+#[test]
+fn an_out_folder_that_is_a_file_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("afile");
+    std::fs::write(&file, b"mine").unwrap();
+    let f = file.to_str().unwrap();
+    let search = jobs_dir().join("study-search.toml");
+    for args in [
+        vec!["sweep", "--out", f, "--progress", "quiet"],
+        vec!["optimize", search.to_str().unwrap(), "--out", f],
+    ] {
+        let o = qzs(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("--out") && err.contains("is a file"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(std::fs::read(&file).unwrap(), b"mine");
+    }
+}
+
+/// A reader that goes away (`qzs modes | head -1`) stops qzs quietly: no panic message,
+/// exit 141 as for SIGPIPE (or 0 when it had written everything first).
+#[test]
+fn a_closed_pipe_stops_quietly() {
+    use std::process::Stdio;
+    for _ in 0..5 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_qzs"))
+            .args(["modes"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            matches!(o.status.code(), Some(141) | Some(0)),
+            "exit {:?}: {err}",
+            o.status.code()
+        );
+        assert!(!err.contains("panicked") && !err.contains("a bug"), "{err}");
+    }
 }

@@ -264,6 +264,17 @@ response_fp_hz = { from = 1.5, to = 12.0, count = 5 }
         serde_json::from_str(&std::fs::read_to_string(out.join("best.json")).unwrap()).unwrap();
     assert_eq!(best["feasible"], true, "{best}");
     assert_eq!(best["evaluations"].as_u64().unwrap(), (6 * 2 + 4) as u64);
+    // best_response.parquet names the best variables as a JSON object.
+    let frame = qzs_table::read_frame(&out.join("best_response.parquet")).unwrap();
+    let vars: serde_json::Value =
+        serde_json::from_str(frame.meta("best_variables").expect("best_variables")).unwrap();
+    for key in [
+        "support.theta0_deg",
+        "support.beta_s",
+        "support.lambda_n_s_per_m",
+    ] {
+        assert!(vars[key].is_number(), "{key} in {vars}");
+    }
     let sim = run(&[
         "simulate",
         out.join("best.toml").to_str().unwrap(),

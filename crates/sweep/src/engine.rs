@@ -491,6 +491,12 @@ fn read_summary<B: Backend>(
 pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOutcome, SweepError> {
     // Phase A, read-only: validate, check an existing folder, estimate.
     backend.validate()?;
+    if opts.out_dir.exists() && !opts.out_dir.is_dir() {
+        return Err(SweepError::bad_input(format!(
+            "--out {}: is a file, not a folder; give a new folder or one a sweep wrote",
+            opts.out_dir.display()
+        )));
+    }
     let plan = chunk_plan(backend, opts)?;
     let threads = opts.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()

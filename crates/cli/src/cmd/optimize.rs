@@ -11,6 +11,7 @@
 
 use super::modes::{num, JobOutArgs};
 use crate::exit::CliError;
+use qzs_job::AxisValue;
 use qzs_optimize::bridge::{BridgeProblem, MultiBridge};
 use qzs_optimize::config::OptimizeConfig;
 use qzs_optimize::de::Record;
@@ -34,7 +35,7 @@ pub struct Args {
     #[command(flatten)]
     target: JobOutArgs,
     /// Worker threads (default: all cores). The result does not depend on it.
-    #[arg(long, value_name = "N", value_parser = super::at_least_one::<usize>)]
+    #[arg(long, value_name = "N", value_parser = super::thread_count)]
     threads: Option<usize>,
     /// Testing aid: optimize an analytic function (sphere, rosenbrock, rastrigin,
     /// constrained-sphere; zdt1, zdt2 with two or more objectives) instead of the
@@ -227,6 +228,13 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.target.job.load()?;
     let config = OptimizeConfig::parse(job.optimize_table()).map_err(map_err)?;
+    let out = &args.target.out;
+    if out.exists() && !out.is_dir() {
+        return Err(CliError::bad_input(format!(
+            "--out {}: is a file, not a folder; give a new folder or one a search wrote",
+            out.display()
+        )));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -285,9 +293,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write_text(&dir.join("best.toml"), &problem.best_job_text(best))?;
     let mut meta = spec.metadata.clone();
     meta.push(("table".into(), "best_response".into()));
+    // A JSON object of the variables' keys and values: {"support.theta0_deg": 37.2, ...}.
+    let variables: serde_json::Map<String, serde_json::Value> = problem
+        .assignment(&best.x)
+        .into_iter()
+        .map(|(k, v)| {
+            let v = match v {
+                AxisValue::Number(x) => serde_json::json!(x),
+                AxisValue::Text(t) => serde_json::json!(t),
+            };
+            (k, v)
+        })
+        .collect();
     meta.push((
         "best_variables".into(),
-        format!("{:?}", problem.assignment(&best.x)),
+        serde_json::Value::Object(variables).to_string(),
     ));
     pool.install(|| problem.write_response(&dir.join("best_response.parquet"), &best.x, &meta))
         .map_err(map_err)?;

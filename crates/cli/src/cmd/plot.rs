@@ -34,12 +34,24 @@ pub struct Args {
 #[derive(Subcommand)]
 enum Kind {
     /// A response (default max_defl_m) of chosen designs against f_p, from runs.parquet.
+    #[command(
+        long_about = "A response (default max_defl_m) of chosen designs against the pacing frequency f_p, one curve per design, from a sweep's runs.parquet (docs/commands.md). Designs by id (--design) or by their axis values (--where); --percent-vs plots the change against one design instead of the values.\n\nExample:\n  qzs plot response results/default/runs.parquet --design 0 --design 7 --out response.png\n  qzs plot response results/default/runs.parquet --where theta0_deg=30,beta_s=0.9 --response max_acc_m_s2 --out acc.svg"
+    )]
     Response(ResponseArgs),
     /// Natural frequencies f1..fN against k_h or β_s at the job's θ0, computed on the fly.
+    #[command(
+        long_about = "The deck's natural frequencies f1..fN (solver.modes of them) against k_h or β_s of the QZS supports at the job's θ0, computed on the fly on the linearized supports (docs/model.md §3), the walking band shaded.\n\nExample:\n  qzs plot frequencies --beta-s 0.1:1.2:111 --out frequencies.svg\n  qzs plot frequencies jobs/default.toml --set support.theta0_deg=30.0 --k-h 100000:2000000:191 --out frequencies-kh.png"
+    )]
     Frequencies(FrequenciesArgs),
     /// Mid-span deflection and acceleration with running RMS, from `qzs simulate --out`.
+    #[command(
+        long_about = "Mid-span deflection and acceleration against time, with their running RMS (over [0, t], or the last --window seconds), from the time history `qzs simulate --out` writes (docs/output-schema.md); the walker's stepping off and leaving are marked.\n\nExample:\n  qzs simulate --set pedestrian.fp_hz=2.0 --out th.parquet\n  qzs plot history th.parquet --window 1 --out history.png"
+    )]
     History(HistoryArgs),
     /// A design value (default worst_max_defl_m) over two axes of designs.parquet.
+    #[command(
+        long_about = "A design value (default worst_max_defl_m) over two grid axes of a sweep's designs.parquet, the other axes fixed with --fix (or at their value nearest the middle of their range); a comfort class column (comfort_class, crowd_comfort_class) in fixed CL1-CL4 colours, unstable and inadmissible designs marked.\n\nExample:\n  qzs plot heatmap results/default/designs.parquet --x theta0_deg --y beta_s --out heat.svg\n  qzs plot heatmap results/default/designs.parquet --x theta0_deg --y beta_s --fix lambda_n_s_per_m=19811 --value comfort_class --out class.svg"
+    )]
     Heatmap(HeatmapArgs),
 }
 

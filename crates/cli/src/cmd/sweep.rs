@@ -127,7 +127,7 @@ pub const INTERRUPTED: i32 = 130;
 #[derive(clap::Args)]
 pub struct RunOpts {
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = super::at_least_one::<usize>)]
+    #[arg(long, value_name = "N", value_parser = super::thread_count)]
     threads: Option<usize>,
     /// Compute only shard i of N (1-based; chunk c belongs to shard (c mod N)+1), or `auto`
     /// (SLURM_ARRAY_TASK_ID/COUNT[/MIN], or JOB_COMPLETION_INDEX with QZS_SHARD_TOTAL).
@@ -181,6 +181,9 @@ pub struct ResumeArgs {
     dir: PathBuf,
     #[command(flatten)]
     run: RunOpts,
+    /// Continue a folder made by an incompatible engine version (recorded in the manifest).
+    #[arg(long)]
+    force_engine_change: bool,
 }
 
 /// Arguments of `qzs status`.
@@ -293,7 +296,8 @@ fn stored_job(dir: &Path) -> anyhow::Result<Job> {
 /// Runs `qzs resume`.
 pub fn resume(args: ResumeArgs) -> anyhow::Result<()> {
     let job = stored_job(&args.dir)?;
-    let opts = options(&args.dir, &args.run)?;
+    let mut opts = options(&args.dir, &args.run)?;
+    opts.force_engine_change = args.force_engine_change;
     go(job, opts, args.run.report_memory)
 }
 
