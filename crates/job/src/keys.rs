@@ -606,7 +606,8 @@ pub(crate) fn set_field(
                     }
                     _ => return Err(wrong_type(key, "a number (N/m) or \"analytic\"", v)),
                 },
-                SupportField::Bars => P::Count(count_u32(key, v, 1..=u32::MAX, BARS_ALLOWED)?),
+                // Its range (≥ 1) is checked by `validate`, only where the support uses it.
+                SupportField::Bars => P::Count(count_u32(key, v, 0..=u32::MAX, BARS_ALLOWED)?),
                 SupportField::Admissible => {
                     let l = number_list(key, v)?;
                     if l.len() != 2 {

@@ -344,10 +344,18 @@ fn ignored_support_keys_are_not_checked() {
     let job = parse("[support]\nkind = \"rigid\"\ntheta0_deg = 95\nbar_length_m = -1\n").unwrap();
     assert_eq!(job.model.left.kind, SupportKind::Rigid);
     assert_eq!(job.model.left.bar_length_m, 0.5);
+    // The bar count too, from a file or --set (a QZS support refuses 0, see below).
+    let job = with_sets(
+        "[support]\nkind = \"rigid\"\nbars = 0\n",
+        &["support.bars=0"],
+    )
+    .unwrap();
+    assert_eq!(job.model.left.bars, qzs_solver::Support::default().bars);
     // Linear with a given k_v: the QZS-only keys are ignored.
-    let job =
-        parse("[support]\nkind = \"linear\"\nk_v_n_per_m = 1e5\ntheta0_deg = 95\nbeta_s = -2\n")
-            .unwrap();
+    let job = parse(
+        "[support]\nkind = \"linear\"\nk_v_n_per_m = 1e5\ntheta0_deg = 95\nbeta_s = -2\nbars = 0\n",
+    )
+    .unwrap();
     assert_eq!(job.model.left.k_v, VerticalStiffness::Value(1e5));
     // ... but the kind axis of a grid makes them relevant again.
     let e = parse("[support]\nkind = \"rigid\"\ntheta0_deg = 95\n[grid]\n\"support.kind\" = [\"rigid\", \"qzs\"]\n")
