@@ -316,13 +316,41 @@ pub(crate) fn unreadable(path: &Path, reason: String) -> OptimizeError {
     }
 }
 
-/// The refusal to resume the folder `dir` whose stored `what` differs.
+/// The refusal to resume the folder `dir` whose stored `what` differs. Settings stored as
+/// JSON objects are shown by the entries that differ (`seed = 3` against `seed = 4`), not
+/// whole.
 pub(crate) fn changed(dir: &Path, what: &str, stored: &str, current: &str) -> OptimizeError {
+    let (stored, current) = match (
+        serde_json::from_str::<serde_json::Value>(stored),
+        serde_json::from_str::<serde_json::Value>(current),
+    ) {
+        (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            let show = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
+                m.get(k).map_or("(none)".to_string(), |v| v.to_string())
+            };
+            let differ: Vec<&String> = keys
+                .into_iter()
+                .filter(|k| a.get(*k) != b.get(*k))
+                .collect();
+            let side = |m| {
+                differ
+                    .iter()
+                    .map(|k| format!("{k} = {}", show(m, k)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            (side(&a), side(&b))
+        }
+        _ => (stored.to_string(), current.to_string()),
+    };
     OptimizeError::Changed {
         dir: dir.display().to_string(),
         what: what.to_string(),
-        stored: stored.to_string(),
-        current: current.to_string(),
+        stored,
+        current,
     }
 }
 
@@ -341,4 +369,27 @@ pub(crate) fn check_format_version(
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A refusal over settings names the entries that differ, not two whole JSON texts.
+    #[test]
+    fn a_settings_refusal_names_what_differs() {
+        let e = changed(
+            Path::new("out"),
+            "settings",
+            r#"{"seed":3,"population":40,"strategy":"rand/1/bin"}"#,
+            r#"{"seed":4,"population":40,"strategy":"rand/1/bin"}"#,
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains("stored seed = 3, now seed = 4") && !text.contains("population"),
+            "{text}"
+        );
+        let e = changed(Path::new("out"), "job hash", "abc", "def");
+        assert!(e.to_string().contains("stored abc, now def"), "{e}");
+    }
 }

@@ -243,7 +243,7 @@ pub fn build(
         admissible: true,
     };
     let mut cells = vec![empty; xs_raw.len() * ys_raw.len()];
-    // A value from the runs (a worst case, its f_p, the comfort class of the worst MTVV)
+    // A value from the runs (a worst case, its f_p, the comfort class of the worst peak)
     // is only a lower bound for a design with a stopped run.
     let from_runs = req.value.starts_with("worst_")
         || req.value.starts_with("fp_at_worst_")

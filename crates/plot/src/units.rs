@@ -30,7 +30,11 @@ pub fn display(column: &str) -> Display {
         ("max_flex_m", "max. mid-span bending deflection"),
         ("max_acc_m_s2", "max. mid-span acceleration"),
         ("rms_defl_m", "RMS mid-span deflection"),
-        ("rms_acc_m_s2", "RMS mid-span acceleration"),
+        ("mtvv_acc_m_s2", "MTVV of the mid-span acceleration"),
+        (
+            "rms_acc_m_s2",
+            "RMS mid-span acceleration over the crossing",
+        ),
         ("max_stroke_left_m", "max. left support stroke"),
         ("max_stroke_right_m", "max. right support stroke"),
         ("max_support_force_left_n", "max. left support force"),

@@ -55,7 +55,7 @@ const HEATMAPS: [(&str, &str); 4] = [
     ),
     (
         "comfort_class",
-        "comfort class of the worst MTVV (CL1 … CL4)",
+        "comfort class of the worst peak acceleration (CL1 … CL4)",
     ),
 ];
 
