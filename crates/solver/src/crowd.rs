@@ -1028,6 +1028,28 @@ mod tests {
         assert_eq!(r.statics.left.beta_s, 1.0);
     }
 
+    /// A support softened by the crowd: k_v = 380 kN/m (below k_v*) with β_s = 1.1. Its
+    /// force law, evaluated independently (plain Python on §2's law), has a local maximum
+    /// of 129 049 N at z = 0.285 m, below the loaded static load of 131 209 N: loaded
+    /// quasi-statically the support snaps through the falling branch to an equilibrium
+    /// further down, where it is softer. The check says softened, and the loaded statics
+    /// flag the negative stiffness inside the stroke.
+    #[test]
+    fn a_support_the_crowd_pushes_through_its_falling_branch_is_softened() {
+        let mut m = default_qzs();
+        for s in [&mut m.left, &mut m.right] {
+            s.k_v = VerticalStiffness::Value(380e3);
+            s.k_h = HorizontalStiffness::BetaS(1.1);
+        }
+        let r = crowd_check(&m, &Crowd::default()).unwrap();
+        let (before, after) = (r.unloaded_z_s_m[0], r.statics.left.z_s_m);
+        assert_eq!(r.status, CrowdStatus::Softened, "{:?}", r.error);
+        assert!(before < 0.285 && after > 0.285, "z_s {before} -> {after}");
+        assert!(r.statics.left.k_lin_n_per_m > 0.0);
+        assert!(r.statics.left.negative_stiffness_in_stroke);
+        assert!(r.max_acc_m_s2.is_finite() && r.max_acc_m_s2 > 0.0);
+    }
+
     /// The default design under TC3 says what its supports do, never panics.
     #[test]
     fn the_default_design_under_tc3_is_honest() {
