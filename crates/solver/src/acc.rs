@@ -358,6 +358,21 @@ impl AccTrack {
     }
 }
 
+/// The polynomial through the points `nodes` (distinct times) at `t`, in Lagrange form.
+pub(crate) fn lagrange(nodes: &[(f64, f64)], t: f64) -> f64 {
+    let mut v = 0.0;
+    for (q, &(tq, aq)) in nodes.iter().enumerate() {
+        let mut l = 1.0;
+        for (r, &(tr, _)) in nodes.iter().enumerate() {
+            if r != q {
+                l *= (t - tr) / (tq - tr);
+            }
+        }
+        v += aq * l;
+    }
+    v
+}
+
 /// Turns a stream of (t, a) points, such as the reference integrator's steps, into
 /// pieces for [`AccTrack`]: each piece between two points is the cubic through them and
 /// their neighbours (the quadratic through three points at the ends of a stream), so
@@ -425,20 +440,7 @@ impl PointPieces {
     fn emit_with(&mut self, i: usize, j: usize, fit: &[(f64, f64)], tr: &mut AccTrack) {
         let (t0, t1) = (self.pts[i].0, self.pts[j].0);
         let h = t1 - t0;
-        let at = |t: f64| -> f64 {
-            let mut v = 0.0;
-            for (q, &(tq, aq)) in fit.iter().enumerate() {
-                let mut l = 1.0;
-                for (r, &(tr_, _)) in fit.iter().enumerate() {
-                    if r != q {
-                        l *= (t - tr_) / (tq - tr_);
-                    }
-                }
-                v += aq * l;
-            }
-            v
-        };
-        let mut a = STEP_FRACTIONS.map(|f| at(t0 + f * h));
+        let mut a = STEP_FRACTIONS.map(|f| lagrange(fit, t0 + f * h));
         // The ends exactly as given.
         a[0] = self.pts[i].1;
         a[4] = self.pts[j].1;

@@ -146,7 +146,7 @@ impl<'a> Recorder<'a> {
                         let mut nodes = self.before_last.clone();
                         nodes.push((prev[0], prev[3]));
                         nodes.push((cur[0], cur[3]));
-                        let acc = lagrange(&nodes, ts);
+                        let acc = crate::acc::lagrange(&nodes, ts);
                         let row = [
                             ts,
                             herm(prev[1], prev[2], cur[1], cur[2]),
@@ -220,21 +220,6 @@ impl<'a> Recorder<'a> {
             self.hist.map(|h| h.1),
         )
     }
-}
-
-/// The polynomial through `nodes` (distinct times) at `t`, in Lagrange form.
-fn lagrange(nodes: &[(f64, f64)], t: f64) -> f64 {
-    let mut sum = 0.0;
-    for (i, &(ti, ai)) in nodes.iter().enumerate() {
-        let mut l = 1.0;
-        for (j, &(tj, _)) in nodes.iter().enumerate() {
-            if j != i {
-                l *= (t - tj) / (ti - tj);
-            }
-        }
-        sum += ai * l;
-    }
-    sum
 }
 
 fn push_hist(h: &mut History, row: &[f64; 8], x: f64, load_n: f64) {
