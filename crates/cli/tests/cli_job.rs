@@ -551,3 +551,18 @@ fn a_closed_pipe_stops_quietly() {
         assert!(!err.contains("panicked") && !err.contains("a bug"), "{err}");
     }
 }
+
+/// `simulate --out` writes Parquet only: another extension is bad input, not a Parquet
+/// file under a misleading name.
+#[test]
+fn a_history_file_that_is_not_parquet_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["th.csv", "th"] {
+        let path = dir.path().join(name);
+        let o = qzs(&["simulate", "--out", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains("--out") && err.contains(".parquet"), "{err}");
+        assert!(!path.exists(), "{name} was written");
+    }
+}

@@ -38,6 +38,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.sample_dt
         )));
     }
+    if let Some(p) = &args.out {
+        if p.extension().and_then(|e| e.to_str()) != Some("parquet") {
+            return Err(CliError::bad_input(format!(
+                "--out {}: the time history is written as Parquet: allowed a FILE.parquet",
+                p.display()
+            )));
+        }
+    }
     let job = args.job.load()?;
     let design = Design::new(&job.model)?;
     let pedestrian = &job.model.pedestrian;
