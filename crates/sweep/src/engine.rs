@@ -753,9 +753,9 @@ impl<B: Backend> Sweep<'_, B> {
         };
         let (mut corrupt, mut retried) = (0u64, 0u64);
         // Each committed chunk of the shard is checked in full (its checksum too) on the
-        // pool: None for a chunk not there, Some(valid) for one that is.
-        // A chunk of another job (copied in from another folder's) is not this job's result
-        // however well it reads: it is recomputed as well.
+        // pool: None for a chunk not there, Some(validity) for one that is. A chunk of
+        // another job (copied in from another folder's) is not this job's result however
+        // well it reads: it is recomputed as well.
         let accepted = accepted_job_hashes(&Manifest::require(self.dir)?);
         let chunks: Vec<u64> = self.shard.chunks(self.plan.chunk_count).collect();
         let found: Vec<Option<Validity>> = worker_pool(threads)?.install(|| {
