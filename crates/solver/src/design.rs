@@ -242,7 +242,9 @@ impl Design {
     /// Probes that do not end `ok` at both counts are not compared. When no count below
     /// the ladder's finest holds the tolerance, the finest is taken with the estimate of
     /// the count below it scaled by the fourth order, flagged as not met when that is
-    /// above the tolerance.
+    /// above the tolerance. A pair that holds the tolerance after such a jump is followed
+    /// down the ladder while the pair below it holds too (the prediction from a coarse
+    /// pair overshoots where the error is not yet asymptotic there).
     pub fn plan(&self, pedestrians: &[Pedestrian]) -> StepPlan {
         let rtol = self.model.solver.rtol;
         let valid: Vec<usize> = (0..pedestrians.len())
@@ -260,18 +262,24 @@ impl Design {
                 at[level] = Some(self.run_at(&probe_peds, STEP_LADDER[level]));
             }
         };
-        let top = STEP_LADDER.len() - 1;
-        let mut level = 0;
-        let (level, est, met) = loop {
-            results(level, &mut at);
-            results(level + 1, &mut at);
+        // The largest estimate over the probes that run to the end at both counts of the
+        // pair (level, level + 1).
+        let pair_estimate = |at: &[Option<Vec<RunResult>>], level: usize| -> f64 {
             let (a, b) = (at[level].as_ref().unwrap(), at[level + 1].as_ref().unwrap());
-            let est = a
-                .iter()
+            a.iter()
                 .zip(b)
                 .filter(|(x, y)| x.status == Status::Ok && y.status == Status::Ok)
                 .map(|(x, y)| estimated_error(&x.responses, &y.responses))
-                .fold(0.0f64, f64::max);
+                .fold(0.0f64, f64::max)
+        };
+        let top = STEP_LADDER.len() - 1;
+        let mut level = 0;
+        // The highest level whose pair was estimated above rtol.
+        let mut failed: Option<usize> = None;
+        let (mut level, mut est, met) = loop {
+            results(level, &mut at);
+            results(level + 1, &mut at);
+            let est = pair_estimate(&at, level);
             if est <= rtol {
                 break (level, est, true);
             }
@@ -283,6 +291,7 @@ impl Design {
                 let e = est * scale;
                 break (top, e, e <= rtol);
             }
+            failed = Some(level);
             let target = STEP_LADDER[level] as f64 * (est / rtol).powf(0.25);
             // The next count to estimate: the predicted one, at most the one below the
             // finest (the finest has nothing to be compared with).
@@ -292,6 +301,21 @@ impl Design {
                 .unwrap_or(top)
                 .clamp(level + 1, top - 1);
         };
+        // The fourth order's prediction from a coarse pair overshoots where the error is
+        // not yet asymptotic there (on soft supports, from 5 and 6 steps): a pair that
+        // holds rtol after a jump is followed down the ladder while the pair below it
+        // holds too, down to the highest pair that failed.
+        if met {
+            while level > failed.map_or(0, |f| f + 1) {
+                let l = level - 1;
+                results(l, &mut at);
+                let e = pair_estimate(&at, l);
+                if e > rtol {
+                    break;
+                }
+                (level, est) = (l, e);
+            }
+        }
         let start = level.min(top - 1);
         let coarse = at[start].take().unwrap_or_default();
         let fine = at[start + 1].take().unwrap_or_default();

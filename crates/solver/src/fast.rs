@@ -27,7 +27,7 @@ pub(crate) mod lockstep;
 pub(crate) type C = Complex<f64>;
 
 /// Gauss–Legendre nodes on [0, 1].
-const NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
+pub(crate) const NODES: [f64; 3] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
 
 /// Coefficients L[j][p] of the Lagrange basis ℓ_j(θ) = Σ_p L[j][p]·θ^p on `NODES`.
 const LAGRANGE: [[f64; 3]; 3] = lagrange_coefficients();
@@ -1670,10 +1670,7 @@ fn track_step(tracker: &mut Tracker, st: &Step, acc_start: f64, nodes: [Sample; 
     if st.on {
         tracker.add_step_w2(st.t_next, st.hs, std::array::from_fn(|j| nodes[j].w[0]));
     }
-    for smp in nodes {
-        tracker.push(smp);
-    }
-    tracker.push(end);
+    tracker.push_step(nodes, end);
 }
 
 /// Why the run stops at the step end `sample` (time `t_next`, s): a non-finite state or
@@ -1720,7 +1717,9 @@ pub(crate) fn integrate(
     let mut buf = vec![0.0; fs.n];
     let corrections = Corrections::new(&sc, &plan, &mut buf);
     let rs = RingSetup::new(&sc, &plan);
-    let mut tracker = Tracker::with_step_rule(load.t_cross_s).with_laws(&sys.ends);
+    let mut tracker = Tracker::with_step_rule(load.t_cross_s)
+        .with_laws(&sys.ends)
+        .refined(load.peak_breaks());
     let z = vec![C::new(0.0, 0.0); fs.m2];
     let ent0 = sc.entry(0.0, &mut buf);
     let (u_start, s_start) = sc.eval(&z, 0.0, Some(&ent0), load.force_n(0.0));

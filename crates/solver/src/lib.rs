@@ -19,6 +19,7 @@
 
 pub mod acc;
 pub mod crowd;
+mod dense;
 pub mod design;
 mod dynamics;
 pub mod error;

@@ -114,6 +114,15 @@ impl PedestrianLoad {
         b
     }
 
+    /// The times across which the forcing is not smooth and a step-end window of the peak
+    /// refinement ([`crate::dense`]) may not reach: the envelope's joins and the end of the
+    /// crossing.
+    pub(crate) fn peak_breaks(&self) -> Vec<f64> {
+        let mut b = self.envelope_breaks();
+        b.push(self.t_cross_s);
+        b
+    }
+
     /// Harmonic factor g(t) = 1 + Σ η_k cos(2π k f_p t + φ_k).
     #[inline]
     pub fn harmonic_factor(&self, t_s: f64) -> f64 {

@@ -1,9 +1,12 @@
 //! Accumulates the responses of docs/model.md §6 from a stream of samples; peaks of
 //! the mid-span deflection and bending deflection are located between samples
 //! by quintic Hermite interpolation (value, slope and curvature at both ends), and
-//! the acceleration's responses by [`AccTrack`] from the integrator's pieces.
+//! the acceleration's responses by [`AccTrack`] from the integrator's pieces. Fed step
+//! by step by the fast scheme ([`Tracker::push_step`]), the located peaks take their
+//! values from the step ends around them ([`crate::dense`]).
 
 use crate::acc::AccTrack;
+use crate::dense::{EndData, Refiner, FLEX, FORCE, STEP_SAMPLES, TRAVEL, W};
 use crate::results::Responses;
 use crate::support::SupportLaw;
 
@@ -265,6 +268,18 @@ impl ForceLaw {
         })
     }
 
+    /// F = f(u) + λ·u̇.
+    #[inline]
+    pub fn force(&self, u: f64, du: f64) -> f64 {
+        self.parts(u).0 + self.lambda * du
+    }
+
+    /// F′ = f′(u)·u̇ + λ·ü.
+    #[inline]
+    pub fn rate(&self, u: f64, du: f64, ddu: f64) -> f64 {
+        self.parts(u).1 * du + self.lambda * ddu
+    }
+
     #[inline]
     fn parts(&self, u: f64) -> (f64, f64) {
         match self.law {
@@ -294,7 +309,7 @@ impl ForceLaw {
         fb: &[f64; 2],
         h: f64,
         beat: f64,
-    ) -> Option<f64> {
+    ) -> Option<(f64, f64)> {
         if cubic_bound(fa, fb, h) * FORCE_BOUND_MARGIN <= beat {
             return None;
         }
@@ -317,13 +332,13 @@ impl ForceLaw {
             (self.parts(u).0 + self.lambda * d1 * ih).abs()
         };
         let gm = rate(0.5);
-        let mut best: Option<f64> = None;
+        let mut best: Option<(f64, f64)> = None;
         for (lo, hi, glo, ghi) in [(0.0, 0.5, fa[1] * h, gm * h), (0.5, 1.0, gm * h, fb[1] * h)] {
             if glo * ghi < 0.0 {
                 let t = illinois(|t| rate(t) * h, lo, hi, glo, ghi);
                 let v = force(t);
-                if v > ends && best.is_none_or(|b| v > b) {
-                    best = Some(v);
+                if v > ends && best.is_none_or(|(b, _)| v > b) {
+                    best = Some((v, t));
                 }
             }
         }
@@ -334,7 +349,13 @@ impl ForceLaw {
 /// The root in [a, b] of g with g(a) = `ga` and g(b) = `gb` of opposite signs, by the
 /// Illinois variant of regula falsi (superlinear; each stale end's value is halved),
 /// to 1e-12 in the argument.
-fn illinois(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut ga: f64, mut gb: f64) -> f64 {
+pub(crate) fn illinois(
+    g: impl Fn(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut ga: f64,
+    mut gb: f64,
+) -> f64 {
     let mut side = 0;
     let mut c = 0.5 * (a + b);
     for _ in 0..60 {
@@ -384,11 +405,126 @@ pub(crate) fn support_peaks(
         *max_u = max_u.max(v);
     }
     let v = match law {
-        Some(l) => l.interval_peak(&p.u[e], &s.u[e], &p.force[e], &s.force[e], h, *max_force),
+        Some(l) => l
+            .interval_peak(&p.u[e], &s.u[e], &p.force[e], &s.force[e], h, *max_force)
+            .map(|x| x.0),
         None => cubic_peak(&p.force[e], &s.force[e], h, *max_force).map(|x| x.0),
     };
     if let Some(v) = v {
         *max_force = max_force.max(v);
+    }
+}
+
+/// How far below the running maximum a peak located on the node samples may lie and
+/// still be handed to the [`Refiner`]: the node samples' own error, below 1e-4 of a peak
+/// down to 16 steps per period on the default grid's designs, with a margin.
+pub(crate) const REFINE_MARGIN: f64 = 1e-3;
+
+/// The peak of |y| located inside sample interval `i` of a step (from sample `a` at `ta`
+/// to `b` at `tb`, [y, ẏ, ÿ]), handed to the refiner as quantity `what` when it may beat
+/// `beat`.
+#[inline]
+pub(crate) fn locate(
+    r: &mut Refiner,
+    what: usize,
+    (a, b): (&[f64; 3], &[f64; 3]),
+    i: usize,
+    (ta, tb): (f64, f64),
+    beat: f64,
+) {
+    let beat = beat * (1.0 - REFINE_MARGIN);
+    if let Some((v, tl)) = interval_peak(a, b, tb - ta, beat) {
+        if v > beat {
+            let (lo, hi) = (STEP_SAMPLES[i], STEP_SAMPLES[i + 1]);
+            r.add(what, lo + tl * (hi - lo), lo, hi, v, ta + tl * (tb - ta));
+        }
+    }
+}
+
+/// The support force's peak located inside sample interval `i` of a step, from the travels
+/// `ua`, `ub` and forces `fa`, `fb` of its two samples, handed to the refiner as the force
+/// of end `e` when it may beat `beat`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn locate_force(
+    r: &mut Refiner,
+    law: &ForceLaw,
+    e: usize,
+    (ua, ub): (&[f64; 3], &[f64; 3]),
+    (fa, fb): (&[f64; 2], &[f64; 2]),
+    i: usize,
+    (ta, tb): (f64, f64),
+    beat: f64,
+) {
+    let beat = beat * (1.0 - REFINE_MARGIN);
+    if let Some((v, tl)) = law.interval_peak(ua, ub, fa, fb, tb - ta, beat) {
+        if v > beat {
+            let (lo, hi) = (STEP_SAMPLES[i], STEP_SAMPLES[i + 1]);
+            r.add(
+                FORCE + e,
+                lo + tl * (hi - lo),
+                lo,
+                hi,
+                v,
+                ta + tl * (tb - ta),
+            );
+        }
+    }
+}
+
+/// A node sample `j` (1 to 3) of a step whose |value| `v` (at time `t`) may beat `beat`,
+/// handed to the refiner as quantity `what`: its peak lies between the node's neighbours.
+#[inline]
+pub(crate) fn locate_node(r: &mut Refiner, what: usize, j: usize, v: f64, t: f64, beat: f64) {
+    if v > beat * (1.0 - REFINE_MARGIN) {
+        r.add(
+            what,
+            STEP_SAMPLES[j],
+            STEP_SAMPLES[j - 1],
+            STEP_SAMPLES[j + 1],
+            v,
+            t,
+        );
+    }
+}
+
+/// A step end's samples for the refiner.
+#[inline]
+pub(crate) fn end_data(s: &Sample) -> EndData {
+    EndData {
+        t: s.t_s,
+        q: [s.w, s.flex, s.u[0], s.u[1]],
+    }
+}
+
+/// A refined peak into the running maxima (of one run, or of one lane: `T` = `f64`).
+#[inline]
+pub(crate) fn apply_refined(
+    max_defl: &mut f64,
+    t_at_max: &mut f64,
+    max_flex: &mut f64,
+    max_u: [&mut f64; 2],
+    max_force: [&mut f64; 2],
+    (what, v, t): (usize, f64, f64),
+) {
+    match what {
+        W => {
+            if v > *max_defl {
+                *max_defl = v;
+                *t_at_max = t;
+            }
+        }
+        FLEX => *max_flex = max_flex.max(v),
+        _ if what < FORCE => {
+            let [u0, u1] = max_u;
+            let m = if what == TRAVEL { u0 } else { u1 };
+            *m = m.max(v);
+        }
+        _ => {
+            let [f0, f1] = max_force;
+            let m = if what == FORCE { f0 } else { f1 };
+            *m = m.max(v);
+        }
     }
 }
 
@@ -422,6 +558,9 @@ pub(crate) struct Tracker {
     /// The ends' force laws, for the force's peaks between samples (None: the cubic
     /// Hermite of F and F′ alone, as in unit tests).
     laws: [Option<ForceLaw>; 2],
+    /// Where the samples come step by step ([`Tracker::push_step`]): the peaks located on
+    /// a step's node samples, refined on the step ends ([`crate::dense`]).
+    refiner: Option<Refiner>,
 }
 
 impl Tracker {
@@ -434,7 +573,16 @@ impl Tracker {
             step_rule: false,
             acc: AccTrack::new(t_cross_s),
             laws: [None; 2],
+            refiner: None,
         }
+    }
+
+    /// The same tracker fed step by step ([`Tracker::push_step`]), its peaks refined on the
+    /// step ends; no window of the refinement crosses `breaks` (s). After
+    /// [`Tracker::with_laws`].
+    pub fn refined(mut self, breaks: Vec<f64>) -> Tracker {
+        self.refiner = Some(Refiner::new(breaks, self.laws));
+        self
     }
 
     /// The same tracker locating the support forces' peaks with the ends' laws.
@@ -516,29 +664,121 @@ impl Tracker {
         }
         self.run.t_last = s.t_s;
         self.prev = Some(s);
+        if let Some(r) = &mut self.refiner {
+            debug_assert_eq!(r.step(), 0, "only the start is pushed alone");
+            r.push_end(end_data(&s));
+        }
+    }
+
+    /// Adds a step: its three Gauss-node samples and its end, after its start (the last
+    /// sample pushed). The end's values go into the maxima; the node samples and the peaks
+    /// located between the five samples go to the refiner, which settles them on the step
+    /// ends two steps later (as the lockstep kernel does, in the same order).
+    pub fn push_step(&mut self, nodes: [Sample; 3], end: Sample) {
+        let start = self.prev.expect("a step starts from a pushed sample");
+        let mut r = self
+            .refiner
+            .take()
+            .expect("a tracker fed step by step is refined");
+        let s = [start, nodes[0], nodes[1], nodes[2], end];
+        let run = &mut self.run;
+        for i in 0..4 {
+            let (p, q) = (&s[i], &s[i + 1]);
+            if i < 3 {
+                let (j, t) = (i + 1, q.t_s);
+                locate_node(&mut r, W, j, q.w[0].abs(), t, run.max_defl);
+                locate_node(&mut r, FLEX, j, q.flex[0].abs(), t, run.max_flex);
+                for e in 0..2 {
+                    locate_node(&mut r, TRAVEL + e, j, q.u[e][0].abs(), t, run.max_u[e]);
+                    locate_node(
+                        &mut r,
+                        FORCE + e,
+                        j,
+                        q.force[e][0].abs(),
+                        t,
+                        run.max_force[e],
+                    );
+                }
+            } else {
+                if q.w[0].abs() > run.max_defl {
+                    run.max_defl = q.w[0].abs();
+                    run.t_at_max = q.t_s;
+                }
+                run.max_flex = run.max_flex.max(q.flex[0].abs());
+                for e in 0..2 {
+                    run.max_u[e] = run.max_u[e].max(q.u[e][0].abs());
+                    run.max_force[e] = run.max_force[e].max(q.force[e][0].abs());
+                }
+            }
+            if q.t_s - p.t_s > 0.0 {
+                let ts = (p.t_s, q.t_s);
+                for e in 0..2 {
+                    locate(&mut r, TRAVEL + e, (&p.u[e], &q.u[e]), i, ts, run.max_u[e]);
+                    if let Some(law) = &self.laws[e] {
+                        let u = (&p.u[e], &q.u[e]);
+                        let f = (&p.force[e], &q.force[e]);
+                        locate_force(&mut r, law, e, u, f, i, ts, run.max_force[e]);
+                    }
+                }
+                locate(&mut r, W, (&p.w, &q.w), i, ts, run.max_defl);
+                locate(&mut r, FLEX, (&p.flex, &q.flex), i, ts, run.max_flex);
+            }
+        }
+        debug_assert!(
+            self.step_rule,
+            "∫ w² of a step comes from the integrator's rule"
+        );
+        r.push_end(end_data(&end));
+        r.drain(false, |a, v, t| Self::apply(run, (a, v, t)));
+        self.refiner = Some(r);
+        self.run.t_last = end.t_s;
+        self.prev = Some(end);
+    }
+
+    /// A refined peak into the maxima.
+    fn apply(run: &mut Running<f64>, x: (usize, f64, f64)) {
+        let [u0, u1] = &mut run.max_u;
+        let [f0, f1] = &mut run.max_force;
+        apply_refined(
+            &mut run.max_defl,
+            &mut run.t_at_max,
+            &mut run.max_flex,
+            [u0, u1],
+            [f0, f1],
+            x,
+        );
     }
 
     /// Takes `s` as the last sample instead of the one pushed at its time: where the load
     /// jumps (a sudden departure), the next interval starts from the sample after the jump.
     pub fn restart_from(&mut self, s: Sample) {
         self.prev = Some(s);
+        if let Some(r) = &mut self.refiner {
+            r.replace_last_end(end_data(&s));
+        }
     }
 
-    /// The responses accumulated so far.
+    /// The responses accumulated so far (the peaks still waiting for their step ends
+    /// settled with their located values).
     pub fn responses(&self) -> Responses {
-        let span = self.t_cross_s.min(self.run.t_last).max(f64::MIN_POSITIVE);
+        let mut run = self.run;
+        if let Some(r) = &self.refiner {
+            r.clone()
+                .drain(true, |a, v, t| Self::apply(&mut run, (a, v, t)));
+        }
+        let span = self.t_cross_s.min(run.t_last).max(f64::MIN_POSITIVE);
         Responses {
-            max_defl_m: self.run.max_defl,
-            t_at_max_s: self.run.t_at_max,
-            max_flex_m: self.run.max_flex,
+            max_defl_m: run.max_defl,
+            t_at_max_s: run.t_at_max,
+            max_flex_m: run.max_flex,
             max_acc_m_s2: self.acc.max_acc(),
             mtvv_acc_m_s2: self.acc.mtvv(),
-            rms_defl_m: (self.run.int_w2 / span).sqrt(),
+            rms_defl_m: (run.int_w2 / span).sqrt(),
             rms_acc_m_s2: self.acc.rms_acc(),
-            max_stroke_left_m: self.run.max_u[0],
-            max_stroke_right_m: self.run.max_u[1],
-            max_support_force_left_n: self.run.max_force[0],
-            max_support_force_right_n: self.run.max_force[1],
+            max_stroke_left_m: run.max_u[0],
+            max_stroke_right_m: run.max_u[1],
+            max_support_force_left_n: run.max_force[0],
+            max_support_force_right_n: run.max_force[1],
         }
     }
 }

@@ -22,12 +22,16 @@ use super::{
     THETAS,
 };
 use crate::acc::AccTrack;
+use crate::dense::{EndData, Refiner, FLEX, FORCE, TRAVEL, W};
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
-use crate::track::{hermite_bound, interval_peak, ForceLaw, Running};
+use crate::track::{
+    apply_refined, hermite_bound, locate, locate_force, locate_node, ForceLaw, Running,
+    REFINE_MARGIN,
+};
 use crate::InstructionSet;
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -542,25 +546,66 @@ struct TrackV {
     acc: Vec<AccTrack>,
     /// The ends' force laws ([`ForceLaw`]).
     laws: [Option<ForceLaw>; 2],
+    /// Per lane, the peaks located on the node samples, refined on the step ends
+    /// ([`crate::dense`], as [`crate::track::Tracker::push_step`]).
+    refiners: Vec<Refiner>,
 }
 
 impl TrackV {
+    /// `breaks(k)`: the times no refinement window of lane k may cross
+    /// ([`PedestrianLoad::peak_breaks`]).
     fn new(
         start: &SampleV,
         live: &[bool; LANES],
         t_cross_s: &V,
         laws: [Option<ForceLaw>; 2],
+        breaks: impl Fn(usize) -> Vec<f64>,
     ) -> TrackV {
         let mut t = TrackV {
             acc: (0..LANES).map(|k| AccTrack::new(t_cross_s[k])).collect(),
             laws,
+            refiners: (0..LANES).map(|k| Refiner::new(breaks(k), laws)).collect(),
             ..TrackV::default()
         };
         t.take_maxima(start, live);
         for k in 0..LANES {
             t.acc[k].observe(start.w[2][k]);
+            t.refiners[k].push_end(end_data(start, k));
         }
         t
+    }
+
+    /// The step end `end` into the lanes' refiners, and the peaks whose windows it
+    /// completes into the maxima.
+    #[inline(never)]
+    fn push_end(&mut self, end: &SampleV, live: &[bool; LANES]) {
+        for k in 0..LANES {
+            if live[k] {
+                let r = &mut self.refiners[k];
+                r.push_end(end_data(end, k));
+                let run = &mut self.run;
+                r.drain(false, |a, v, t| apply_lane(run, k, (a, v, t)));
+            }
+        }
+    }
+
+    /// Replaces the last step end of the live lanes (the departure's sample without the
+    /// load, as [`crate::track::Tracker::restart_from`]).
+    fn replace_last_end(&mut self, end: &SampleV, live: &[bool; LANES]) {
+        for k in 0..LANES {
+            if live[k] {
+                self.refiners[k].replace_last_end(end_data(end, k));
+            }
+        }
+    }
+
+    /// Settles every lane's peaks still waiting for their step ends, with their located
+    /// values (the run is over).
+    fn finish(&mut self) {
+        for k in 0..LANES {
+            let run = &mut self.run;
+            self.refiners[k].drain(true, |a, v, t| apply_lane(run, k, (a, v, t)));
+        }
     }
 
     /// The acceleration piece of the step from `start` over the `nodes` to `end` in the
@@ -609,12 +654,20 @@ impl TrackV {
         }
     }
 
-    /// Takes sample `s` after `p`, the one pushed before it (or the start): its maxima, then
-    /// the peaks between the two.
+    /// Takes sample `i + 1` of a step's five (`st`: its start, the three nodes, its end) and
+    /// the peaks between it and sample `i`: an end's values into the maxima, a node's and
+    /// the peaks located on the quintic of the two samples to the lanes' refiners (as
+    /// [`crate::track::Tracker::push_step`], in the same order lane by lane).
     #[inline(always)]
-    fn push(&mut self, p: &SampleV, s: &SampleV, live: &[bool; LANES]) {
-        self.take_maxima(s, live);
-        // Which lanes may hold a new peak inside the interval (lane-parallel test).
+    fn push_in_step(&mut self, st: &[&SampleV; 5], i: usize, live: &[bool; LANES]) {
+        let (p, s) = (st[i], st[i + 1]);
+        if i == 3 {
+            self.take_maxima(s, live);
+        } else {
+            self.nodes(s, i + 1, live);
+        }
+        // Which lanes may hold a new peak inside the interval (lane-parallel test), down to
+        // the refinement's margin below the running maxima.
         let mut need_w = [false; LANES];
         let mut need_f = [false; LANES];
         for k in 0..LANES {
@@ -625,69 +678,86 @@ impl TrackV {
                     [p.w[0][k], p.w[1][k], p.w[2][k]],
                     [s.w[0][k], s.w[1][k], s.w[2][k]],
                     h,
-                    self.run.max_defl[k],
+                    self.run.max_defl[k] * (1.0 - REFINE_MARGIN),
                 );
             need_f[k] = ok
                 & may_peak(
                     [p.flex[0][k], p.flex[1][k], p.flex[2][k]],
                     [s.flex[0][k], s.flex[1][k], s.flex[2][k]],
                     h,
-                    self.run.max_flex[k],
+                    self.run.max_flex[k] * (1.0 - REFINE_MARGIN),
                 );
         }
-        self.support_peaks(p, s, live);
+        self.support_peaks(p, s, i, live);
         for k in 0..LANES {
             if !(need_w[k] | need_f[k]) {
                 continue;
             }
-            let h = s.t[k] - p.t[k];
+            let ts = (p.t[k], s.t[k]);
+            let r = &mut self.refiners[k];
             if need_w[k] {
                 let a = [p.w[0][k], p.w[1][k], p.w[2][k]];
                 let b = [s.w[0][k], s.w[1][k], s.w[2][k]];
-                if let Some((v, th)) = interval_peak(&a, &b, h, self.run.max_defl[k]) {
-                    if v > self.run.max_defl[k] {
-                        self.run.max_defl[k] = v;
-                        self.run.t_at_max[k] = p.t[k] + th * h;
-                    }
-                }
+                locate(r, W, (&a, &b), i, ts, self.run.max_defl[k]);
             }
             if need_f[k] {
                 let a = [p.flex[0][k], p.flex[1][k], p.flex[2][k]];
                 let b = [s.flex[0][k], s.flex[1][k], s.flex[2][k]];
-                if let Some((v, _)) = interval_peak(&a, &b, h, self.run.max_flex[k]) {
-                    self.run.max_flex[k] = self.run.max_flex[k].max(v);
-                }
+                locate(r, FLEX, (&a, &b), i, ts, self.run.max_flex[k]);
             }
         }
     }
 
-    /// The support travels' and forces' peaks between `p` and `s` (as
-    /// [`crate::track::support_peaks`]), in the lanes where the cheap bounds allow one.
+    /// Node sample `j` of a step to the live lanes' refiners, where its values may beat the
+    /// running maxima (as [`crate::track::Tracker::push_step`]).
+    #[inline(never)]
+    fn nodes(&mut self, s: &SampleV, j: usize, live: &[bool; LANES]) {
+        for k in 0..LANES {
+            if !live[k] {
+                continue;
+            }
+            let (r, run, t) = (&mut self.refiners[k], &self.run, s.t[k]);
+            locate_node(r, W, j, s.w[0][k].abs(), t, run.max_defl[k]);
+            locate_node(r, FLEX, j, s.flex[0][k].abs(), t, run.max_flex[k]);
+            for e in 0..2 {
+                locate_node(r, TRAVEL + e, j, s.u[e][0][k].abs(), t, run.max_u[e][k]);
+                locate_node(
+                    r,
+                    FORCE + e,
+                    j,
+                    s.force[e][0][k].abs(),
+                    t,
+                    run.max_force[e][k],
+                );
+            }
+        }
+    }
+
+    /// The support travels' and forces' peaks located between `p` and `s` (sample interval
+    /// `i` of a step), in the lanes where the cheap bounds allow one, to the refiners.
     /// Lane by lane in scalar code, so kept out of line: inlined into every copy of the
     /// kernel it only adds compile time and code size.
     #[inline(never)]
-    fn support_peaks(&mut self, p: &SampleV, s: &SampleV, live: &[bool; LANES]) {
+    fn support_peaks(&mut self, p: &SampleV, s: &SampleV, i: usize, live: &[bool; LANES]) {
         for e in 0..2 {
             for k in 0..LANES {
                 let h = s.t[k] - p.t[k];
                 if !(live[k] & (h > 0.0)) {
                     continue;
                 }
+                let ts = (p.t[k], s.t[k]);
+                let r = &mut self.refiners[k];
                 let a = [p.u[e][0][k], p.u[e][1][k], p.u[e][2][k]];
                 let b = [s.u[e][0][k], s.u[e][1][k], s.u[e][2][k]];
-                if may_peak(a, b, h, self.run.max_u[e][k]) {
-                    if let Some((v, _)) = interval_peak(&a, &b, h, self.run.max_u[e][k]) {
-                        self.run.max_u[e][k] = self.run.max_u[e][k].max(v);
-                    }
+                let beat = self.run.max_u[e][k];
+                if may_peak(a, b, h, beat * (1.0 - REFINE_MARGIN)) {
+                    locate(r, TRAVEL + e, (&a, &b), i, ts, beat);
                 }
                 if let Some(law) = &self.laws[e] {
                     let fa = [p.force[e][0][k], p.force[e][1][k]];
                     let fb = [s.force[e][0][k], s.force[e][1][k]];
-                    if let Some(v) =
-                        law.interval_peak(&a, &b, &fa, &fb, h, self.run.max_force[e][k])
-                    {
-                        self.run.max_force[e][k] = self.run.max_force[e][k].max(v);
-                    }
+                    let beat = self.run.max_force[e][k];
+                    locate_force(r, law, e, (&a, &b), (&fa, &fb), i, ts, beat);
                 }
             }
         }
@@ -720,6 +790,30 @@ fn may_peak(a: [f64; 3], b: [f64; 3], h: f64, beat: f64) -> bool {
     let curv = a[2].abs().max(b[2].abs());
     let monotone = (a[1] * b[1] > 0.0) & (1.5 * curv * h < a[1].abs() + b[1].abs());
     (hermite_bound(&a, &b, h) > beat) & !monotone
+}
+
+/// Lane `k`'s step-end samples for its refiner.
+#[inline(always)]
+fn end_data(s: &SampleV, k: usize) -> EndData {
+    let q = |y: &[V; 3]| [y[0][k], y[1][k], y[2][k]];
+    EndData {
+        t: s.t[k],
+        q: [q(&s.w), q(&s.flex), q(&s.u[0]), q(&s.u[1])],
+    }
+}
+
+/// A refined peak into lane `k`'s maxima.
+fn apply_lane(run: &mut Running<V>, k: usize, x: (usize, f64, f64)) {
+    let [u0, u1] = &mut run.max_u;
+    let [f0, f1] = &mut run.max_force;
+    apply_refined(
+        &mut run.max_defl[k],
+        &mut run.t_at_max[k],
+        &mut run.max_flex[k],
+        [&mut u0[k], &mut u1[k]],
+        [&mut f0[k], &mut f1[k]],
+        x,
+    );
 }
 
 /// Re(row q · z) for output row q of the by-coordinate table (as one row of

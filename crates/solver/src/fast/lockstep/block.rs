@@ -915,10 +915,12 @@ fn track_step(
         for k in 0..LANES {
             wsum[k] += GAUSS_W[j] * s.w[0][k] * s.w[0][k];
         }
-        let before = if j == 0 { start } else { &nodes[j - 1] };
-        tr.push(before, s, live);
     }
-    tr.push(&nodes[2], end, live);
+    let st = [start, &nodes[0], &nodes[1], &nodes[2], end];
+    for i in 0..4 {
+        tr.push_in_step(&st, i, live);
+    }
+    tr.push_end(end, live);
     tr.push_acc(start, nodes, end, hs, live);
     for k in 0..LANES {
         if live[k] && crossing[k] {
@@ -1028,7 +1030,9 @@ pub(super) fn run_block_with(
         &k0,
         (&u_start.0, &u_start.1, &u_start.2),
     );
-    let mut tr = TrackV::new(&s_start, &ln.live, &spans.t_cross, ctx.force_laws);
+    let mut tr = TrackV::new(&s_start, &ln.live, &spans.t_cross, ctx.force_laws, |k| {
+        ld(k).peak_breaks()
+    });
     // The samples of the step ends, the start's at [step % 2], and of the nodes: written in
     // place, step by step, each handed to the tracker with the one before it.
     let mut ends = [s_start, SampleV::default()];
@@ -1223,6 +1227,9 @@ pub(super) fn run_block_with(
             &ln.live,
             m,
         );
+        // The lanes whose step end the tracker took (a lane that stops at its stroke limit
+        // here still takes the departure's sample below, as the scalar integrator does).
+        let pushed = ln.live;
         ln.strokes(&ctx.ends, &ends[nxt], &t_next);
         if on && step + 1 == n_on && sudden {
             // A sudden departure (τ = 0): the load leaves at T all at once, so w_tt and the
@@ -1236,10 +1243,12 @@ pub(super) fn run_block_with(
                 &ZERO,
                 (&ZERO, &ue.1, &ue.2),
             );
+            tr.replace_last_end(&ends[nxt], &pushed);
         }
         // The predictor's history: the node unknowns, p less its ringing part.
         hist = un_rest;
     }
+    tr.finish();
     (0..count)
         .map(|k| {
             (
