@@ -183,6 +183,32 @@ pub(crate) const FLEX: usize = 1;
 pub(crate) const TRAVEL: usize = 2;
 pub(crate) const FORCE: usize = 4;
 
+/// How far below the running maximum a peak located on the node samples may lie and
+/// still be refined: the node samples' own error, below 1e-4 of a peak down to 16 steps
+/// per period on the default grid's designs, with a margin.
+pub(crate) const REFINE_MARGIN: f64 = 1e-3;
+
+/// The running peaks a refined value goes into: |w| (with its time), |flex|, the two
+/// travels and the two forces, indexed by [`W`], [`FLEX`], [`TRAVEL`] + e, [`FORCE`] + e.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Peaks {
+    pub v: [f64; 6],
+    pub t_w: f64,
+}
+
+impl Peaks {
+    fn apply(&mut self, what: usize, v: f64, t: f64) {
+        if what == W {
+            if v > self.v[W] {
+                self.v[W] = v;
+                self.t_w = t;
+            }
+        } else {
+            self.v[what] = self.v[what].max(v);
+        }
+    }
+}
+
 /// One step end's samples of the refined quantities: time, and [y, ẏ, ÿ] of the mid-span
 /// deflection, the bending deflection and the two support travels.
 #[derive(Debug, Clone, Copy, Default)]
@@ -268,13 +294,17 @@ impl Refiner {
         }
     }
 
-    /// Refines every pending candidate whose window is complete (all of them with `all`:
-    /// the run is over, and the rest keep their located values), handing each result
-    /// to `apply(what, value, t)` in the order they were taken.
-    pub fn drain(&mut self, all: bool, mut apply: impl FnMut(usize, f64, f64)) {
-        if self.pending.is_empty() {
-            return;
-        }
+    /// Whether any candidate waits.
+    #[inline]
+    pub fn has_pending(&self) -> bool {
+        !self.pending.is_empty()
+    }
+
+    /// Settles every pending candidate whose window is complete (all of them with `all`:
+    /// the run is over, and the rest keep their located values) into `peaks`, in the
+    /// order they were taken. A candidate that can no longer beat its running peak (the
+    /// peak has grown since it was taken, by [`REFINE_MARGIN`] at least) is not refined.
+    pub fn drain(&mut self, all: bool, peaks: &mut Peaks) {
         let mut keep = 0;
         for i in 0..self.pending.len() {
             let c = self.pending[i];
@@ -283,8 +313,11 @@ impl Refiner {
                 keep += 1;
                 continue;
             }
+            if c.value <= peaks.v[c.what] * (1.0 - REFINE_MARGIN) {
+                continue;
+            }
             let (v, t) = self.refine(&c).unwrap_or((c.value, c.t));
-            apply(c.what, v, t);
+            peaks.apply(c.what, v, t);
         }
         self.pending.truncate(keep);
     }
@@ -430,39 +463,49 @@ mod tests {
         let t_peak = 3.31 * h;
         let phi = std::f64::consts::FRAC_PI_2 - w * t_peak;
         let mut r = Refiner::new(vec![], [None, None]);
-        let mut got = Vec::new();
+        let mut peaks = Peaks {
+            v: [0.5; 6],
+            t_w: 0.0,
+        };
         for n in 0..=6 {
             r.push_end(sine_end(w, phi, n as f64 * h));
-            r.drain(false, |what, v, t| got.push((what, v, t, n)));
+            r.drain(false, &mut peaks);
+            // Refined when end 6 (step 3's window t_1 … t_6) came in, not before.
+            assert_eq!(peaks.v[W] == 0.5, n < 6, "after end {n}");
             if n == 3 {
                 // Step 3 is tracked now: a peak located a little off, with a wrong value.
                 r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0);
             }
         }
-        // Refined when end 6 (step 3's window t_1 … t_6) came in, to the true peak.
-        assert_eq!(got.len(), 1);
-        let (what, v, t, n) = got[0];
-        assert_eq!((what, n), (W, 6));
+        // To the true peak.
+        let (v, t) = (peaks.v[W], peaks.t_w);
         assert!((v - 1.0).abs() < 5e-9, "{v}");
         assert!((t - t_peak).abs() < 1e-9, "{t}");
+        assert_eq!(peaks.v[FLEX], 0.5);
     }
 
     #[test]
     fn a_window_across_a_break_keeps_the_located_value() {
         let (h, w, phi) = (0.05, 40.0, 0.3);
         let mut r = Refiner::new(vec![4.5 * h], [None, None]);
-        let mut got = Vec::new();
+        let mut peaks = Peaks {
+            v: [0.1; 6],
+            t_w: 0.0,
+        };
         for n in 0..=8 {
             r.push_end(sine_end(w, phi, n as f64 * h));
-            r.drain(false, |_, v, _| got.push(v));
+            r.drain(false, &mut peaks);
             if n == 3 {
-                r.add(W, 0.5, 0.0, 1.0, 0.123, 0.0);
+                r.add(W, 0.5, 0.0, 1.0, 0.123, 0.7);
             }
         }
-        assert_eq!(got, vec![0.123]);
-        // And at the run's end every candidate left is settled, with its located value.
+        assert_eq!((peaks.v[W], peaks.t_w), (0.123, 0.7));
+        // At the run's end every candidate left is settled, with its located value, and
+        // one that can no longer beat its peak is dropped.
         r.add(FLEX, 0.5, 0.0, 1.0, 0.456, 0.0);
-        r.drain(true, |_, v, _| got.push(v));
-        assert_eq!(got, vec![0.123, 0.456]);
+        r.add(TRAVEL, 0.5, 0.0, 1.0, 0.05, 0.0);
+        r.drain(true, &mut peaks);
+        assert_eq!((peaks.v[FLEX], peaks.v[TRAVEL]), (0.456, 0.1));
+        assert!(!r.has_pending());
     }
 }

@@ -6,7 +6,7 @@
 //! values from the step ends around them ([`crate::dense`]).
 
 use crate::acc::AccTrack;
-use crate::dense::{EndData, Refiner, FLEX, FORCE, STEP_SAMPLES, TRAVEL, W};
+use crate::dense::{EndData, Peaks, Refiner, FLEX, FORCE, REFINE_MARGIN, STEP_SAMPLES, TRAVEL, W};
 use crate::results::Responses;
 use crate::support::SupportLaw;
 
@@ -415,11 +415,6 @@ pub(crate) fn support_peaks(
     }
 }
 
-/// How far below the running maximum a peak located on the node samples may lie and
-/// still be handed to the [`Refiner`]: the node samples' own error, below 1e-4 of a peak
-/// down to 16 steps per period on the default grid's designs, with a margin.
-pub(crate) const REFINE_MARGIN: f64 = 1e-3;
-
 /// The peak of |y| located inside sample interval `i` of a step (from sample `a` at `ta`
 /// to `b` at `tb`, [y, ẏ, ÿ]), handed to the refiner as quantity `what` when it may beat
 /// `beat`.
@@ -473,18 +468,24 @@ pub(crate) fn locate_force(
 }
 
 /// A node sample `j` (1 to 3) of a step whose |value| `v` (at time `t`) may beat `beat`,
-/// handed to the refiner as quantity `what`: its peak lies between the node's neighbours.
+/// handed to the refiner as quantity `what` where |y| rises into the node's neighbourhood
+/// and falls out of it (`rise` = y·ẏ at the samples before and after it: ≥ 0, then ≤ 0):
+/// a peak there may sit at the node itself, where neither interval's quintic has it
+/// inside. Elsewhere the peak near the node, if any, is inside an interval and located
+/// there (a node on a rising flank is no candidate: that cost one refinement per node
+/// while a quasi-static response grew).
 #[inline]
-pub(crate) fn locate_node(r: &mut Refiner, what: usize, j: usize, v: f64, t: f64, beat: f64) {
-    if v > beat * (1.0 - REFINE_MARGIN) {
-        r.add(
-            what,
-            STEP_SAMPLES[j],
-            STEP_SAMPLES[j - 1],
-            STEP_SAMPLES[j + 1],
-            v,
-            t,
-        );
+pub(crate) fn locate_node(
+    r: &mut Refiner,
+    what: usize,
+    j: usize,
+    (v, t): (f64, f64),
+    rise: (f64, f64),
+    beat: f64,
+) {
+    if rise.0 >= 0.0 && rise.1 <= 0.0 && v > beat * (1.0 - REFINE_MARGIN) {
+        let (lo, hi) = (STEP_SAMPLES[j - 1], STEP_SAMPLES[j + 1]);
+        r.add(what, STEP_SAMPLES[j], lo, hi, v, t);
     }
 }
 
@@ -494,37 +495,6 @@ pub(crate) fn end_data(s: &Sample) -> EndData {
     EndData {
         t: s.t_s,
         q: [s.w, s.flex, s.u[0], s.u[1]],
-    }
-}
-
-/// A refined peak into the running maxima (of one run, or of one lane: `T` = `f64`).
-#[inline]
-pub(crate) fn apply_refined(
-    max_defl: &mut f64,
-    t_at_max: &mut f64,
-    max_flex: &mut f64,
-    max_u: [&mut f64; 2],
-    max_force: [&mut f64; 2],
-    (what, v, t): (usize, f64, f64),
-) {
-    match what {
-        W => {
-            if v > *max_defl {
-                *max_defl = v;
-                *t_at_max = t;
-            }
-        }
-        FLEX => *max_flex = max_flex.max(v),
-        _ if what < FORCE => {
-            let [u0, u1] = max_u;
-            let m = if what == TRAVEL { u0 } else { u1 };
-            *m = m.max(v);
-        }
-        _ => {
-            let [f0, f1] = max_force;
-            let m = if what == FORCE { f0 } else { f1 };
-            *m = m.max(v);
-        }
     }
 }
 
@@ -685,19 +655,16 @@ impl Tracker {
         for i in 0..4 {
             let (p, q) = (&s[i], &s[i + 1]);
             if i < 3 {
-                let (j, t) = (i + 1, q.t_s);
-                locate_node(&mut r, W, j, q.w[0].abs(), t, run.max_defl);
-                locate_node(&mut r, FLEX, j, q.flex[0].abs(), t, run.max_flex);
+                let (j, t, nx) = (i + 1, q.t_s, &s[i + 2]);
+                let rise = |a: &[f64], b: &[f64]| (a[0] * a[1], b[0] * b[1]);
+                let node = |y: &[f64]| (y[0].abs(), t);
+                locate_node(&mut r, W, j, node(&q.w), rise(&p.w, &nx.w), run.max_defl);
+                let fl = rise(&p.flex, &nx.flex);
+                locate_node(&mut r, FLEX, j, node(&q.flex), fl, run.max_flex);
                 for e in 0..2 {
-                    locate_node(&mut r, TRAVEL + e, j, q.u[e][0].abs(), t, run.max_u[e]);
-                    locate_node(
-                        &mut r,
-                        FORCE + e,
-                        j,
-                        q.force[e][0].abs(),
-                        t,
-                        run.max_force[e],
-                    );
+                    let (u, f) = (rise(&p.u[e], &nx.u[e]), rise(&p.force[e], &nx.force[e]));
+                    locate_node(&mut r, TRAVEL + e, j, node(&q.u[e]), u, run.max_u[e]);
+                    locate_node(&mut r, FORCE + e, j, node(&q.force[e]), f, run.max_force[e]);
                 }
             } else {
                 if q.w[0].abs() > run.max_defl {
@@ -729,24 +696,30 @@ impl Tracker {
             "∫ w² of a step comes from the integrator's rule"
         );
         r.push_end(end_data(&end));
-        r.drain(false, |a, v, t| Self::apply(run, (a, v, t)));
+        if r.has_pending() {
+            let mut peaks = Self::peaks(run);
+            r.drain(false, &mut peaks);
+            Self::store(run, &peaks);
+        }
         self.refiner = Some(r);
         self.run.t_last = end.t_s;
         self.prev = Some(end);
     }
 
-    /// A refined peak into the maxima.
-    fn apply(run: &mut Running<f64>, x: (usize, f64, f64)) {
-        let [u0, u1] = &mut run.max_u;
-        let [f0, f1] = &mut run.max_force;
-        apply_refined(
-            &mut run.max_defl,
-            &mut run.t_at_max,
-            &mut run.max_flex,
-            [u0, u1],
-            [f0, f1],
-            x,
-        );
+    /// The running peaks the refiner settles into.
+    fn peaks(run: &Running<f64>) -> Peaks {
+        let [u0, u1] = run.max_u;
+        let [f0, f1] = run.max_force;
+        Peaks {
+            v: [run.max_defl, run.max_flex, u0, u1, f0, f1],
+            t_w: run.t_at_max,
+        }
+    }
+
+    fn store(run: &mut Running<f64>, p: &Peaks) {
+        [run.max_defl, run.max_flex, run.max_u[0], run.max_u[1]] = [p.v[0], p.v[1], p.v[2], p.v[3]];
+        run.max_force = [p.v[4], p.v[5]];
+        run.t_at_max = p.t_w;
     }
 
     /// Takes `s` as the last sample instead of the one pushed at its time: where the load
@@ -763,8 +736,9 @@ impl Tracker {
     pub fn responses(&self) -> Responses {
         let mut run = self.run;
         if let Some(r) = &self.refiner {
-            r.clone()
-                .drain(true, |a, v, t| Self::apply(&mut run, (a, v, t)));
+            let mut peaks = Self::peaks(&run);
+            r.clone().drain(true, &mut peaks);
+            Self::store(&mut run, &peaks);
         }
         let span = self.t_cross_s.min(run.t_last).max(f64::MIN_POSITIVE);
         Responses {

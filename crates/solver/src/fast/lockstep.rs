@@ -22,16 +22,13 @@ use super::{
     THETAS,
 };
 use crate::acc::AccTrack;
-use crate::dense::{EndData, Refiner, FLEX, FORCE, TRAVEL, W};
+use crate::dense::{EndData, Peaks, Refiner, FLEX, FORCE, REFINE_MARGIN, TRAVEL, W};
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
 use crate::results::{Responses, Status};
 use crate::support::SupportLaw;
-use crate::track::{
-    apply_refined, hermite_bound, locate, locate_force, locate_node, ForceLaw, Running,
-    REFINE_MARGIN,
-};
+use crate::track::{hermite_bound, locate, locate_force, locate_node, ForceLaw, Running};
 use crate::InstructionSet;
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -583,8 +580,9 @@ impl TrackV {
             if live[k] {
                 let r = &mut self.refiners[k];
                 r.push_end(end_data(end, k));
-                let run = &mut self.run;
-                r.drain(false, |a, v, t| apply_lane(run, k, (a, v, t)));
+                if r.has_pending() {
+                    settle(r, &mut self.run, k, false);
+                }
             }
         }
     }
@@ -603,8 +601,7 @@ impl TrackV {
     /// values (the run is over).
     fn finish(&mut self) {
         for k in 0..LANES {
-            let run = &mut self.run;
-            self.refiners[k].drain(true, |a, v, t| apply_lane(run, k, (a, v, t)));
+            settle(&mut self.refiners[k], &mut self.run, k, true);
         }
     }
 
@@ -664,7 +661,7 @@ impl TrackV {
         if i == 3 {
             self.take_maxima(s, live);
         } else {
-            self.nodes(s, i + 1, live);
+            self.nodes(st, i + 1, live);
         }
         // Which lanes may hold a new peak inside the interval (lane-parallel test), down to
         // the refinement's margin below the running maxima.
@@ -708,27 +705,25 @@ impl TrackV {
         }
     }
 
-    /// Node sample `j` of a step to the live lanes' refiners, where its values may beat the
-    /// running maxima (as [`crate::track::Tracker::push_step`]).
+    /// Node sample `j` of the step `st` to the live lanes' refiners, where a peak may sit
+    /// on it (as [`crate::track::Tracker::push_step`]).
     #[inline(never)]
-    fn nodes(&mut self, s: &SampleV, j: usize, live: &[bool; LANES]) {
+    fn nodes(&mut self, st: &[&SampleV; 5], j: usize, live: &[bool; LANES]) {
+        let (p, s, nx) = (st[j - 1], st[j], st[j + 1]);
         for k in 0..LANES {
             if !live[k] {
                 continue;
             }
             let (r, run, t) = (&mut self.refiners[k], &self.run, s.t[k]);
-            locate_node(r, W, j, s.w[0][k].abs(), t, run.max_defl[k]);
-            locate_node(r, FLEX, j, s.flex[0][k].abs(), t, run.max_flex[k]);
+            let rise = |a: &[V], b: &[V]| (a[0][k] * a[1][k], b[0][k] * b[1][k]);
+            let node = |y: &[V]| (y[0][k].abs(), t);
+            locate_node(r, W, j, node(&s.w), rise(&p.w, &nx.w), run.max_defl[k]);
+            let fl = rise(&p.flex, &nx.flex);
+            locate_node(r, FLEX, j, node(&s.flex), fl, run.max_flex[k]);
             for e in 0..2 {
-                locate_node(r, TRAVEL + e, j, s.u[e][0][k].abs(), t, run.max_u[e][k]);
-                locate_node(
-                    r,
-                    FORCE + e,
-                    j,
-                    s.force[e][0][k].abs(),
-                    t,
-                    run.max_force[e][k],
-                );
+                let (u, f) = (rise(&p.u[e], &nx.u[e]), rise(&p.force[e], &nx.force[e]));
+                locate_node(r, TRAVEL + e, j, node(&s.u[e]), u, run.max_u[e][k]);
+                locate_node(r, FORCE + e, j, node(&s.force[e]), f, run.max_force[e][k]);
             }
         }
     }
@@ -802,18 +797,27 @@ fn end_data(s: &SampleV, k: usize) -> EndData {
     }
 }
 
-/// A refined peak into lane `k`'s maxima.
-fn apply_lane(run: &mut Running<V>, k: usize, x: (usize, f64, f64)) {
-    let [u0, u1] = &mut run.max_u;
-    let [f0, f1] = &mut run.max_force;
-    apply_refined(
-        &mut run.max_defl[k],
-        &mut run.t_at_max[k],
-        &mut run.max_flex[k],
-        [&mut u0[k], &mut u1[k]],
-        [&mut f0[k], &mut f1[k]],
-        x,
-    );
+/// Lane `k`'s refined peaks into its maxima ([`Refiner::drain`]).
+fn settle(r: &mut Refiner, run: &mut Running<V>, k: usize, all: bool) {
+    let mut p = Peaks {
+        v: [
+            run.max_defl[k],
+            run.max_flex[k],
+            run.max_u[0][k],
+            run.max_u[1][k],
+            run.max_force[0][k],
+            run.max_force[1][k],
+        ],
+        t_w: run.t_at_max[k],
+    };
+    r.drain(all, &mut p);
+    run.max_defl[k] = p.v[W];
+    run.max_flex[k] = p.v[FLEX];
+    run.max_u[0][k] = p.v[TRAVEL];
+    run.max_u[1][k] = p.v[TRAVEL + 1];
+    run.max_force[0][k] = p.v[FORCE];
+    run.max_force[1][k] = p.v[FORCE + 1];
+    run.t_at_max[k] = p.t_w;
 }
 
 /// Re(row q · z) for output row q of the by-coordinate table (as one row of
