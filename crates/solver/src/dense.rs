@@ -456,6 +456,26 @@ mod tests {
         EndData { t, q: [y; 4] }
     }
 
+    /// Pushes the ends 0 … `last` of sin(ωt + φ), `h` apart, into `r`, settling after each
+    /// (`check(n, peaks)` after end n), with `add` called once end 3 is in.
+    fn feed(
+        r: &mut Refiner,
+        peaks: &mut Peaks,
+        (h, w, phi): (f64, f64, f64),
+        last: usize,
+        add: impl Fn(&mut Refiner),
+        check: impl Fn(usize, &Peaks),
+    ) {
+        for n in 0..=last {
+            r.push_end(sine_end(w, phi, n as f64 * h));
+            r.drain(false, peaks);
+            check(n, peaks);
+            if n == 3 {
+                add(r);
+            }
+        }
+    }
+
     #[test]
     fn a_candidate_is_refined_once_its_window_is_complete() {
         // sin(ωt + φ) peaks at 1 at t_peak, inside step 3 of steps h long (ω·h = 2).
@@ -467,16 +487,18 @@ mod tests {
             v: [0.5; 6],
             t_w: 0.0,
         };
-        for n in 0..=6 {
-            r.push_end(sine_end(w, phi, n as f64 * h));
-            r.drain(false, &mut peaks);
-            // Refined when end 6 (step 3's window t_1 … t_6) came in, not before.
-            assert_eq!(peaks.v[W] == 0.5, n < 6, "after end {n}");
-            if n == 3 {
-                // Step 3 is tracked now: a peak located a little off, with a wrong value.
-                r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0);
-            }
-        }
+        // Step 3 is tracked after end 3: a peak located a little off, with a wrong value.
+        feed(
+            &mut r,
+            &mut peaks,
+            (h, w, phi),
+            6,
+            |r| r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0),
+            |n, p| {
+                // Refined when end 6 (step 3's window t_1 … t_6) came in, not before.
+                assert_eq!(p.v[W] == 0.5, n < 6, "after end {n}");
+            },
+        );
         // To the true peak.
         let (v, t) = (peaks.v[W], peaks.t_w);
         assert!((v - 1.0).abs() < 5e-9, "{v}");
@@ -492,13 +514,14 @@ mod tests {
             v: [0.1; 6],
             t_w: 0.0,
         };
-        for n in 0..=8 {
-            r.push_end(sine_end(w, phi, n as f64 * h));
-            r.drain(false, &mut peaks);
-            if n == 3 {
-                r.add(W, 0.5, 0.0, 1.0, 0.123, 0.7);
-            }
-        }
+        feed(
+            &mut r,
+            &mut peaks,
+            (h, w, phi),
+            8,
+            |r| r.add(W, 0.5, 0.0, 1.0, 0.123, 0.7),
+            |_, _| {},
+        );
         assert_eq!((peaks.v[W], peaks.t_w), (0.123, 0.7));
         // At the run's end every candidate left is settled, with its located value, and
         // one that can no longer beat its peak is dropped.
