@@ -350,17 +350,19 @@ impl Refiner {
             c.what
         };
         let p = WindowPoly::new(&std::array::from_fn(|j| w[j].q[q]), h);
+        // At the stationary point found; with none bracketed (a flat peak next to another
+        // stationary point, located further off than the bracket reaches), the largest of
+        // the interval's ends and the located point, so never below the polynomial there.
         let best = |f: &dyn Fn(f64) -> f64, root: Option<f64>| -> (f64, f64) {
             match root {
                 Some(th) => (f(th), t0 + th * h),
-                None => {
-                    let (vl, vh) = (f(c.lo), f(c.hi));
-                    if vl >= vh {
-                        (vl, t0 + c.lo * h)
-                    } else {
-                        (vh, t0 + c.hi * h)
-                    }
-                }
+                None => [c.lo, c.th0, c.hi]
+                    .map(|th| (f(th), t0 + th * h))
+                    .into_iter()
+                    .fold(
+                        (f64::NEG_INFINITY, 0.0),
+                        |b, x| if x.0 > b.0 { x } else { b },
+                    ),
             }
         };
         if c.what < FORCE {
