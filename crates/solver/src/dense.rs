@@ -14,14 +14,19 @@
 //! polynomial through the value, rate and second rate at the six step ends t_{n−2} …
 //! t_{n+3} around the step n that holds it (degree 17), evaluated at its stationary point
 //! found near the located one. Its interpolation error for a mode of ω·h radians per step
-//! is 2e-10 of the mode's amplitude in slope at ω·h = 1.46 (the default design's top mode
-//! at 32 steps per period), 2e-9 at 1.95, 1e-6 at 2.9.
+//! (the larger of the errors in value and in slope/ω, as fractions of the mode's
+//! amplitude) is 1e-11 at ω·h = 1.46 (the default design's top mode at 32 steps per
+//! period), 2e-9 at 1.95, 1e-6 at 2.9.
 //!
-//! The window needs equal steps and smooth forcing over all six: where it would cross
-//! the walker's arrival or departure, a join of the transfer envelope, or a change of step
-//! length, the located peak keeps the value it was located with. A peak is refined once
-//! the window's last end is known, two steps after its own: [`Refiner`] holds the
-//! candidates until then.
+//! The window needs equal steps and smooth forcing over all six ends. Where the centred
+//! window would cross the walker's arrival or departure, a join of the transfer envelope
+//! or a change of step length, a window shifted to one side of the step is taken instead
+//! (the step second or fourth of the window's five, then first or last, in that order): so the
+//! steps beside the end of the crossing, the run's first and last steps and the steps
+//! beside a join are refined too. Only a step that no window of equal steps without a
+//! break can hold (the short last step of the crossing, a step with a join inside) keeps
+//! its located values. A peak is refined once its window's last end is known, two to four
+//! steps after its own: [`Refiner`] holds the candidates until then.
 
 use crate::fast::NODES;
 use crate::track::{illinois, ForceLaw};
@@ -29,8 +34,19 @@ use crate::track::{illinois, ForceLaw};
 /// The fractions of a step at which its five samples are taken.
 pub(crate) const STEP_SAMPLES: [f64; 5] = [0.0, NODES[0], NODES[1], NODES[2], 1.0];
 
-/// Step ends in a window: two before the step, its own two, two after.
+/// Step ends in a window: two before the step, its own two, two after (centred).
 const ENDS: usize = 6;
+
+/// Step ends a refiner holds: a window may start four ends before its step's first end
+/// and end five after it.
+const RING: usize = 10;
+
+/// Where a step may sit in its window, in order of preference: the window starts k ends
+/// before the step's first end (k = 2: centred; 0 and 4: the step at an edge of it). The
+/// interpolation error grows towards the window's edges (of a mode's amplitude, in value
+/// and slope/ω: at ω·h = 1.46 radians per step 1e-11 centred, 4e-11 one end off, 2e-9 at
+/// the edge; at 2.9, 1e-6, 3e-6 and 1.5e-4), so the nearest to centred that forms is taken.
+const OFFSETS: [usize; 5] = [2, 3, 1, 4, 0];
 
 /// Conditions of the window polynomial: value, rate and second rate at each end.
 const N: usize = 3 * ENDS;
@@ -116,17 +132,20 @@ const fn window_inverse() -> [[f64; N]; N] {
 }
 
 /// The window polynomial of one quantity: through [y, ẏ, ÿ] at six step ends `h` apart,
-/// evaluated on the middle step (between the third and fourth end).
+/// evaluated on the step that starts `k` ends into the window (k = 2: the middle step,
+/// between the third and fourth end).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct WindowPoly {
     /// Monomial coefficients in x.
     c: [f64; N],
     /// dx/dt.
     dxdt: f64,
+    /// x at the step's start (θ = 0): (k − 2.5) / 2.5.
+    x0: f64,
 }
 
 impl WindowPoly {
-    pub fn new(ends: &[[f64; 3]; ENDS], h: f64) -> WindowPoly {
+    pub fn new(ends: &[[f64; 3]; ENDS], h: f64, k: usize) -> WindowPoly {
         let dtdx = HALF_SPAN * h;
         let scale = [1.0, dtdx, dtdx * dtdx];
         let data: [f64; N] = std::array::from_fn(|r| ends[r / 3][r % 3] * scale[r % 3]);
@@ -141,14 +160,15 @@ impl WindowPoly {
         WindowPoly {
             c,
             dxdt: 1.0 / dtdx,
+            x0: (k as f64 - HALF_SPAN) / HALF_SPAN,
         }
     }
 
-    /// y, ẏ, ÿ and the third rate at the fraction θ of the middle step (Horner's rule:
+    /// y, ẏ, ÿ and the third rate at the fraction θ of its step (Horner's rule:
     /// (x·q + c)′ = x·q′ + q, ″ = x·q″ + 2q′, ‴ = x·q‴ + 3q″).
     #[inline]
     pub fn eval(&self, th: f64) -> [f64; 4] {
-        let x = (th - 0.5) / HALF_SPAN;
+        let x = self.x0 + th / HALF_SPAN;
         let c = &self.c;
         let (mut p, mut d1, mut d2, mut d3) = (c[N - 1], 0.0, 0.0, 0.0);
         for k in (0..N - 1).rev() {
@@ -239,12 +259,25 @@ pub(crate) struct Candidate {
 pub(crate) struct Refiner {
     /// Times no window may cross: the transfer envelope's joins and the end of the crossing.
     breaks: Vec<f64>,
-    /// The last [`ENDS`] step ends, by index modulo [`ENDS`].
-    ends: [EndData; ENDS],
+    /// The last [`RING`] step ends, by index modulo [`RING`].
+    ends: [EndData; RING],
     /// Step ends pushed so far.
     n_ends: usize,
+    /// An end replaced after it was pushed (the departure's, without the load), and the
+    /// end as first pushed: the steps before it see that one, the steps after the other.
+    replaced: Option<(usize, EndData)>,
     pending: Vec<Candidate>,
     laws: [Option<ForceLaw>; 2],
+}
+
+/// What a candidate's window is, as far as the ends pushed so far tell.
+enum Window {
+    /// The window starts this many ends before the candidate's step.
+    Ready(usize),
+    /// The preferred window that may still form needs ends not yet pushed.
+    Wait,
+    /// No window forms: the candidate keeps its located value.
+    Never,
 }
 
 impl Refiner {
@@ -253,8 +286,9 @@ impl Refiner {
         breaks.sort_by(f64::total_cmp);
         Refiner {
             breaks,
-            ends: [EndData::default(); ENDS],
+            ends: [EndData::default(); RING],
             n_ends: 0,
+            replaced: None,
             pending: Vec::new(),
             laws,
         }
@@ -282,15 +316,18 @@ impl Refiner {
 
     /// Takes the next step end (the first: the start).
     pub fn push_end(&mut self, e: EndData) {
-        self.ends[self.n_ends % ENDS] = e;
+        self.ends[self.n_ends % RING] = e;
         self.n_ends += 1;
     }
 
-    /// Replaces the last end pushed (the departure's sample without the load): the windows
-    /// that end on it were refined when it was pushed.
+    /// Replaces the last end pushed (the departure's sample without the load) for the
+    /// windows that start on it; those that end on it keep the end as pushed.
     pub fn replace_last_end(&mut self, e: EndData) {
         if self.n_ends > 0 {
-            self.ends[(self.n_ends - 1) % ENDS] = e;
+            let i = self.n_ends - 1;
+            let slot = &mut self.ends[i % RING];
+            self.replaced = Some((i, *slot));
+            *slot = e;
         }
     }
 
@@ -300,56 +337,79 @@ impl Refiner {
         !self.pending.is_empty()
     }
 
-    /// Settles every pending candidate whose window is complete (all of them with `all`:
-    /// the run is over, and the rest keep their located values) into `peaks`, in the
+    /// Settles every pending candidate whose window is decided (all of them with `all`:
+    /// the run is over, and a window short of ends will not form) into `peaks`, in the
     /// order they were taken. A candidate that can no longer beat its running peak (the
     /// peak has grown since it was taken, by [`REFINE_MARGIN`] at least) is not refined.
     pub fn drain(&mut self, all: bool, peaks: &mut Peaks) {
         let mut keep = 0;
         for i in 0..self.pending.len() {
             let c = self.pending[i];
-            if !all && c.step + ENDS - 2 > self.n_ends {
-                self.pending[keep] = c;
-                keep += 1;
-                continue;
-            }
             if c.value <= peaks.v[c.what] * (1.0 - REFINE_MARGIN) {
                 continue;
             }
-            let (v, t) = self.refine(&c).unwrap_or((c.value, c.t));
+            let (v, t) = match self.window(c.step, all) {
+                Window::Wait => {
+                    self.pending[keep] = c;
+                    keep += 1;
+                    continue;
+                }
+                Window::Never => (c.value, c.t),
+                Window::Ready(k) => self.refine(&c, k).unwrap_or((c.value, c.t)),
+            };
             peaks.apply(c.what, v, t);
         }
         self.pending.truncate(keep);
     }
 
-    /// The six ends around step `n`, and their common spacing, when they are all held,
-    /// equally spaced and no break lies strictly inside them.
-    fn window(&self, n: usize) -> Option<([EndData; ENDS], f64)> {
-        if n < 2 || n + ENDS - 2 > self.n_ends || self.n_ends - (n - 2) > ENDS {
-            return None;
+    /// The window of step `n`: the first of [`OFFSETS`] whose six ends are equally spaced
+    /// with no break strictly inside, unless one before it still waits for its ends.
+    fn window(&self, n: usize, all: bool) -> Window {
+        for k in OFFSETS {
+            let Some(s) = n.checked_sub(k) else { continue };
+            if s + ENDS > self.n_ends {
+                if all {
+                    continue;
+                }
+                return Window::Wait;
+            }
+            if s + RING < self.n_ends {
+                continue;
+            }
+            let w = self.ends_from(s);
+            let h = w[1].t - w[0].t;
+            if !(h > 0.0) || (1..ENDS).any(|j| ((w[j].t - w[j - 1].t) - h).abs() > 1e-9 * h) {
+                continue;
+            }
+            let (a, b) = (w[0].t + 1e-9 * h, w[ENDS - 1].t - 1e-9 * h);
+            if self.breaks.iter().any(|&x| x > a && x < b) {
+                continue;
+            }
+            return Window::Ready(k);
         }
-        let w: [EndData; ENDS] = std::array::from_fn(|j| self.ends[(n - 2 + j) % ENDS]);
-        let h = w[1].t - w[0].t;
-        if !(h > 0.0) || (1..ENDS).any(|j| ((w[j].t - w[j - 1].t) - h).abs() > 1e-9 * h) {
-            return None;
-        }
-        let (a, b) = (w[0].t + 1e-9 * h, w[ENDS - 1].t - 1e-9 * h);
-        if self.breaks.iter().any(|&x| x > a && x < b) {
-            return None;
-        }
-        Some((w, h))
+        Window::Never
+    }
+
+    /// The six held ends from end `s` on (a replaced end as first pushed when it is the
+    /// last of them).
+    fn ends_from(&self, s: usize) -> [EndData; ENDS] {
+        std::array::from_fn(|j| match self.replaced {
+            Some((i, e)) if j == ENDS - 1 && i == s + j => e,
+            _ => self.ends[(s + j) % RING],
+        })
     }
 
     /// The candidate's value on its window polynomial, and its time.
-    fn refine(&self, c: &Candidate) -> Option<(f64, f64)> {
-        let (w, h) = self.window(c.step)?;
-        let t0 = w[2].t;
+    fn refine(&self, c: &Candidate, k: usize) -> Option<(f64, f64)> {
+        let w = self.ends_from(c.step - k);
+        let h = w[1].t - w[0].t;
+        let t0 = w[k].t;
         let q = if c.what >= FORCE {
             TRAVEL + c.what - FORCE
         } else {
             c.what
         };
-        let p = WindowPoly::new(&std::array::from_fn(|j| w[j].q[q]), h);
+        let p = WindowPoly::new(&std::array::from_fn(|j| w[j].q[q]), h, k);
         // At the stationary point found; with none bracketed (a flat peak next to another
         // stationary point, located further off than the bracket reaches), the largest of
         // the interval's ends and the located point, so never below the polynomial there.
@@ -410,7 +470,7 @@ mod tests {
             out
         };
         let (t0, h) = (0.95, 0.1);
-        let p = WindowPoly::new(&ends_of(|t| [y(t)[0], y(t)[1], y(t)[2]], t0, h), h);
+        let p = WindowPoly::new(&ends_of(|t| [y(t)[0], y(t)[1], y(t)[2]], t0, h), h, 2);
         for i in 0..=50 {
             let th = i as f64 / 50.0;
             let (got, want) = (p.eval(th), y(t0 + th * h));
@@ -426,29 +486,46 @@ mod tests {
         }
     }
 
-    /// A mode of ω·h radians per step: the window polynomial's errors on the middle step
-    /// are those the module's documentation quotes.
+    /// A mode of ω·h radians per step: the window polynomial's errors (in value and in
+    /// slope, as fractions of the mode's amplitude) on the step k ends into the window
+    /// are those the module's documentation and [`OFFSETS`] quote; on the middle step
+    /// the polynomial of a shifted window gives what the centred one does.
     #[test]
     fn the_window_polynomial_follows_a_mode_to_its_quoted_accuracy() {
-        for (wh, bound) in [(1.46, 1e-9), (1.95, 5e-9), (2.9, 2e-6)] {
+        let cases = [
+            (1.46, [5e-9, 1e-10, 3e-11, 1e-10, 5e-9]),
+            (1.95, [5e-7, 1e-8, 3e-9, 1e-8, 5e-7]),
+            (2.9, [3e-4, 7e-6, 2e-6, 7e-6, 3e-4]),
+        ];
+        for (wh, bounds) in cases {
             let h = 0.02;
             let w: f64 = wh / h;
-            let mut worst = 0.0f64;
-            for ph in 0..9 {
-                let phi = ph as f64 * 0.37;
-                let f = |t: f64| {
-                    let a = w * t + phi;
-                    [a.sin(), w * a.cos(), -w * w * a.sin()]
-                };
-                let p = WindowPoly::new(&ends_of(f, 1.0, h), h);
-                for i in 0..=400 {
-                    let th = i as f64 / 400.0;
-                    let a = w * (1.0 + th * h) + phi;
-                    worst = worst.max((p.eval(th)[1] / w - a.cos()).abs());
-                    worst = worst.max((p.eval(th)[0] - a.sin()).abs());
+            for (k, bound) in bounds.into_iter().enumerate() {
+                let mut worst = 0.0f64;
+                for ph in 0..9 {
+                    let phi = ph as f64 * 0.37;
+                    let f = |t: f64| {
+                        let a = w * t + phi;
+                        [a.sin(), w * a.cos(), -w * w * a.sin()]
+                    };
+                    // The window's ends t0 − 2h … t0 + 3h; the step k ends into it
+                    // starts at t0 + (k − 2)·h.
+                    let p = WindowPoly::new(&ends_of(f, 1.0, h), h, k);
+                    let ts = 1.0 + (k as f64 - 2.0) * h;
+                    for i in 0..=400 {
+                        let th = i as f64 / 400.0;
+                        let a = w * (ts + th * h) + phi;
+                        let [y, dy, _, _] = p.eval(th);
+                        worst = worst.max((dy / w - a.cos()).abs());
+                        worst = worst.max((y - a.sin()).abs());
+                    }
                 }
+                println!("ω·h = {wh}, step {k} into the window: {worst:.1e}");
+                assert!(
+                    worst < bound,
+                    "ω·h = {wh}, k = {k}: {worst:e} against {bound:e}"
+                );
             }
-            assert!(worst < bound, "ω·h = {wh}: {worst:e} against {bound:e}");
         }
     }
 
@@ -532,5 +609,84 @@ mod tests {
         r.drain(true, &mut peaks);
         assert_eq!((peaks.v[FLEX], peaks.v[TRAVEL]), (0.456, 0.1));
         assert!(!r.has_pending());
+    }
+    /// sin(ωt + φ) with its peak of 1 at `t_peak`, ω·h = 2.
+    fn peaked_sine(h: f64, t_peak: f64) -> (f64, f64, f64) {
+        let w = 2.0 / h;
+        (h, w, std::f64::consts::FRAC_PI_2 - w * t_peak)
+    }
+
+    #[test]
+    fn a_window_shifted_off_a_break_refines_the_steps_beside_it() {
+        // The peak in step 3; a break inside step 5 rules out the centred window (ends
+        // 1 … 6) and the one after it, the window of ends 0 … 5 refines it.
+        let (h, w, phi) = peaked_sine(0.05, 3.31 * 0.05);
+        let mut r = Refiner::new(vec![5.5 * h], [None, None]);
+        let mut peaks = Peaks {
+            v: [0.5; 6],
+            t_w: 0.0,
+        };
+        feed(
+            &mut r,
+            &mut peaks,
+            (h, w, phi),
+            9,
+            |r| r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0),
+            |n, p| assert_eq!(p.v[W] == 0.5, n < 6, "after end {n}"),
+        );
+        assert!((peaks.v[W] - 1.0).abs() < 5e-8, "{}", peaks.v[W]);
+        assert!((peaks.t_w - 3.31 * h).abs() < 1e-8, "{}", peaks.t_w);
+    }
+
+    #[test]
+    fn the_last_steps_of_a_run_are_refined_on_the_window_before_them() {
+        // The peak in step 7 of a run that ends on end 8: only the window of ends 3 … 8
+        // holds the step, once the run is over.
+        let (h, w, phi) = peaked_sine(0.05, 7.6 * 0.05);
+        let mut r = Refiner::new(vec![], [None, None]);
+        let mut peaks = Peaks {
+            v: [0.5; 6],
+            t_w: 0.0,
+        };
+        for n in 0..=8 {
+            r.push_end(sine_end(w, phi, n as f64 * h));
+            r.drain(false, &mut peaks);
+            if n == 7 {
+                r.add(W, 0.6, NODES[1], NODES[2], 0.99, 0.0);
+            }
+        }
+        assert_eq!(peaks.v[W], 0.5);
+        r.drain(true, &mut peaks);
+        // The step at the window's edge: its error at ω·h = 2 is 2.5e-7 of the amplitude
+        // at most (the accuracy test above).
+        assert!((peaks.v[W] - 1.0).abs() < 3e-7, "{}", peaks.v[W]);
+        assert!(!r.has_pending());
+    }
+
+    #[test]
+    fn a_window_that_ends_on_a_replaced_end_takes_the_end_as_first_pushed() {
+        // The departure at end 8 (a break), its end replaced after it was pushed by the
+        // sample without the load (here: nonsense). The peak in step 6 is refined on the
+        // window of ends 3 … 8, with end 8 as it was pushed.
+        let (h, w, phi) = peaked_sine(0.05, 6.4 * 0.05);
+        let mut r = Refiner::new(vec![8.0 * h], [None, None]);
+        let mut peaks = Peaks {
+            v: [0.5; 6],
+            t_w: 0.0,
+        };
+        for n in 0..=12 {
+            r.push_end(sine_end(w, phi, n as f64 * h));
+            if n == 8 {
+                r.replace_last_end(EndData {
+                    t: 8.0 * h,
+                    q: [[7.0, -3.0, 2.0]; 4],
+                });
+            }
+            r.drain(false, &mut peaks);
+            if n == 6 {
+                r.add(W, 0.4, NODES[0], NODES[2], 0.99, 0.0);
+            }
+        }
+        assert!((peaks.v[W] - 1.0).abs() < 5e-8, "{}", peaks.v[W]);
     }
 }
