@@ -107,7 +107,8 @@ pub fn summary_path(dir: &Path, chunk: u64) -> PathBuf {
         .join(format!("chunk-{chunk:06}.summary.json"))
 }
 
-/// `DIR/reduce.json`: present when the final tables are current.
+/// `DIR/reduce.json`: written by every reduce (`"complete": false` by a partial one); the
+/// final tables are current while [`reduce_is_current`] says so.
 pub fn reduce_marker(dir: &Path) -> PathBuf {
     dir.join("reduce.json")
 }
@@ -142,6 +143,29 @@ fn chunks_fingerprint(dir: &Path, chunk_count: u64) -> String {
         h.update(format!("{c} {len} {:x}\n", Sha256::digest(&tail)).as_bytes());
     }
     format!("{:x}", h.finalize())
+}
+
+/// What `DIR/reduce.json` says of the final tables on disk, without checking the chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TablesOnDisk {
+    /// No reduce has written them (or a sweep removed them to write them again).
+    None,
+    /// A `reduce --partial` wrote them from this many chunks.
+    Partial(u64),
+    /// A complete reduce wrote them.
+    Complete,
+}
+
+/// The final tables `DIR/reduce.json` records.
+pub fn tables_on_disk(dir: &Path) -> TablesOnDisk {
+    let m = fs::read_to_string(reduce_marker(dir))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    match m {
+        Some(m) if m["complete"] == true => TablesOnDisk::Complete,
+        Some(m) => TablesOnDisk::Partial(m["chunks_reduced"].as_u64().unwrap_or(0)),
+        None => TablesOnDisk::None,
+    }
 }
 
 /// Whether `DIR/reduce.json` says the final tables are current: written by a complete
@@ -983,19 +1007,20 @@ fn reduce_locked<B: Backend>(
     }
     fs::remove_dir_all(&tmp).map_err(|e| SweepError::io(&tmp, e))?;
     atomic::sync_folder_of(&reduce_marker(dir));
-    if !partial {
-        let marker = serde_json::json!({
-            "complete": true,
-            "chunks": plan.chunk_count,
-            "runs": plan.run_count(),
-            "reduced_unix_s": now_unix_s(),
-            "job_hash": job_hash,
-            "chunks_fingerprint": fingerprint,
-        });
-        let path = reduce_marker(dir);
-        atomic::write_atomic(&path, marker.to_string().as_bytes())
-            .map_err(|e| SweepError::io(&path, e))?;
-    }
+    // A partial reduce says so (and from how many chunks): `qzs status` then tells partial
+    // tables from none, and only a complete one is ever current.
+    let marker = serde_json::json!({
+        "complete": !partial,
+        "chunks": plan.chunk_count,
+        "chunks_reduced": chunks.len(),
+        "runs": plan.run_count(),
+        "reduced_unix_s": now_unix_s(),
+        "job_hash": job_hash,
+        "chunks_fingerprint": fingerprint,
+    });
+    let path = reduce_marker(dir);
+    atomic::write_atomic(&path, marker.to_string().as_bytes())
+        .map_err(|e| SweepError::io(&path, e))?;
     Ok(line)
 }
 

@@ -465,9 +465,35 @@ fn partial_reduce() {
             .count(),
         16
     );
-    assert!(!crate::engine::reduce_marker(&dir).exists());
+    // The marker says the tables are partial, and from how many chunks: never current.
+    assert_eq!(
+        crate::engine::tables_on_disk(&dir),
+        crate::engine::TablesOnDisk::Partial(2)
+    );
     let st = folder_status(&dir).unwrap();
     assert!(!st.complete && !st.reduced && st.chunks_done == 2);
+    assert_eq!(
+        (st.tables.as_str(), st.tables_partial_chunks),
+        ("partial", Some(2))
+    );
+    let text = st.to_text();
+    assert!(
+        text.contains("final tables: partial, from 2 of 3 chunks"),
+        "{text}"
+    );
+    // The other shard completes the folder and writes the complete tables over them.
+    o.shard = Shard::new(2, 2).unwrap();
+    run_sweep(&b, &o).unwrap();
+    let st = folder_status(&dir).unwrap();
+    assert!(st.reduced, "{st:?}");
+    assert_eq!(
+        (st.tables.as_str(), st.tables_partial_chunks),
+        ("current", None)
+    );
+    assert_eq!(
+        fs::read_to_string(dir.join("runs.txt")).unwrap(),
+        expected_runs(6, 4)
+    );
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! files). Cheap on a 20k-chunk folder and safe while sweeps are running.
 
 use crate::backend::ChunkSummary;
-use crate::engine::chunk_index_of_name;
+use crate::engine::{chunk_index_of_name, TablesOnDisk};
 use crate::error::SweepError;
 use crate::fsutil::now_unix_s;
 use crate::manifest::Manifest;
@@ -76,6 +76,12 @@ pub struct FolderStatus {
     pub complete: bool,
     /// The final tables are written and current.
     pub reduced: bool,
+    /// The final tables on disk: `current`, `stale` (a complete reduce whose chunks have
+    /// changed since; the sweep that changed them writes them again), `partial` (written
+    /// by `reduce --partial`) or `none`.
+    pub tables: String,
+    /// Chunks a partial reduce read (null unless `tables` is `partial`).
+    pub tables_partial_chunks: Option<u64>,
     /// Shards seen in progress files.
     pub shards: Vec<ShardStatus>,
 }
@@ -215,6 +221,17 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
     let left = plan.run_count().saturating_sub(runs_done);
     let complete = committed.len() as u64 == plan.chunk_count;
     let reduced = complete && crate::engine::reduce_is_current(dir, &m.job_hash, plan.chunk_count);
+    let on_disk = crate::engine::tables_on_disk(dir);
+    let tables = match on_disk {
+        _ if reduced => "current",
+        TablesOnDisk::Complete => "stale",
+        TablesOnDisk::Partial(_) => "partial",
+        TablesOnDisk::None => "none",
+    };
+    let tables_partial_chunks = match on_disk {
+        TablesOnDisk::Partial(n) if !reduced => Some(n),
+        _ => None,
+    };
     Ok(FolderStatus {
         dir: dir.display().to_string(),
         job_hash: m.job_hash,
@@ -236,6 +253,8 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, SweepError> {
         running,
         complete,
         reduced,
+        tables: tables.to_string(),
+        tables_partial_chunks,
         shards,
     })
 }
@@ -305,12 +324,19 @@ impl FolderStatus {
                 format_duration(sh.updated_s_ago)
             );
         }
-        s += if self.reduced {
-            "final tables: runs.parquet, designs.parquet (current)\n"
-        } else if self.complete {
-            "final tables: not written yet (run `qzs reduce DIR`)\n"
-        } else {
-            "final tables: not yet (incomplete)\n"
+        s += &match (self.tables.as_str(), self.tables_partial_chunks) {
+            ("current", _) => "final tables: runs.parquet, designs.parquet (current)\n".to_string(),
+            ("partial", Some(n)) => format!(
+                "final tables: partial, from {n} of {} chunks (`qzs reduce --partial`); {}\n",
+                self.chunks_total,
+                if self.complete {
+                    "run `qzs reduce DIR` for the complete ones"
+                } else {
+                    "the sweep writes the complete ones when every chunk is in"
+                }
+            ),
+            _ if self.complete => "final tables: not current (run `qzs reduce DIR`)\n".to_string(),
+            _ => "final tables: not yet (incomplete)\n".to_string(),
         };
         s
     }
