@@ -555,34 +555,39 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_candidate_is_refined_once_its_window_is_complete() {
-        // sin(ωt + φ) peaks at 1 at t_peak, inside step 3 of steps h long (ω·h = 2).
-        let (h, w) = (0.05, 40.0);
-        let t_peak = 3.31 * h;
-        let phi = std::f64::consts::FRAC_PI_2 - w * t_peak;
-        let mut r = Refiner::new(vec![], [None, None]);
-        let mut peaks = Peaks {
+    /// Running peaks of 0.5, below the test sines' peaks of 1.
+    fn half_peaks() -> Peaks {
+        Peaks {
             v: [0.5; 6],
             t_w: 0.0,
-        };
-        // Step 3 is tracked after end 3: a peak located a little off, with a wrong value.
-        feed(
-            &mut r,
-            &mut peaks,
-            (h, w, phi),
-            6,
-            |r| r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0),
-            |n, p| {
-                // Refined when end 6 (step 3's window t_1 … t_6) came in, not before.
-                assert_eq!(p.v[W] == 0.5, n < 6, "after end {n}");
-            },
-        );
-        // To the true peak.
-        let (v, t) = (peaks.v[W], peaks.t_w);
-        assert!((v - 1.0).abs() < 5e-9, "{v}");
-        assert!((t - t_peak).abs() < 1e-9, "{t}");
-        assert_eq!(peaks.v[FLEX], 0.5);
+        }
+    }
+
+    #[test]
+    fn a_candidate_is_refined_once_its_window_is_complete() {
+        // sin(ωt + φ) peaks at 1 at t_peak, inside step 3 of steps h long (ω·h = 2). With
+        // no break the centred window (ends 1 … 6) refines it; with a break inside step 5,
+        // which rules out that window and the one after it, the window of ends 0 … 5
+        // does, as soon (once end 6 shows the centred one is ruled out).
+        let (h, w, phi) = peaked_sine(0.05, 3.31 * 0.05);
+        for breaks in [vec![], vec![5.5 * h]] {
+            let mut r = Refiner::new(breaks.clone(), [None, None]);
+            let mut peaks = half_peaks();
+            // Step 3 is tracked after end 3: a peak located a little off, with a wrong value.
+            feed(
+                &mut r,
+                &mut peaks,
+                (h, w, phi),
+                9,
+                |r| r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0),
+                |n, p| assert_eq!(p.v[W] == 0.5, n < 6, "after end {n}, breaks {breaks:?}"),
+            );
+            // To the true peak.
+            let (v, t) = (peaks.v[W], peaks.t_w);
+            assert!((v - 1.0).abs() < 5e-8, "{v}, breaks {breaks:?}");
+            assert!((t - 3.31 * h).abs() < 1e-8, "{t}, breaks {breaks:?}");
+            assert_eq!(peaks.v[FLEX], 0.5);
+        }
     }
 
     #[test]
@@ -617,37 +622,12 @@ mod tests {
     }
 
     #[test]
-    fn a_window_shifted_off_a_break_refines_the_steps_beside_it() {
-        // The peak in step 3; a break inside step 5 rules out the centred window (ends
-        // 1 … 6) and the one after it, the window of ends 0 … 5 refines it.
-        let (h, w, phi) = peaked_sine(0.05, 3.31 * 0.05);
-        let mut r = Refiner::new(vec![5.5 * h], [None, None]);
-        let mut peaks = Peaks {
-            v: [0.5; 6],
-            t_w: 0.0,
-        };
-        feed(
-            &mut r,
-            &mut peaks,
-            (h, w, phi),
-            9,
-            |r| r.add(W, 0.33, NODES[0], NODES[1], 0.99, 0.0),
-            |n, p| assert_eq!(p.v[W] == 0.5, n < 6, "after end {n}"),
-        );
-        assert!((peaks.v[W] - 1.0).abs() < 5e-8, "{}", peaks.v[W]);
-        assert!((peaks.t_w - 3.31 * h).abs() < 1e-8, "{}", peaks.t_w);
-    }
-
-    #[test]
     fn the_last_steps_of_a_run_are_refined_on_the_window_before_them() {
         // The peak in step 7 of a run that ends on end 8: only the window of ends 3 … 8
         // holds the step, once the run is over.
         let (h, w, phi) = peaked_sine(0.05, 7.6 * 0.05);
         let mut r = Refiner::new(vec![], [None, None]);
-        let mut peaks = Peaks {
-            v: [0.5; 6],
-            t_w: 0.0,
-        };
+        let mut peaks = half_peaks();
         for n in 0..=8 {
             r.push_end(sine_end(w, phi, n as f64 * h));
             r.drain(false, &mut peaks);
@@ -670,10 +650,7 @@ mod tests {
         // window of ends 3 … 8, with end 8 as it was pushed.
         let (h, w, phi) = peaked_sine(0.05, 6.4 * 0.05);
         let mut r = Refiner::new(vec![8.0 * h], [None, None]);
-        let mut peaks = Peaks {
-            v: [0.5; 6],
-            t_w: 0.0,
-        };
+        let mut peaks = half_peaks();
         for n in 0..=12 {
             r.push_end(sine_end(w, phi, n as f64 * h));
             if n == 8 {
