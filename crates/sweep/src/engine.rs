@@ -414,10 +414,24 @@ fn take_shard_lock(dir: &Path, shard: Shard, opts: &SweepOptions) -> Result<File
 /// process takes its own split's lock before it looks at the others', so of two that start
 /// together at least one sees the other.
 fn take_split_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
-    let locks = dir.join("locks");
-    let own = locks.join(format!("split-{}.lock", shard.total));
+    let own = dir
+        .join("locks")
+        .join(format!("split-{}.lock", shard.total));
     let lock = FileLock::shared(&own).map_err(|e| SweepError::io(&own, e))?;
-    let rd = fs::read_dir(&locks).map_err(|e| SweepError::io(&locks, e))?;
+    refuse_other_split(dir, shard)?;
+    Ok(lock)
+}
+
+/// Refuses a shard of N while a sweep of another split of the folder runs (read-only: no
+/// lock is taken, and a folder without locks has none running). Checked before anything
+/// is said of the plan, and again once the split's own lock is held.
+fn refuse_other_split(dir: &Path, shard: Shard) -> Result<(), SweepError> {
+    let locks = dir.join("locks");
+    let rd = match fs::read_dir(&locks) {
+        Ok(rd) => rd,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(SweepError::io(&locks, e)),
+    };
     for e in rd.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let Some(n) = name
@@ -438,7 +452,7 @@ fn take_split_lock(dir: &Path, shard: Shard) -> Result<FileLock, SweepError> {
             )));
         }
     }
-    Ok(lock)
+    Ok(())
 }
 
 /// Takes `DIR/locks/dir.lock`, waiting for its holder: held while the manifest is written
@@ -537,6 +551,8 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
         dir: &opts.out_dir,
         shard: opts.shard,
     };
+    // Before the plan is said: a refusal should be the only thing printed.
+    refuse_other_split(&opts.out_dir, opts.shard)?;
     sweep.estimate(threads)?;
     // Phase B: folder, locks, manifest. The locks are held to the end.
     let _locks = sweep.open_folder()?;

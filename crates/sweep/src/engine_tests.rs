@@ -381,12 +381,22 @@ fn shards_of_another_split_cannot_run_beside_one() {
     let b = Fake::new(8, 2);
     // A shard of a split into 4 is running (holds its split's lock shared).
     let running = qzs_table::lock::FileLock::shared(&dir.join("locks/split-4.lock")).unwrap();
-    let err = run_sweep(&b, &opts(&dir)).unwrap_err();
+    let shown = std::sync::Arc::new(Messages::default());
+    let mut o = opts(&dir);
+    o.observer = shown.clone();
+    let err = run_sweep(&b, &o).unwrap_err();
     assert!(
         matches!(err, SweepError::Refused { .. }) && err.to_string().contains("split into 4"),
         "{err}"
     );
     assert!(b.computed().is_empty());
+    // The refusal is all it says: no plan or estimate first, and no design run for one.
+    assert!(
+        shown.0.lock().unwrap().is_empty(),
+        "{:?}",
+        shown.0.lock().unwrap()
+    );
+    assert!(b.calibrated.lock().unwrap().is_empty());
     // A shard of the same split runs beside it.
     let mut o = opts(&dir);
     o.shard = Shard::new(2, 4).unwrap();
