@@ -514,6 +514,35 @@ pub(crate) struct Running<T> {
     pub t_last: T,
 }
 
+impl<T> Running<T> {
+    /// The running peaks the refiner settles into ([`Refiner::drain`]), of one run: `get`
+    /// reads its number from a `T` (a lane of the lockstep kernel's blocks).
+    pub fn peaks(&self, get: impl Fn(&T) -> f64) -> Peaks {
+        Peaks {
+            v: [
+                get(&self.max_defl),
+                get(&self.max_flex),
+                get(&self.max_u[0]),
+                get(&self.max_u[1]),
+                get(&self.max_force[0]),
+                get(&self.max_force[1]),
+            ],
+            t_w: get(&self.t_at_max),
+        }
+    }
+
+    /// Writes the refined peaks back, as [`Running::peaks`] read them.
+    pub fn store(&mut self, p: &Peaks, set: impl Fn(&mut T, f64)) {
+        set(&mut self.max_defl, p.v[W]);
+        set(&mut self.max_flex, p.v[FLEX]);
+        set(&mut self.max_u[0], p.v[TRAVEL]);
+        set(&mut self.max_u[1], p.v[TRAVEL + 1]);
+        set(&mut self.max_force[0], p.v[FORCE]);
+        set(&mut self.max_force[1], p.v[FORCE + 1]);
+        set(&mut self.t_at_max, p.t_w);
+    }
+}
+
 /// Running maxima and RMS integrals of one run.
 #[derive(Debug, Clone)]
 pub(crate) struct Tracker {
@@ -697,29 +726,13 @@ impl Tracker {
         );
         r.push_end(end_data(&end));
         if r.has_pending() {
-            let mut peaks = Self::peaks(run);
+            let mut peaks = run.peaks(|x| *x);
             r.drain(false, &mut peaks);
-            Self::store(run, &peaks);
+            run.store(&peaks, |x, v| *x = v);
         }
         self.refiner = Some(r);
         self.run.t_last = end.t_s;
         self.prev = Some(end);
-    }
-
-    /// The running peaks the refiner settles into.
-    fn peaks(run: &Running<f64>) -> Peaks {
-        let [u0, u1] = run.max_u;
-        let [f0, f1] = run.max_force;
-        Peaks {
-            v: [run.max_defl, run.max_flex, u0, u1, f0, f1],
-            t_w: run.t_at_max,
-        }
-    }
-
-    fn store(run: &mut Running<f64>, p: &Peaks) {
-        [run.max_defl, run.max_flex, run.max_u[0], run.max_u[1]] = [p.v[0], p.v[1], p.v[2], p.v[3]];
-        run.max_force = [p.v[4], p.v[5]];
-        run.t_at_max = p.t_w;
     }
 
     /// Takes `s` as the last sample instead of the one pushed at its time: where the load
@@ -736,9 +749,9 @@ impl Tracker {
     pub fn responses(&self) -> Responses {
         let mut run = self.run;
         if let Some(r) = &self.refiner {
-            let mut peaks = Self::peaks(&run);
+            let mut peaks = run.peaks(|x| *x);
             r.clone().drain(true, &mut peaks);
-            Self::store(&mut run, &peaks);
+            run.store(&peaks, |x, v| *x = v);
         }
         let span = self.t_cross_s.min(run.t_last).max(f64::MIN_POSITIVE);
         Responses {

@@ -22,7 +22,7 @@ use super::{
     THETAS,
 };
 use crate::acc::AccTrack;
-use crate::dense::{EndData, Peaks, Refiner, FLEX, FORCE, REFINE_MARGIN, TRAVEL, W};
+use crate::dense::{EndData, Refiner, FLEX, FORCE, REFINE_MARGIN, TRAVEL, W};
 use crate::dynamics::{End, System};
 use crate::load::PedestrianLoad;
 use crate::model::LoadModel;
@@ -799,25 +799,9 @@ fn end_data(s: &SampleV, k: usize) -> EndData {
 
 /// Lane `k`'s refined peaks into its maxima ([`Refiner::drain`]).
 fn settle(r: &mut Refiner, run: &mut Running<V>, k: usize, all: bool) {
-    let mut p = Peaks {
-        v: [
-            run.max_defl[k],
-            run.max_flex[k],
-            run.max_u[0][k],
-            run.max_u[1][k],
-            run.max_force[0][k],
-            run.max_force[1][k],
-        ],
-        t_w: run.t_at_max[k],
-    };
+    let mut p = run.peaks(|v| v[k]);
     r.drain(all, &mut p);
-    run.max_defl[k] = p.v[W];
-    run.max_flex[k] = p.v[FLEX];
-    run.max_u[0][k] = p.v[TRAVEL];
-    run.max_u[1][k] = p.v[TRAVEL + 1];
-    run.max_force[0][k] = p.v[FORCE];
-    run.max_force[1][k] = p.v[FORCE + 1];
-    run.t_at_max[k] = p.t_w;
+    run.store(&p, |v, x| v[k] = x);
 }
 
 /// Re(row q · z) for output row q of the by-coordinate table (as one row of
