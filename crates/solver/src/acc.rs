@@ -157,17 +157,45 @@ pub(crate) struct AccTrack {
     /// ∫ a² over the crossing (up to the last piece that ends inside it).
     cum_cross: f64,
     t_last: f64,
-    /// The pieces that a window ending at one of the last three piece ends can reach.
+    /// The pieces that a window ending in a pending step, or at the last piece end, can
+    /// reach.
     pieces: VecDeque<Piece>,
     /// The index in `pieces` of the piece holding the start of the last end's window
     /// (window starts only move forward, so it is found by walking, not searching).
     lag: usize,
-    /// The window integral ∫_{t−τ}^{t} a² at the last three piece ends (oldest first).
-    w: [(f64, f64); 3],
-    n_w: usize,
+    /// The window integral ∫_{t−τ}^{t} a² at the last piece end.
+    w_last: f64,
+    /// Pieces pushed so far.
+    n_pieces: u64,
+    /// Steps (pieces) inside which the window integral may exceed the largest found,
+    /// oldest first, waiting [`WINDOW_LAG`] pieces before they are searched.
+    pending: VecDeque<WindowStep>,
     /// Largest window integral found.
     max_window: f64,
 }
+
+/// A piece inside which the window integral may peak above the largest found so far.
+#[derive(Debug, Clone, Copy)]
+struct WindowStep {
+    t_a: f64,
+    t_b: f64,
+    /// W(t_a) + ∫ a² over the piece: no W inside it is larger (the window's start only
+    /// takes away).
+    bound: f64,
+    /// Its index among the pieces pushed.
+    piece: u64,
+}
+
+/// Samples of W(t) = ∫_{t−τ}^{t} a² per piece in the search for its maximum there.
+/// W′ = a(t)² − a(t − τ)² ripples at twice the frequencies in a: on supports without a
+/// dashpot the deck's upper modes keep ringing, and W's largest ripple lies between piece
+/// ends (the undamped β_s = 0.8, θ0 = 40° design at 16 steps per period: MTVV 5.6× its
+/// allowed error with W located from the piece ends only, 0.13× with this search).
+const WINDOW_SAMPLES: usize = 16;
+
+/// Pieces a step waits before it is searched: by then W has usually grown past the
+/// step's bound where the response still grows, and the search is skipped.
+const WINDOW_LAG: u64 = 4;
 
 impl AccTrack {
     /// A tracker for a run whose crossing ends at `t_cross_s`; the first piece starts at 0.
@@ -180,8 +208,9 @@ impl AccTrack {
             t_last: 0.0,
             pieces: VecDeque::new(),
             lag: 0,
-            w: [(0.0, 0.0); 3],
-            n_w: 1,
+            w_last: 0.0,
+            n_pieces: 0,
+            pending: VecDeque::new(),
             max_window: 0.0,
         }
     }
@@ -238,21 +267,34 @@ impl AccTrack {
             self.cum_cross = piece.cum0 + piece.int_sq((self.t_cross_s - t0) / h);
         }
         self.t_last = end;
+        let int_piece = piece.int_sq(1.0);
         self.pieces.push_back(piece);
-        // The window at this end, then the search for a maximum at the previous one.
+        // The window at this end; the piece waits to be searched if W may peak above the
+        // largest so far inside it.
         let w_end = self.cum - self.cum_at_window_start(end - MTVV_WINDOW_S);
+        let bound = self.w_last + int_piece;
         self.max_window = self.max_window.max(w_end);
-        if self.n_w < 3 {
-            self.w[self.n_w] = (end, w_end);
-            self.n_w += 1;
-        } else {
-            self.w = [self.w[1], self.w[2], (end, w_end)];
+        if bound > self.max_window {
+            self.pending.push_back(WindowStep {
+                t_a: t0,
+                t_b: end,
+                bound,
+                piece: self.n_pieces,
+            });
         }
-        if self.n_w == 3 {
-            self.refine_window_peak();
+        self.w_last = w_end;
+        self.n_pieces += 1;
+        while let Some(&s) = self.pending.front() {
+            if s.bound > self.max_window {
+                if self.n_pieces - s.piece <= WINDOW_LAG {
+                    break;
+                }
+                self.max_window = self.max_window.max(self.window_max_in(s.t_a, s.t_b));
+            }
+            self.pending.pop_front();
         }
-        // Pieces no window from the oldest kept end on can reach.
-        let keep_from = self.w[0].0 - MTVV_WINDOW_S;
+        // Pieces no window from the oldest pending step or the last end on can reach.
+        let keep_from = self.pending.front().map_or(end, |s| s.t_a) - MTVV_WINDOW_S;
         while self.pieces.len() > 1 && self.pieces[0].end() <= keep_from {
             self.pieces.pop_front();
             self.lag = self.lag.saturating_sub(1);
@@ -302,42 +344,34 @@ impl AccTrack {
         (v, d / p.h)
     }
 
-    /// Where the window integral W has a local maximum at the middle one of the last three
-    /// piece ends, its maximum nearby: W′(t) = a(t)² − a(t − τ)² changes sign there, and
-    /// its root is located by safeguarded Newton iteration on the side the slope says.
-    fn refine_window_peak(&mut self) {
-        let [(t0, w0), (t1, w1), (t2, w2)] = self.w;
-        if !(w1 >= w0 && w1 >= w2 && w1 > 0.0) {
-            return;
-        }
-        // The parabola through the three says how high the maximum can be; only a
-        // maximum that may beat the largest so far is located.
-        let (d0, d1) = ((w1 - w0) / (t1 - t0), (w2 - w1) / (t2 - t1));
-        let curv = (d1 - d0) / (t2 - t0);
-        let vertex = if curv < 0.0 {
-            // W ≈ w0 + d0·(t − t0) + curv·(t − t0)(t − t1), stationary at tv.
-            let tv = 0.5 * (t0 + t1) - d0 / (2.0 * curv);
-            w0 + d0 * (tv - t0) + curv * (tv - t0) * (tv - t1)
-        } else {
-            w1
-        };
-        if vertex < self.max_window {
-            return;
+    /// The largest W(t) = ∫_{t−τ}^{t} a² for t in [t_a, t_b] (a piece held): the largest of
+    /// [`WINDOW_SAMPLES`] + 1 samples, and where W′ = a(t)² − a(t − τ)² falls through 0
+    /// beside the largest, W at that root (safeguarded Newton iteration).
+    fn window_max_in(&self, t_a: f64, t_b: f64) -> f64 {
+        let w = |t: f64| self.cum_at(t) - self.cum_at(t - MTVV_WINDOW_S);
+        let at = |j: usize| t_a + (t_b - t_a) * j as f64 / WINDOW_SAMPLES as f64;
+        let (mut best, mut best_j) = (f64::NEG_INFINITY, 0);
+        for j in 0..=WINDOW_SAMPLES {
+            let v = w(at(j));
+            if v > best {
+                (best, best_j) = (v, j);
+            }
         }
         let slope = |t: f64| -> (f64, f64) {
             let (a, da) = self.acc_at(t);
             let (b, db) = self.acc_at(t - MTVV_WINDOW_S);
             (a * a - b * b, 2.0 * (a * da - b * db))
         };
-        let s1 = slope(t1).0;
-        let (lo, hi) = if s1 >= 0.0 { (t1, t2) } else { (t0, t1) };
+        let (lo, hi) = (
+            at(best_j.saturating_sub(1)),
+            at((best_j + 1).min(WINDOW_SAMPLES)),
+        );
         let s_lo = slope(lo).0;
-        if !(s_lo > 0.0 && slope(hi).0 < 0.0) {
-            return;
+        if s_lo > 0.0 && slope(hi).0 < 0.0 {
+            let t = crate::track::bracketed_root(slope, lo, hi, s_lo);
+            best = best.max(w(t));
         }
-        let t = crate::track::bracketed_root(slope, lo, hi, s_lo);
-        let w = self.cum_at(t) - self.cum_at(t - MTVV_WINDOW_S);
-        self.max_window = self.max_window.max(w);
+        best
     }
 
     /// Peak |a|, m/s².
@@ -354,7 +388,15 @@ impl AccTrack {
     /// The maximum transient vibration value, max over t of the running RMS with
     /// integration time [`MTVV_WINDOW_S`], m/s².
     pub fn mtvv(&self) -> f64 {
-        (self.max_window.max(0.0) / MTVV_WINDOW_S).sqrt()
+        // The steps still waiting to be searched, without changing the tracker (a run's
+        // responses may be read before it ends).
+        let mut m = self.max_window;
+        for s in &self.pending {
+            if s.bound > m {
+                m = m.max(self.window_max_in(s.t_a, s.t_b));
+            }
+        }
+        (m.max(0.0) / MTVV_WINDOW_S).sqrt()
     }
 }
 
@@ -513,6 +555,75 @@ mod tests {
             tr.push_step(t0, h, &x);
         }
         tr
+    }
+
+    /// A slow mode with a fast one riding on it (an undamped deck's upper mode): W′
+    /// ripples faster than the pieces, and the largest window lies between piece ends.
+    /// The tracker's MTVV is that of its own pieces, searched by brute force (engine 0.7,
+    /// which searched only where W peaked among three piece ends, fell 2e-3 short on the
+    /// first case).
+    #[test]
+    fn the_largest_window_between_piece_ends_is_found_where_it_ripples() {
+        for (f_fast, amp_fast) in [(9.1, 0.4), (27.2, 0.3), (13.6, 0.3), (54.4, 0.2)] {
+            let a = |t: f64| {
+                (2.0 * PI * 1.7 * t).sin() * (1.0 + 0.01 * t)
+                    + amp_fast * (2.0 * PI * f_fast * t).sin()
+            };
+            let (h, t_end) = (1.0 / (16.0 * 1.7), 6.0);
+            let mut tr = AccTrack::new(t_end);
+            let mut pieces: Vec<Piece> = Vec::new();
+            let mut cum = 0.0;
+            for i in 0..(t_end / h).round() as usize {
+                let t0 = i as f64 * h;
+                let x = STEP_FRACTIONS.map(|f| a(t0 + f * h));
+                tr.push_step(t0, h, &x);
+                let mut c = [0.0; 5];
+                for (xi, li) in x.iter().zip(&STEP_BASIS) {
+                    for k in 0..5 {
+                        c[k] += xi * li[k];
+                    }
+                }
+                let p = Piece {
+                    t0,
+                    h,
+                    c,
+                    cum0: cum,
+                };
+                cum += p.int_sq(1.0);
+                pieces.push(p);
+            }
+            let cum_at = |t: f64| -> f64 {
+                if t <= 0.0 {
+                    return 0.0;
+                }
+                let i = ((t / h) as usize).min(pieces.len() - 1);
+                let p = &pieces[i];
+                p.cum0 + p.int_sq(((t - p.t0) / h).clamp(0.0, 1.0))
+            };
+            let w = |t: f64| cum_at(t) - cum_at(t - MTVV_WINDOW_S);
+            let n = pieces.len();
+            let dt = t_end / (n * 400) as f64;
+            let (j_best, _) = (1..=n * 400)
+                .map(|j| (j, w(j as f64 * dt)))
+                .fold((0, 0.0f64), |b, x| if x.1 > b.1 { x } else { b });
+            // Finer around the best sample: to 1e-4 of its spacing.
+            let t_best = j_best as f64 * dt;
+            let brute = (0..=20_000)
+                .map(|k| w((t_best - dt + 2.0 * dt * k as f64 / 20_000.0).min(t_end)))
+                .fold(0.0f64, f64::max);
+            let ends = (1..=n).map(|i| w(i as f64 * h)).fold(0.0f64, f64::max);
+            let got = tr.mtvv().powi(2) * MTVV_WINDOW_S;
+            // Between the piece ends by more than the tolerance cares for; found to the
+            // brute force's resolution (which can only fall short).
+            assert!(
+                ends < brute * (1.0 - 1e-5),
+                "{f_fast} Hz: {ends} against {brute}"
+            );
+            assert!(
+                got >= brute * (1.0 - 1e-10) && got <= brute * (1.0 + 1e-9),
+                "{f_fast} Hz: {got} against {brute} (piece ends {ends})"
+            );
+        }
     }
 
     #[test]
