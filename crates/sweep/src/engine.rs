@@ -670,7 +670,9 @@ impl<B: Backend> Sweep<'_, B> {
             .shard
             .chunk_count_in(self.plan.chunk_count)
             .saturating_sub(committed_mine.len() as u64);
-        let reduced = reduce_marker(self.dir).exists();
+        // Complete tables already take their space; partial ones are written again beside
+        // themselves (a partial reduce's marker exists too, so the marker alone would not say).
+        let reduced = tables_on_disk(self.dir) == TablesOnDisk::Complete;
         let bpr = self.backend.bytes_per_run();
         let need = missing_runs as f64 * bpr
             + missing_mine as f64 * self.backend.bytes_per_chunk()
