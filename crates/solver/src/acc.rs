@@ -256,7 +256,8 @@ impl AccTrack {
             c,
             cum0: self.cum,
         };
-        self.cum += piece.int_sq(1.0);
+        let int_piece = piece.int_sq(1.0);
+        self.cum += int_piece;
         let end = piece.end();
         if end <= self.t_cross_s * (1.0 + 1e-12) {
             self.cum_cross = self.cum;
@@ -267,7 +268,6 @@ impl AccTrack {
             self.cum_cross = piece.cum0 + piece.int_sq((self.t_cross_s - t0) / h);
         }
         self.t_last = end;
-        let int_piece = piece.int_sq(1.0);
         self.pieces.push_back(piece);
         // The window at this end; the piece waits to be searched if W may peak above the
         // largest so far inside it.
