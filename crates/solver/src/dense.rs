@@ -204,8 +204,10 @@ pub(crate) const TRAVEL: usize = 2;
 pub(crate) const FORCE: usize = 4;
 
 /// How far below the running maximum a peak located on the node samples may lie and
-/// still be refined: the node samples' own error, below 1e-4 of a peak down to 16 steps
-/// per period on the default grid's designs, with a margin.
+/// still be refined: the node samples' own error near the run's maximum, below 1e-4 of a
+/// peak down to 16 steps per period on the default grid's designs, with a margin.
+/// Refining every located peak instead changed no response by more than 1.2e-13 on eight
+/// designs × 51 f_p × two load models at 5–20 steps (docs/numerics.md, "The 1e-3 gate").
 pub(crate) const REFINE_MARGIN: f64 = 1e-3;
 
 /// The running peaks a refined value goes into: |w| (with its time), |flex|, the two
