@@ -21,12 +21,12 @@
 //! The window needs equal steps and smooth forcing over all six ends. Where the centred
 //! window would cross the walker's arrival or departure, a join of the transfer envelope
 //! or a change of step length, a window shifted to one side of the step is taken instead
-//! (the step second or fourth of the window's five, then first or last, in that order): so the
+//! (the step fourth or second of the window's five, then last or first, in that order): so the
 //! steps beside the end of the crossing, the run's first and last steps and the steps
 //! beside a join are refined too. Only a step that no window of equal steps without a
 //! break can hold (the short last step of the crossing, a step with a join inside) keeps
-//! its located values. A peak is refined once its window's last end is known, two to four
-//! steps after its own: [`Refiner`] holds the candidates until then.
+//! its located values. A peak is refined once its window's last end is known, up to four
+//! steps after its own (two for the centred window): [`Refiner`] holds the candidates until then.
 
 use crate::fast::NODES;
 use crate::track::{illinois, ForceLaw};
