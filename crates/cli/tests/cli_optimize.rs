@@ -205,7 +205,37 @@ fn bad_optimize_values_are_bad_input_naming_the_key() {
         assert!(err.contains(key), "{text}: {err}");
         assert!(!out.exists(), "{text}: a folder was made for bad input");
     }
+    // A --set that the search replaces in every design: a variable (the default ones
+    // include θ0 and k_h, and β_s is k_h's alternative) or the pacing frequency.
     let job = write_job(t.path(), "good.toml", TEST_JOB);
+    let out = t.path().join("bad-set");
+    for (set, source) in [
+        (
+            "support.theta0_deg=40",
+            "search variable \"support.theta0_deg\"",
+        ),
+        (
+            "support.left.beta_s=0.9",
+            "search variable \"support.k_h_n_per_m\"",
+        ),
+        ("pedestrian.fp_hz=2.0", "[optimize] fp_hz"),
+    ] {
+        let o = run(&[
+            "optimize",
+            &job,
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            set,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(
+            err.contains(&format!("--set {set}")) && err.contains(source),
+            "{set}: {err}"
+        );
+        assert!(!out.exists(), "{set}: a folder was made for bad input");
+    }
     let out = t.path().join("bad-problem");
     let o = run(&[
         "optimize",

@@ -301,6 +301,40 @@ fn threads_and_shards_give_identical_tables() {
 }
 
 #[test]
+fn a_set_that_a_grid_axis_replaces_is_bad_input_and_changes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let job = write_job(d.path(), "small.toml", SMALL);
+    let out = d.path().join("o");
+    // In a new folder: nothing is made.
+    for (set, axis) in [
+        ("support.theta0_deg=40", "support.theta0_deg"),
+        ("support.right.beta_s=0.95", "support.beta_s"),
+        ("support.k_h_n_per_m=4e5", "support.beta_s"),
+        ("pedestrian.fp_hz=2.0", "pedestrian.fp_hz"),
+    ] {
+        let o = sweep(&job, &out, &["--set", set], &[]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(
+            err.contains(&format!("--set {set}")) && err.contains(&format!("grid axis \"{axis}\"")),
+            "{set}: {err}"
+        );
+        assert!(!out.exists(), "{set}: bad input must write nothing");
+    }
+    // In a finished folder: refused before the job is compared, the folder as it was.
+    ok(&sweep(&job, &out, &[], &[]));
+    let manifest = fs::read(out.join("manifest.json")).unwrap();
+    let runs = fs::read(out.join("runs.parquet")).unwrap();
+    let o = sweep(&job, &out, &["--set", "support.theta0_deg=40"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(fs::read(out.join("manifest.json")).unwrap(), manifest);
+    assert_eq!(fs::read(out.join("runs.parquet")).unwrap(), runs);
+    // A key no axis replaces is an ordinary change of the job (refused as such, exit 3).
+    let o = sweep(&job, &out, &["--set", "support.bars=4"], &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+}
+
+#[test]
 fn bad_shards_are_bad_input() {
     let d = tempfile::tempdir().unwrap();
     let job = write_job(d.path(), "small.toml", SMALL);

@@ -208,6 +208,9 @@ pub struct Job {
     optimize: Option<Table>,
     reduce_pareto: Vec<String>,
     source: String,
+    /// The `--set` overrides of model keys, as given (argument, field), so that a command
+    /// whose designs replace keys can refuse an override it would silently drop.
+    sets: Vec<(String, Field)>,
 }
 
 impl PartialEq for Job {
@@ -464,6 +467,7 @@ impl Job {
 
         // Layer 2: --set, in the order given.
         let mut layer = Layer::default();
+        let mut model_sets = Vec::new();
         for arg in sets {
             let (key, raw) = arg.split_once('=').ok_or_else(|| JobError::BadSet {
                 arg: arg.clone(),
@@ -490,6 +494,7 @@ impl Job {
             }
             let field = Field::lookup(key).ok_or_else(|| unknown(key))?;
             layer.apply(&mut s, field, key, &v)?;
+            model_sets.push((arg.clone(), field));
         }
 
         keys::validate(&s)?;
@@ -544,6 +549,41 @@ impl Job {
             optimize,
             reduce_pareto,
             source: text.to_string(),
+            sets: model_sets,
+        })
+    }
+
+    /// The first `--set` override that every design replaces, with the key that replaces
+    /// it: among `varied` (a sweep's grid axes, the optimizer's variables) the same key,
+    /// its alternative (`support.beta_s` replaces `support.k_h_n_per_m`), or for a
+    /// `support.*` override, axes that cover each end it sets. Such an override changes
+    /// the job's hash and no result, so a sweep or a search refuses it.
+    pub fn set_replaced_by<'a>(
+        &self,
+        varied: impl IntoIterator<Item = &'a str>,
+    ) -> Option<(&str, String)> {
+        let varied: Vec<(Field, &str)> = varied
+            .into_iter()
+            .filter_map(|k| Field::lookup(k).map(|f| (f, k)))
+            .collect();
+        let same = |a: Field, b: Field| a == b || a.alternative() == Some(b);
+        self.sets.iter().find_map(|(arg, field)| {
+            let by = |f: Field| varied.iter().find(|(v, _)| same(*v, f)).map(|(_, k)| *k);
+            let replaced = match *field {
+                Field::Support(end, f) => {
+                    let at = |e: End| {
+                        by(Field::Support(e, f)).or_else(|| by(Field::Support(End::Both, f)))
+                    };
+                    match end {
+                        End::Both => {
+                            by(*field).or_else(|| at(End::Left).zip(at(End::Right)).map(|(l, _)| l))
+                        }
+                        e => at(e),
+                    }
+                }
+                f => by(f),
+            };
+            replaced.map(|k| (arg.as_str(), k.to_string()))
         })
     }
 

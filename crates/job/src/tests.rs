@@ -547,6 +547,57 @@ fn grid_axis_values_are_checked_before_anything_runs() {
     );
 }
 
+#[test]
+fn a_set_that_every_design_replaces_is_named_with_the_key_that_replaces_it() {
+    let replaced = |sets: &[&str], varied: &[&str]| {
+        let job = with_sets("", sets).unwrap();
+        job.set_replaced_by(varied.iter().copied())
+            .map(|(arg, key)| (arg.to_string(), key))
+    };
+    let hit = |arg: &str, key: &str| Some((arg.to_string(), key.to_string()));
+    let axis = ["support.theta0_deg", "pedestrian.fp_hz"];
+    // The same key, and one end of a key varied on both.
+    assert_eq!(
+        replaced(&["support.theta0_deg=30"], &axis),
+        hit("support.theta0_deg=30", "support.theta0_deg")
+    );
+    assert_eq!(
+        replaced(&["support.left.theta0_deg=30"], &axis),
+        hit("support.left.theta0_deg=30", "support.theta0_deg")
+    );
+    assert_eq!(
+        replaced(&["solver.modes=4", "pedestrian.fp_hz=2.0"], &axis),
+        hit("pedestrian.fp_hz=2.0", "pedestrian.fp_hz")
+    );
+    // Both ends set, both varied one by one: replaced; only one varied: the other end
+    // keeps the override, which then changes results.
+    let ends = ["support.left.beta_s", "support.right.beta_s"];
+    assert_eq!(
+        replaced(&["support.beta_s=0.9"], &ends),
+        hit("support.beta_s=0.9", "support.left.beta_s")
+    );
+    assert_eq!(replaced(&["support.beta_s=0.9"], &ends[..1]), None);
+    // An alternative is replaced too (a β_s axis sets k_h through β_s).
+    assert_eq!(
+        replaced(&["support.right.k_h_n_per_m=4e5"], &["support.beta_s"]),
+        hit("support.right.k_h_n_per_m=4e5", "support.beta_s")
+    );
+    assert_eq!(
+        replaced(
+            &["pedestrian.speed_m_per_s=1.4"],
+            &["pedestrian.step_length_m"]
+        ),
+        hit("pedestrian.speed_m_per_s=1.4", "pedestrian.step_length_m")
+    );
+    // Keys no design replaces, and the file's own values, are not named.
+    assert_eq!(
+        replaced(&["support.bars=4", "solver.rtol=1e-5"], &axis),
+        None
+    );
+    let job = parse("[support]\ntheta0_deg = 30\n").unwrap();
+    assert_eq!(job.set_replaced_by(axis), None);
+}
+
 /// Canonical text round trip over many generated jobs with awkward floats
 /// (a small deterministic generator instead of a property-test framework).
 #[test]

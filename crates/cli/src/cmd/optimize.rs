@@ -228,6 +228,15 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.target.job.load()?;
     let config = OptimizeConfig::parse(job.optimize_table()).map_err(map_err)?;
+    // The search's variables, and its pacing frequencies (`[optimize] fp_hz`).
+    let varied = config.variables.iter().map(|v| v.key.as_str());
+    crate::cmd::modes::refuse_replaced_sets(&job, varied.chain(["pedestrian.fp_hz"]), |k| {
+        if k == "pedestrian.fp_hz" {
+            "the search's pacing frequencies ([optimize] fp_hz)".to_string()
+        } else {
+            format!("the search variable {k:?} ([optimize.variables])")
+        }
+    })?;
     let out = &args.target.out;
     if out.exists() && !out.is_dir() {
         return Err(CliError::bad_input(format!(

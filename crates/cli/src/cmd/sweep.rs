@@ -275,6 +275,8 @@ fn go(job: Job, opts: SweepOptions, report_memory: bool) -> anyhow::Result<()> {
 /// Runs `qzs sweep`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.target.job.load()?;
+    let axes = job.grid.axes.iter().map(|a| a.key.as_str());
+    crate::cmd::modes::refuse_replaced_sets(&job, axes, |k| format!("the grid axis {k:?}"))?;
     let mut opts = options(&args.target.out, &args.run)?;
     opts.force_job_change = args.force_job_change;
     opts.force_engine_change = args.force_engine_change;
