@@ -504,6 +504,64 @@ fn crowd_json_has_the_fields_of_issue_22() {
     assert!(String::from_utf8_lossy(&help.stdout).contains("Example"));
 }
 
+/// A folder without a sweep's manifest that holds tables (or an optimizer's state) is bad
+/// input for a sweep, and left as it was; a folder with other files is used as new, its
+/// files left alone.
+#[test]
+fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let job = jobs_dir().join("small-sweep.toml");
+    let job = job.to_str().unwrap();
+    for (name, kind) in [
+        ("runs.parquet", "tables from elsewhere"),
+        ("designs.parquet", "tables from elsewhere"),
+        ("state.json", "an optimize folder"),
+    ] {
+        let out = dir.path().join(name.replace('.', "-"));
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join(name), b"mine").unwrap();
+        let o = qzs(&[
+            "sweep",
+            job,
+            "--out",
+            out.to_str().unwrap(),
+            "--progress",
+            "quiet",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains("--out") && err.contains(name) && err.contains(kind),
+            "{err}"
+        );
+        let left: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, [name], "{name}: nothing is added");
+        assert_eq!(std::fs::read(out.join(name)).unwrap(), b"mine");
+    }
+    let out = dir.path().join("notes");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+    let o = qzs(&[
+        "sweep",
+        job,
+        "--out",
+        out.to_str().unwrap(),
+        "--progress",
+        "quiet",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    assert!(out.join("runs.parquet").exists());
+}
+
 /// An output folder that is a file is bad input naming `--out`, for the sweep and the
 /// optimizer alike, and the file is left as it was.
 #[test]

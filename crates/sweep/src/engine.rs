@@ -535,6 +535,7 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
             opts.out_dir.display()
         )));
     }
+    refuse_foreign_folder(&opts.out_dir)?;
     let plan = chunk_plan(backend, opts)?;
     let threads = opts.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -591,6 +592,44 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
         ));
     }
     Ok(outcome)
+}
+
+/// Files that a sweep writes only once its manifest exists (the final tables and their
+/// marker), and the optimizer's state: found in a folder without `manifest.json`, they
+/// are another tool's or another folder's, and the sweep would overwrite the first three.
+const FOREIGN_WITHOUT_MANIFEST: [&str; 4] = [
+    "runs.parquet",
+    "designs.parquet",
+    "reduce.json",
+    "state.json",
+];
+
+/// Refuses (bad input) an existing folder without a manifest that holds one of
+/// [`FOREIGN_WITHOUT_MANIFEST`]; any other folder without one (empty, or holding other
+/// files, or the first files of a shard starting beside this one) is used as new, and
+/// its other files are left alone.
+fn refuse_foreign_folder(dir: &Path) -> Result<(), SweepError> {
+    if !dir.is_dir() || dir.join("manifest.json").exists() {
+        return Ok(());
+    }
+    let found: Vec<&str> = FOREIGN_WITHOUT_MANIFEST
+        .into_iter()
+        .filter(|name| dir.join(name).exists())
+        .collect();
+    if found.is_empty() {
+        return Ok(());
+    }
+    let what = if found.contains(&"state.json") {
+        "an optimize folder"
+    } else {
+        "tables from elsewhere"
+    };
+    Err(SweepError::bad_input(format!(
+        "--out {}: holds {} but no manifest.json, so no sweep wrote it ({what}), and the \
+         sweep would overwrite its tables; give a new or empty folder, or one a sweep wrote",
+        dir.display(),
+        found.join(", ")
+    )))
 }
 
 /// The chunk plan: the existing folder's (checked against the job and `--chunk-runs`), or a
