@@ -511,7 +511,17 @@ fn crowd_json_has_the_fields_of_issue_22() {
 fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let job = jobs_dir().join("small-sweep.toml");
-    let job = job.to_str().unwrap();
+    let sweep = |out: &std::path::Path| {
+        let out = out.to_str().unwrap();
+        qzs(&[
+            "sweep",
+            job.to_str().unwrap(),
+            "--out",
+            out,
+            "--progress",
+            "quiet",
+        ])
+    };
     for (name, kind) in [
         ("runs.parquet", "tables from elsewhere"),
         ("designs.parquet", "tables from elsewhere"),
@@ -520,14 +530,7 @@ fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
         let out = dir.path().join(name.replace('.', "-"));
         std::fs::create_dir(&out).unwrap();
         std::fs::write(out.join(name), b"mine").unwrap();
-        let o = qzs(&[
-            "sweep",
-            job,
-            "--out",
-            out.to_str().unwrap(),
-            "--progress",
-            "quiet",
-        ]);
+        let o = sweep(&out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
         assert!(
@@ -544,14 +547,7 @@ fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
     let out = dir.path().join("notes");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("notes.txt"), b"mine").unwrap();
-    let o = qzs(&[
-        "sweep",
-        job,
-        "--out",
-        out.to_str().unwrap(),
-        "--progress",
-        "quiet",
-    ]);
+    let o = sweep(&out);
     assert_eq!(
         o.status.code(),
         Some(0),
