@@ -544,6 +544,32 @@ fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
         assert_eq!(left, [name], "{name}: nothing is added");
         assert_eq!(std::fs::read(out.join(name)).unwrap(), b"mine");
     }
+    // The other way round: a search into a sweep's folder.
+    let swept = dir.path().join("swept");
+    let o = sweep(&swept);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let before: Vec<_> = std::fs::read_dir(&swept)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    let search = jobs_dir().join("study-search.toml");
+    let o = qzs(&[
+        "optimize",
+        search.to_str().unwrap(),
+        "--out",
+        swept.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--out") && err.contains("sweep folder"),
+        "{err}"
+    );
+    let after: Vec<_> = std::fs::read_dir(&swept)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(before, after, "nothing is added to the sweep's folder");
     let out = dir.path().join("notes");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("notes.txt"), b"mine").unwrap();

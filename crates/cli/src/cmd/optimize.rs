@@ -244,6 +244,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.display()
         )));
     }
+    // A sweep's folder (its manifest): the search's files would mix with the sweep's, and
+    // `status`, `reduce` and `report` would read one of the two.
+    if out.join("manifest.json").exists() {
+        return Err(CliError::bad_input(format!(
+            "--out {}: is a sweep folder (it has manifest.json); give a new folder or one a \
+             search wrote",
+            out.display()
+        )));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
