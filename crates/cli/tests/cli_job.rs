@@ -504,9 +504,10 @@ fn crowd_json_has_the_fields_of_issue_22() {
     assert!(String::from_utf8_lossy(&help.stdout).contains("Example"));
 }
 
-/// A folder without a sweep's manifest that holds tables (or an optimizer's state) is bad
-/// input for a sweep, and left as it was; a folder with other files is used as new, its
-/// files left alone.
+/// A folder without a sweep's manifest that holds tables that are not a sweep's (or an
+/// optimizer's state) is bad input for a sweep, and left as it was; a folder with other
+/// files is used as new, its files left alone (a sweep's folder that lost its manifest is
+/// `cli_sweep`'s `a_chunk_of_another_job_is_never_taken_for_this_ones`).
 #[test]
 fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
@@ -523,8 +524,9 @@ fn a_folder_that_no_sweep_wrote_but_holds_tables_is_bad_input() {
         ])
     };
     for (name, kind) in [
-        ("runs.parquet", "tables from elsewhere"),
-        ("designs.parquet", "tables from elsewhere"),
+        ("runs.parquet", "not a sweep's"),
+        ("designs.parquet", "not a sweep's"),
+        ("reduce.json", "not a sweep's"),
         ("state.json", "an optimize folder"),
     ] {
         let out = dir.path().join(name.replace('.', "-"));

@@ -595,8 +595,10 @@ pub fn run_sweep<B: Backend>(backend: &B, opts: &SweepOptions) -> Result<SweepOu
 }
 
 /// Files that a sweep writes only once its manifest exists (the final tables and their
-/// marker), and the optimizer's state: found in a folder without `manifest.json`, they
-/// are another tool's or another folder's, and the sweep would overwrite the first three.
+/// marker), and the optimizer's state: in a folder without `manifest.json`, one of them
+/// that is not a sweep's own (a table without a sweep's metadata, a marker without a job
+/// hash, any optimizer state) is another tool's, and the sweep would overwrite the first
+/// three.
 const FOREIGN_WITHOUT_MANIFEST: [&str; 4] = [
     "runs.parquet",
     "designs.parquet",
@@ -604,17 +606,34 @@ const FOREIGN_WITHOUT_MANIFEST: [&str; 4] = [
     "state.json",
 ];
 
-/// Refuses (bad input) an existing folder without a manifest that holds one of
-/// [`FOREIGN_WITHOUT_MANIFEST`]; any other folder without one (empty, or holding other
-/// files, or the first files of a shard starting beside this one) is used as new, and
-/// its other files are left alone.
+/// Whether `DIR/name` (one of [`FOREIGN_WITHOUT_MANIFEST`]) is there and not a sweep's.
+fn is_foreign(dir: &Path, name: &str) -> bool {
+    let path = dir.join(name);
+    if !path.exists() {
+        return false;
+    }
+    match name {
+        "state.json" => true,
+        "reduce.json" => !fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v.get("job_hash").is_some()),
+        _ => qzs_table::chunk_metadata(&path, "job_hash").is_err(),
+    }
+}
+
+/// Refuses (bad input) an existing folder without a manifest that holds a foreign one of
+/// [`FOREIGN_WITHOUT_MANIFEST`]. Any other folder without one is used as new, its other
+/// files left alone: an empty one, one with other files, one where a shard beside this
+/// one is starting, or a sweep's folder that lost its manifest (its chunks are then
+/// checked against the job like any, and its tables rewritten).
 fn refuse_foreign_folder(dir: &Path) -> Result<(), SweepError> {
     if !dir.is_dir() || dir.join("manifest.json").exists() {
         return Ok(());
     }
     let found: Vec<&str> = FOREIGN_WITHOUT_MANIFEST
         .into_iter()
-        .filter(|name| dir.join(name).exists())
+        .filter(|name| is_foreign(dir, name))
         .collect();
     if found.is_empty() {
         return Ok(());
@@ -622,11 +641,11 @@ fn refuse_foreign_folder(dir: &Path) -> Result<(), SweepError> {
     let what = if found.contains(&"state.json") {
         "an optimize folder"
     } else {
-        "tables from elsewhere"
+        "files that are not a sweep's"
     };
     Err(SweepError::bad_input(format!(
-        "--out {}: holds {} but no manifest.json, so no sweep wrote it ({what}), and the \
-         sweep would overwrite its tables; give a new or empty folder, or one a sweep wrote",
+        "--out {}: holds {} but no manifest.json ({what}), which the sweep would \
+         overwrite; give a new or empty folder, or one a sweep wrote",
         dir.display(),
         found.join(", ")
     )))
