@@ -614,10 +614,10 @@ fn is_foreign(dir: &Path, name: &str) -> bool {
     }
     match name {
         "state.json" => true,
-        "reduce.json" => !fs::read_to_string(&path)
+        "reduce.json" => fs::read_to_string(&path)
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .is_some_and(|v| v.get("job_hash").is_some()),
+            .is_none_or(|v| v.get("job_hash").is_none()),
         _ => qzs_table::chunk_metadata(&path, "job_hash").is_err(),
     }
 }
