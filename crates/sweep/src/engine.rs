@@ -638,14 +638,17 @@ fn refuse_foreign_folder(dir: &Path) -> Result<(), SweepError> {
     if found.is_empty() {
         return Ok(());
     }
-    let what = if found.contains(&"state.json") {
-        "an optimize folder"
+    let why = if found.contains(&"state.json") {
+        "an optimize folder".to_string()
     } else {
-        "files that are not a sweep's"
+        format!(
+            "not a sweep's, and the sweep would overwrite {}",
+            found.join(", ")
+        )
     };
     Err(SweepError::bad_input(format!(
-        "--out {}: holds {} but no manifest.json ({what}), which the sweep would \
-         overwrite; give a new or empty folder, or one a sweep wrote",
+        "--out {}: holds {} but no manifest.json ({why}); give a new or empty folder, or \
+         one a sweep wrote",
         dir.display(),
         found.join(", ")
     )))
