@@ -623,8 +623,9 @@ fn is_foreign(dir: &Path, name: &str) -> bool {
 }
 
 /// Refuses (bad input) an existing folder without a manifest that holds a foreign one of
-/// [`FOREIGN_WITHOUT_MANIFEST`]. Any other folder without one is used as new, its other
-/// files left alone: an empty one, one with other files, one where a shard beside this
+/// [`FOREIGN_WITHOUT_MANIFEST`]. Any other folder without one is used as new (the sweep's
+/// own file names in it, `job.toml` among them, are written over; other files are left
+/// alone): an empty one, one with other files, one where a shard beside this
 /// one is starting, or a sweep's folder that lost its manifest (its chunks are then
 /// checked against the job like any, and its tables rewritten).
 fn refuse_foreign_folder(dir: &Path) -> Result<(), SweepError> {

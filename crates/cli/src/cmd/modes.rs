@@ -49,19 +49,22 @@ pub struct JobOutArgs {
 
 /// Refuses a `--set` of a key that every design of a sweep or a search replaces (`varied`:
 /// its grid axes, or its variables and pacing frequencies; `source` words where a key's
-/// values come from): the override would change the job's hash and no result (bad input,
-/// exit 2).
+/// values come from and where to change them): the override would change the job's hash
+/// and no result (bad input, exit 2).
 pub fn refuse_replaced_sets<'a>(
     job: &Job,
     varied: impl IntoIterator<Item = &'a str>,
-    source: impl Fn(&str) -> String,
+    source: impl Fn(&str) -> (String, String),
 ) -> anyhow::Result<()> {
     match job.set_replaced_by(varied) {
-        Some((arg, key)) => Err(crate::exit::CliError::bad_input(format!(
-            "--set {arg}: every design takes this value from {}, so the override would \
-             change nothing but the job's hash; change that in the job file instead",
-            source(&key)
-        ))),
+        Some((arg, key)) => {
+            let (from, change) = source(&key);
+            Err(crate::exit::CliError::bad_input(format!(
+                "--set {arg}: every design takes this value from {from}, so the override \
+                 would change nothing but the job's hash; drop it, and to vary the value \
+                 change {change}"
+            )))
+        }
         None => Ok(()),
     }
 }

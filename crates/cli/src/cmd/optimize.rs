@@ -232,9 +232,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let varied = config.variables.iter().map(|v| v.key.as_str());
     crate::cmd::modes::refuse_replaced_sets(&job, varied.chain(["pedestrian.fp_hz"]), |k| {
         if k == "pedestrian.fp_hz" {
-            "the search's pacing frequencies ([optimize] fp_hz)".to_string()
+            (
+                "the search's pacing frequencies ([optimize] fp_hz)".to_string(),
+                "`fp_hz` in the job file's [optimize] (or --set optimize.fp_hz=...)".to_string(),
+            )
         } else {
-            format!("the search variable {k:?} ([optimize.variables])")
+            (
+                format!("the search variable {k:?} ([optimize.variables])"),
+                "its bounds in the job file's [optimize.variables]".to_string(),
+            )
         }
     })?;
     let out = &args.target.out;

@@ -276,7 +276,14 @@ fn go(job: Job, opts: SweepOptions, report_memory: bool) -> anyhow::Result<()> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let job = args.target.job.load()?;
     let axes = job.grid.axes.iter().map(|a| a.key.as_str());
-    crate::cmd::modes::refuse_replaced_sets(&job, axes, |k| format!("the grid axis {k:?}"))?;
+    crate::cmd::modes::refuse_replaced_sets(&job, axes, |k| {
+        (
+            format!("the grid axis {k:?}"),
+            "that axis in the job file's [grid] (a folder a sweep began with this --set \
+             continues with `qzs resume DIR`)"
+                .to_string(),
+        )
+    })?;
     let mut opts = options(&args.target.out, &args.run)?;
     opts.force_job_change = args.force_job_change;
     opts.force_engine_change = args.force_engine_change;
